@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.25)
+project(umwelt VERSION 0.1.0 DESCRIPTION "Portable compute kernels for semantic mapping" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(OpenCL QUIET)
+find_package(Vulkan QUIET)
+find_program(GLSLANG_VALIDATOR glslangValidator)
+find_program(SPIRV_VAL spirv-val)
+set(_vk_default OFF)
+if(Vulkan_FOUND AND GLSLANG_VALIDATOR AND SPIRV_VAL)
+  set(_vk_default ON)
+endif()
+
+option(UMWELT_WITH_OPENCL "Build the OpenCL backend" ${OpenCL_FOUND})
+option(UMWELT_WITH_VULKAN "Build the Vulkan backend" ${_vk_default})
+option(UMWELT_BUILD_TESTS "Build the tests" ON)
+option(UMWELT_BUILD_BENCH "Build the benchmarks" ON)
+option(UMWELT_WERROR "Treat warnings as errors" OFF)
+set(UMWELT_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+if(UMWELT_WITH_OPENCL AND NOT OpenCL_FOUND)
+  message(FATAL_ERROR "UMWELT_WITH_OPENCL=ON but no OpenCL (install ocl-icd-opencl-dev opencl-headers)")
+endif()
+if(UMWELT_WITH_VULKAN AND NOT _vk_default)
+  message(FATAL_ERROR "UMWELT_WITH_VULKAN=ON needs libvulkan-dev, glslangValidator and spirv-val")
+endif()
+
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(umwelt_warnings INTERFACE)
+target_compile_options(umwelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                                 $<$<BOOL:${UMWELT_WERROR}>:-Werror>)
+if(UMWELT_SANITIZE)
+  add_compile_options(-fsanitize=${UMWELT_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${UMWELT_SANITIZE})
+endif()
+
+include(GNUInstallDirs)
+add_subdirectory(runtime)
+add_subdirectory(host)
+if(UMWELT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(UMWELT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Package config so another project can find_package(umwelt) and link umwelt::umwelt.
+include(CMakePackageConfigHelpers)
+install(EXPORT umweltTargets NAMESPACE umwelt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
+configure_package_config_file(cmake/umweltConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/umweltConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/umweltConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/umweltConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/umweltConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
+
+message(STATUS "umwelt ${PROJECT_VERSION}: opencl=${UMWELT_WITH_OPENCL} vulkan=${UMWELT_WITH_VULKAN}")

@@ -1,0 +1,9 @@
+#pragma once
+// Sub-commands of the `umwelt` command line. Each returns the process exit code.
+#include <string>
+#include <vector>
+
+namespace umwelt::cli {
+int devices(const std::vector<std::string>& args);
+int demo(const std::vector<std::string>& args);
+}  // namespace umwelt::cli

@@ -1,0 +1,54 @@
+// `umwelt`: the command line of the umwelt library.
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "commands/commands.hpp"
+#include "umwelt/umwelt.hpp"
+
+namespace {
+constexpr const char* kUsage = R"(usage: umwelt <command> [options]
+
+commands:
+  devices          list every backend and device, what `auto` picks, and why a backend is missing
+  demo [--size N]  run the same kernels on every backend and check that they agree
+
+options:
+  --help           this text
+  --version        the library version
+
+environment:
+  UMWELT_BACKEND=auto|cpu|opencl|vulkan   backend for contexts (default auto)
+  UMWELT_DEVICE=N                         device index within the backend
+  UMWELT_THREADS=N                        cpu backend threads
+  UMWELT_WORK_GROUP=N                     work-group size override (power of two)
+  UMWELT_MEMORY_BUDGET=BYTES              device memory a context may hold
+  UMWELT_CACHE_DIR=DIR                    kernel binary and pipeline caches
+  UMWELT_AUTO_SOFTWARE=1                  let auto pick CPU-emulated devices (PoCL, lavapipe)
+  UMWELT_LOG=quiet                        silence informational lines
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version") {
+    std::printf("umwelt %s\n", umwelt::version());
+    return 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  try {
+    if (cmd == "devices") return umwelt::cli::devices(args);
+    if (cmd == "demo") return umwelt::cli::demo(args);
+  } catch (const umwelt::Error& e) {
+    std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
+    return 1;
+  }
+  std::fprintf(stderr, "umwelt: unknown command `%s`\n\n%s", cmd.c_str(), kUsage);
+  return 2;
+}

@@ -1,0 +1,153 @@
+/* umwelt kernel ABI: op codes, parameter layouts and scalar math shared by
+ * OpenCL C (kernels/NAME.cl), GLSL (shaders/NAME.comp) and the C++ runtime.
+ *
+ * One definition of each op's arithmetic keeps the three backends in step:
+ * the CPU kernels call these same functions. Only scalar code that means the
+ * same thing in all three languages belongs here (no pointers, no vectors).
+ *
+ * Parameter structs: every kernel's parameters start with `base` (first item of
+ * this dispatch: the runtime splits dispatches larger than the device's group
+ * count limit) and `items` (total items; invocations at or past it return).
+ * Buffer offsets are in elements, added by the kernel. The C++ structs below
+ * are the push-constant / kernel-argument layout; the GLSL shaders declare the
+ * same fields in the same order after the buffer addresses.
+ */
+#ifndef UMWELT_ABI_H
+#define UMWELT_ABI_H
+
+#if defined(__OPENCL_VERSION__)
+#define UMW_FN
+#define UMW_ISNAN(x) isnan(x)
+#define UMW_NEG_INF (-INFINITY)
+#elif defined(__cplusplus)
+#include <cmath>
+#include <cstdint>
+namespace umwelt::abi {
+typedef std::uint32_t uint;
+#define UMW_FN inline
+#define UMW_ISNAN(x) std::isnan(x)
+#define UMW_NEG_INF (-INFINITY)
+#else /* GLSL */
+#define UMW_FN
+#define UMW_ISNAN(x) isnan(x)
+#define UMW_NEG_INF uintBitsToFloat(0xff800000u)
+#endif
+
+/* ---- element-wise ---------------------------------------------------- */
+#define UMW_UNARY_IDENTITY 0u
+#define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */
+#define UMW_UNARY_CLAMP 2u       /* clamp to [alpha, beta]; NaN stays NaN */
+#define UMW_UNARY_RELU 3u        /* x < 0 ? 0 : x; NaN stays NaN */
+#define UMW_UNARY_ABS 4u
+#define UMW_UNARY_NEG 5u
+#define UMW_UNARY_SQUARE 6u
+#define UMW_UNARY_COUNT 7u
+
+#define UMW_BINARY_ADD 0u
+#define UMW_BINARY_SUB 1u
+#define UMW_BINARY_MUL 2u
+#define UMW_BINARY_DIV 3u
+#define UMW_BINARY_MAX 4u /* NaN in either operand gives NaN */
+#define UMW_BINARY_MIN 5u
+#define UMW_BINARY_COUNT 6u
+
+/* Element-wise kernels see every operand as a 4-D strided view of the output
+ * shape [d0, d1, d2, d3]; a broadcast dimension has stride 0. */
+UMW_FN uint umw_offset4(uint i, uint d1, uint d2, uint d3, uint s0, uint s1, uint s2, uint s3) {
+  uint c3 = i % d3;
+  i = i / d3;
+  uint c2 = i % d2;
+  i = i / d2;
+  uint c1 = i % d1;
+  uint c0 = i / d1;
+  return c0 * s0 + c1 * s1 + c2 * s2 + c3 * s3;
+}
+
+UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {
+  if (op == UMW_UNARY_SCALE_SHIFT) return alpha * x + beta;
+  if (op == UMW_UNARY_CLAMP) return x < alpha ? alpha : (x > beta ? beta : x);
+  if (op == UMW_UNARY_RELU) return x < 0.0f ? 0.0f : x;
+  if (op == UMW_UNARY_ABS) return x < 0.0f ? -x : x;
+  if (op == UMW_UNARY_NEG) return -x;
+  if (op == UMW_UNARY_SQUARE) return x * x;
+  return x;
+}
+
+UMW_FN float umw_max_nan(float a, float b) { return (a > b || UMW_ISNAN(a)) ? a : b; }
+UMW_FN float umw_min_nan(float a, float b) { return (a < b || UMW_ISNAN(a)) ? a : b; }
+
+UMW_FN float umw_binary(uint op, float a, float b) {
+  if (op == UMW_BINARY_ADD) return a + b;
+  if (op == UMW_BINARY_SUB) return a - b;
+  if (op == UMW_BINARY_MUL) return a * b;
+  if (op == UMW_BINARY_DIV) return a / b;
+  if (op == UMW_BINARY_MAX) return umw_max_nan(a, b);
+  return umw_min_nan(a, b);
+}
+
+/* ---- reductions -------------------------------------------------------- */
+#define UMW_REDUCE_SUM 0u
+#define UMW_REDUCE_MAX 1u    /* NaN propagates */
+#define UMW_REDUCE_ARGMAX 2u /* first index of the maximum; a NaN counts as the maximum */
+#define UMW_REDUCE_COUNT 3u
+
+/* Elements each work-item folds before the work-group tree; a work-group of
+ * WG items therefore reduces WG * UMW_REDUCE_ITEMS consecutive elements. */
+#define UMW_REDUCE_ITEMS 16u
+
+/* True when candidate (a, ia) should replace (b, ib) as the argmax. */
+UMW_FN bool umw_argmax_better(float a, uint ia, float b, uint ib) {
+  if (UMW_ISNAN(a)) return !UMW_ISNAN(b) || ia < ib;
+  if (UMW_ISNAN(b)) return false;
+  return a > b || (a == b && ia < ib);
+}
+
+/* Argmax candidates carry this index when they hold no element yet. */
+#define UMW_NO_INDEX 0xffffffffu
+
+/* True when candidate (a, ia) should replace the running (b, ib); either may be empty. */
+UMW_FN bool umw_argmax_take(float a, uint ia, float b, uint ib) {
+  if (ia == UMW_NO_INDEX) return false;
+  return ib == UMW_NO_INDEX || umw_argmax_better(a, ia, b, ib);
+}
+
+#if defined(__cplusplus) || defined(__OPENCL_VERSION__)
+/* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
+typedef struct FillParams {
+  uint base, items, out_off, value_bits;
+} FillParams;
+typedef struct CopyParams {
+  uint base, items, in_off, out_off;
+} CopyParams;
+/* unary and binary: out = f(a [, b]) over shape d0 x d1 x d2 x d3 */
+typedef struct ElementwiseParams {
+  uint base, items, op, d1, d2, d3;
+  uint out_off, out_s0, out_s1, out_s2, out_s3;
+  uint a_off, a_s0, a_s1, a_s2, a_s3;
+  uint b_off, b_s0, b_s1, b_s2, b_s3;
+  float alpha, beta;
+} ElementwiseParams;
+/* One pass of a whole-buffer reduction: work-group g folds elements
+ * [g * WG * ITEMS, (g+1) * WG * ITEMS) of n into out_val[g] (and out_idx[g]).
+ * has_idx: input indices come from in_idx (later passes of argmax). */
+typedef struct ReduceBlocksParams {
+  uint base, items, op, n, in_off, has_idx;
+} ReduceBlocksParams;
+/* Reduction along one axis of a strided [outer, len, inner] view into a
+ * contiguous [outer, inner] output at out_off; one item per output element.
+ * Only the output the op produces is written: out_idx for argmax, else out_val. */
+typedef struct ReduceAxisParams {
+  uint base, items, op, inner, len, in_off, s_outer, s_axis, s_inner, out_off;
+} ReduceAxisParams;
+/* grid[idx[i]] += (has_values ? values[i] : 1); idx >= grid_size is dropped
+ * and counted in dropped[0]. */
+typedef struct ScatterAddParams {
+  uint base, items, idx_off, val_off, grid_off, grid_size, has_values, dropped_off;
+} ScatterAddParams;
+#endif
+
+#if defined(__cplusplus)
+}  // namespace umwelt::abi
+#endif
+
+#endif /* UMWELT_ABI_H */

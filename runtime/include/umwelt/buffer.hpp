@@ -1,0 +1,80 @@
+#pragma once
+// Device buffers: explicit upload/download and mapped host access.
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace umwelt {
+namespace detail {
+struct BufferImpl;
+}
+
+class Mapping;
+
+// A block of device memory, shared by copies of this handle; freed when the last
+// copy (and the last queued dispatch that uses it) is gone.
+// upload/download/map are ordered after all work submitted before them and block.
+class Buffer {
+ public:
+  Buffer() = default;
+  explicit Buffer(std::shared_ptr<detail::BufferImpl> impl) : impl_(std::move(impl)) {}
+
+  bool valid() const { return impl_ != nullptr; }
+  std::size_t bytes() const;
+
+  void upload(const void* src, std::size_t bytes, std::size_t offset = 0) const;
+  void download(void* dst, std::size_t bytes, std::size_t offset = 0) const;
+
+  template <class T>
+  void upload(std::span<const T> data, std::size_t offset_elements = 0) const {
+    upload(data.data(), data.size_bytes(), offset_elements * sizeof(T));
+  }
+  template <class T>
+  void upload(const std::vector<T>& data, std::size_t offset_elements = 0) const {
+    upload(std::span<const T>(data), offset_elements);
+  }
+  // The whole buffer (or `count` elements from element `first`) as T.
+  template <class T>
+  std::vector<T> download_as(std::size_t first = 0, std::size_t count = std::size_t(-1)) const {
+    if (count == std::size_t(-1)) count = bytes() / sizeof(T) - first;
+    std::vector<T> out(count);
+    download(out.data(), count * sizeof(T), first * sizeof(T));
+    return out;
+  }
+
+  // Host access to the whole buffer until the Mapping is destroyed. Writes made
+  // through it are visible to work submitted after the Mapping is gone.
+  Mapping map() const;
+
+  detail::BufferImpl* impl() const { return impl_.get(); }
+  const std::shared_ptr<detail::BufferImpl>& shared_impl() const { return impl_; }
+
+ private:
+  std::shared_ptr<detail::BufferImpl> impl_;
+};
+
+class Mapping {
+ public:
+  Mapping(const Mapping&) = delete;
+  Mapping& operator=(const Mapping&) = delete;
+  Mapping(Mapping&& other) noexcept;
+  ~Mapping();
+
+  void* data() const { return data_; }
+  std::size_t bytes() const { return bytes_; }
+  template <class T>
+  std::span<T> as() const {
+    return {static_cast<T*>(data_), bytes_ / sizeof(T)};
+  }
+
+ private:
+  friend class Buffer;
+  Mapping(std::shared_ptr<detail::BufferImpl> impl, void* data, std::size_t bytes)
+      : impl_(std::move(impl)), data_(data), bytes_(bytes) {}
+  std::shared_ptr<detail::BufferImpl> impl_;
+  void* data_ = nullptr;
+  std::size_t bytes_ = 0;
+};
+
+}  // namespace umwelt

@@ -1,0 +1,58 @@
+#pragma once
+// The kernel calls. Each runs one kernel family on the context's backend
+// (OpenCL, Vulkan or CPU) and returns at once; the Event says when it is done.
+// Contracts and tolerances: docs/KERNELS.md.
+#include <cstdint>
+
+#include "umwelt/context.hpp"
+#include "umwelt/tensor.hpp"
+
+namespace umwelt::ops {
+
+enum class UnaryOp { identity, scale_shift, clamp, relu, abs, neg, square };
+enum class BinaryOp { add, sub, mul, div, max, min };
+enum class ReduceOp { sum, max, argmax };
+
+// ---- elementwise family -------------------------------------------------
+// Sets every element of `out` (any dtype, contiguous) to `value`.
+Event fill(Context& ctx, const Tensor& out, float value);
+Event fill(Context& ctx, const Tensor& out, std::int32_t value);
+Event fill(Context& ctx, const Tensor& out, std::uint32_t value);
+// dst = src. Same dtype and element count; contiguous views of any dtype, or
+// strided f32 views of the same shape.
+Event copy(Context& ctx, const Tensor& src, const Tensor& dst);
+// out = op(in) on f32; `in` broadcasts to out's shape. alpha/beta: scale_shift
+// computes alpha * x + beta, clamp clamps to [alpha, beta].
+Event unary(Context& ctx, UnaryOp op, const Tensor& in, const Tensor& out, float alpha = 1.f, float beta = 0.f);
+inline Event scale_shift(Context& c, const Tensor& in, const Tensor& out, float scale, float shift) {
+  return unary(c, UnaryOp::scale_shift, in, out, scale, shift);
+}
+inline Event clamp(Context& c, const Tensor& in, const Tensor& out, float lo, float hi) {
+  return unary(c, UnaryOp::clamp, in, out, lo, hi);
+}
+// out = a op b on f32 with NumPy broadcasting of a and b to out's shape.
+Event binary(Context& ctx, BinaryOp op, const Tensor& a, const Tensor& b, const Tensor& out);
+inline Event add(Context& c, const Tensor& a, const Tensor& b, const Tensor& out) {
+  return binary(c, BinaryOp::add, a, b, out);
+}
+inline Event mul(Context& c, const Tensor& a, const Tensor& b, const Tensor& out) {
+  return binary(c, BinaryOp::mul, a, b, out);
+}
+
+// ---- reduce family ------------------------------------------------------
+// Whole-tensor reduction of f32 `in` into one element of `out`: f32 for sum and
+// max, u32 for argmax (flat index into `in`, first maximum wins, NaN is maximal).
+// An empty input gives sum 0, max -inf, argmax 0xffffffff.
+Event reduce(Context& ctx, ReduceOp op, const Tensor& in, const Tensor& out);
+// Reduction along `axis`: `out` has in's shape without that axis (contiguous).
+Event reduce_axis(Context& ctx, ReduceOp op, const Tensor& in, std::size_t axis, const Tensor& out);
+
+// ---- scatter_add family -------------------------------------------------
+// grid[indices[i]] += values[i] (or += 1 when `values` is empty), for i32/u32
+// grids. Indices at or past grid.numel() (negative i32 included) are dropped and
+// added to dropped[0] (u32), which the caller zeroes. Deterministic: integer
+// addition, so any order of threads gives the same grid.
+Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, const Tensor& grid,
+                  const Tensor& dropped);
+
+}  // namespace umwelt::ops

@@ -1,0 +1,9 @@
+#pragma once
+// umwelt: portable compute kernels for semantic mapping (OpenCL, Vulkan, CPU).
+#include "umwelt/buffer.hpp"
+#include "umwelt/context.hpp"
+#include "umwelt/device.hpp"
+#include "umwelt/error.hpp"
+#include "umwelt/ops.hpp"
+#include "umwelt/tensor.hpp"
+#include "umwelt/version.hpp"

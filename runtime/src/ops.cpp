@@ -1,0 +1,332 @@
+// The kernel calls: validate views, build the parameter struct, split the
+// dispatch to the device's limits, and enqueue on the context's backend.
+#include "umwelt/ops.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+
+#include "backend.hpp"
+#include "umwelt/error.hpp"
+#include "umwelt_abi.h"
+
+namespace umwelt::ops {
+namespace {
+namespace abi = umwelt::abi;
+using detail::Launch;
+
+[[noreturn]] void fail(const std::string& op, const std::string& why) {
+  throw Error(ErrorCode::invalid_argument, op + ": " + why);
+}
+
+std::uint32_t u32(std::size_t v, const std::string& op, const char* what) {
+  if (v > std::numeric_limits<std::uint32_t>::max())
+    fail(op, std::string(what) + " " + std::to_string(v) + " exceeds the 2^32 elements a kernel indexes");
+  return static_cast<std::uint32_t>(v);
+}
+
+void check_owner(Context& ctx, const Tensor& t, const std::string& op, const char* name) {
+  if (!t.buffer().valid()) fail(op, std::string(name) + " has no buffer");
+  if (t.buffer().impl()->owner.get() != &ctx.impl())
+    fail(op, std::string(name) + " " + t.describe() + " belongs to another context");
+}
+
+void check_dtype(const Tensor& t, std::initializer_list<DType> allowed, const std::string& op, const char* name) {
+  for (DType d : allowed)
+    if (t.dtype() == d) return;
+  fail(op, std::string(name) + " " + t.describe() + " has an unsupported dtype");
+}
+
+// Enqueues `entry` over `items` invocations, split so no dispatch exceeds the
+// device's work-group count limit. P starts with base, items.
+template <class P>
+Event launch(Context& ctx, std::string_view entry_name, std::initializer_list<const Buffer*> buffers, P params,
+             std::uint32_t items) {
+  const detail::KernelEntry& entry = detail::kernel_entry(entry_name);
+  detail::BackendImpl& impl = ctx.impl();
+  params.base = 0;
+  params.items = items;
+  Launch l;
+  l.entry = &entry;
+  for (const Buffer* b : buffers) l.buffers.push_back(b->shared_impl());
+  const std::uint64_t wg = impl.work_group_size();
+  const std::uint64_t per_dispatch = std::max<std::uint64_t>(wg, std::uint64_t(impl.info().max_group_count[0]) * wg);
+  std::vector<std::shared_ptr<detail::DispatchRecord>> records;
+  for (std::uint64_t first = 0; first < items; first += per_dispatch) {
+    params.base = static_cast<std::uint32_t>(first);
+    l.params.resize(sizeof(P));
+    std::memcpy(l.params.data(), &params, sizeof(P));
+    l.first = static_cast<std::uint32_t>(first);
+    l.count = static_cast<std::uint32_t>(std::min<std::uint64_t>(per_dispatch, items - first));
+    records.push_back(impl.dispatch(l));
+  }
+  return ctx.make_event(std::move(records));
+}
+
+// A strided view squeezed to at most 4 dims (size-1 dims dropped, mergeable
+// neighbours merged), with one stride list per operand.
+struct Coalesced {
+  Shape shape;
+  std::vector<std::vector<std::size_t>> strides;
+};
+
+Coalesced coalesce(const Shape& shape, const std::vector<const Tensor*>& views) {
+  Coalesced c;
+  c.strides.resize(views.size());
+  for (std::size_t d = 0; d < shape.size(); ++d) {
+    if (shape[d] == 1) continue;
+    bool merge = !c.shape.empty();
+    for (std::size_t v = 0; merge && v < views.size(); ++v)
+      merge = c.strides[v].back() == views[v]->strides()[d] * shape[d];
+    if (merge) {
+      c.shape.back() *= shape[d];
+      for (std::size_t v = 0; v < views.size(); ++v) c.strides[v].back() = views[v]->strides()[d];
+    } else {
+      c.shape.push_back(shape[d]);
+      for (std::size_t v = 0; v < views.size(); ++v) c.strides[v].push_back(views[v]->strides()[d]);
+    }
+  }
+  return c;
+}
+
+// Runs an element-wise entry over out's shape; operands already broadcast to it.
+// More than 4 non-mergeable dims: the leading ones are looped here.
+Event elementwise(Context& ctx, std::string_view entry, std::uint32_t op, const Tensor& out, const Tensor& a,
+                  const Tensor* b, float alpha, float beta, const std::string& name) {
+  std::vector<const Tensor*> views{&out, &a};
+  if (b) views.push_back(b);
+  Coalesced c = coalesce(out.shape(), views);
+  while (c.shape.size() < 4) {
+    c.shape.insert(c.shape.begin(), 1);
+    for (auto& s : c.strides) s.insert(s.begin(), 0);
+  }
+  const std::size_t lead = c.shape.size() - 4;
+  std::size_t outer = 1;
+  for (std::size_t i = 0; i < lead; ++i) outer *= c.shape[i];
+  const std::size_t inner = c.shape[lead] * c.shape[lead + 1] * c.shape[lead + 2] * c.shape[lead + 3];
+
+  Event all;
+  for (std::size_t o = 0; o < outer; ++o) {
+    std::size_t rest = o;
+    std::vector<std::size_t> base_off(views.size());
+    for (std::size_t v = 0; v < views.size(); ++v) base_off[v] = views[v]->offset();
+    for (std::size_t i = lead; i-- > 0;) {
+      const std::size_t coord = rest % c.shape[i];
+      rest /= c.shape[i];
+      for (std::size_t v = 0; v < views.size(); ++v) base_off[v] += coord * c.strides[v][i];
+    }
+    abi::ElementwiseParams p{};
+    p.op = op;
+    p.d1 = u32(c.shape[lead + 1], name, "dimension");
+    p.d2 = u32(c.shape[lead + 2], name, "dimension");
+    p.d3 = u32(c.shape[lead + 3], name, "dimension");
+    auto fill_operand = [&](std::size_t v, abi::uint& off, abi::uint& s0, abi::uint& s1, abi::uint& s2, abi::uint& s3) {
+      off = u32(base_off[v], name, "offset");
+      s0 = u32(c.strides[v][lead], name, "stride");
+      s1 = u32(c.strides[v][lead + 1], name, "stride");
+      s2 = u32(c.strides[v][lead + 2], name, "stride");
+      s3 = u32(c.strides[v][lead + 3], name, "stride");
+    };
+    fill_operand(0, p.out_off, p.out_s0, p.out_s1, p.out_s2, p.out_s3);
+    fill_operand(1, p.a_off, p.a_s0, p.a_s1, p.a_s2, p.a_s3);
+    if (b) fill_operand(2, p.b_off, p.b_s0, p.b_s1, p.b_s2, p.b_s3);
+    p.alpha = alpha;
+    p.beta = beta;
+    const std::uint32_t items = u32(inner, name, "element count");
+    if (b)
+      all.append(launch(ctx, entry, {&out.buffer(), &a.buffer(), &b->buffer()}, p, items));
+    else
+      all.append(launch(ctx, entry, {&out.buffer(), &a.buffer()}, p, items));
+  }
+  return all;
+}
+
+Event fill_bits(Context& ctx, const Tensor& out, std::uint32_t bits) {
+  const std::string name = "fill";
+  check_owner(ctx, out, name, "out");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  abi::FillParams p{};
+  p.out_off = u32(out.offset(), name, "offset");
+  p.value_bits = bits;
+  return launch(ctx, "fill", {&out.buffer()}, p, u32(out.numel(), name, "element count"));
+}
+
+Tensor contiguous_f32(Context& ctx, const Tensor& in, Event& ev) {
+  if (in.is_contiguous()) return in;
+  Tensor tmp = ctx.tensor(DType::f32, in.shape());
+  ev.append(copy(ctx, in, tmp));
+  return tmp;
+}
+}  // namespace
+
+Event fill(Context& ctx, const Tensor& out, float value) {
+  if (out.dtype() != DType::f32) fail("fill", "a float value for " + out.describe());
+  std::uint32_t bits;
+  std::memcpy(&bits, &value, 4);
+  return fill_bits(ctx, out, bits);
+}
+Event fill(Context& ctx, const Tensor& out, std::int32_t value) {
+  if (out.dtype() != DType::i32) fail("fill", "an i32 value for " + out.describe());
+  return fill_bits(ctx, out, static_cast<std::uint32_t>(value));
+}
+Event fill(Context& ctx, const Tensor& out, std::uint32_t value) {
+  if (out.dtype() != DType::u32) fail("fill", "a u32 value for " + out.describe());
+  return fill_bits(ctx, out, value);
+}
+
+Event copy(Context& ctx, const Tensor& src, const Tensor& dst) {
+  const std::string name = "copy";
+  check_owner(ctx, src, name, "src");
+  check_owner(ctx, dst, name, "dst");
+  if (src.dtype() != dst.dtype()) fail(name, "src " + src.describe() + " and dst " + dst.describe() + " differ in dtype");
+  if (src.numel() != dst.numel()) fail(name, "src " + src.describe() + " and dst " + dst.describe() + " differ in size");
+  if (src.is_contiguous() && dst.is_contiguous()) {
+    abi::CopyParams p{};
+    p.in_off = u32(src.offset(), name, "offset");
+    p.out_off = u32(dst.offset(), name, "offset");
+    return launch(ctx, "copy", {&src.buffer(), &dst.buffer()}, p, u32(src.numel(), name, "element count"));
+  }
+  if (src.dtype() != DType::f32 || src.shape() != dst.shape())
+    fail(name, "strided copies need f32 views of one shape, got " + src.describe() + " -> " + dst.describe());
+  return elementwise(ctx, "unary", UMW_UNARY_IDENTITY, dst, src, nullptr, 1.f, 0.f, name);
+}
+
+Event unary(Context& ctx, UnaryOp op, const Tensor& in, const Tensor& out, float alpha, float beta) {
+  const std::string name = "unary";
+  check_owner(ctx, in, name, "in");
+  check_owner(ctx, out, name, "out");
+  check_dtype(in, {DType::f32}, name, "in");
+  check_dtype(out, {DType::f32}, name, "out");
+  return elementwise(ctx, "unary", static_cast<std::uint32_t>(op), out, in.broadcast_to(out.shape()), nullptr, alpha,
+                     beta, name);
+}
+
+Event binary(Context& ctx, BinaryOp op, const Tensor& a, const Tensor& b, const Tensor& out) {
+  const std::string name = "binary";
+  check_owner(ctx, a, name, "a");
+  check_owner(ctx, b, name, "b");
+  check_owner(ctx, out, name, "out");
+  for (const Tensor* t : {&a, &b, &out}) check_dtype(*t, {DType::f32}, name, "operand");
+  if (broadcast_shapes(a.shape(), b.shape()) != out.shape())
+    fail(name, "a " + a.describe() + " and b " + b.describe() + " broadcast to " +
+                   to_string(broadcast_shapes(a.shape(), b.shape())) + ", not to out's " + to_string(out.shape()));
+  const Tensor ab = a.broadcast_to(out.shape());
+  const Tensor bb = b.broadcast_to(out.shape());
+  return elementwise(ctx, "binary", static_cast<std::uint32_t>(op), out, ab, &bb, 0.f, 0.f, name);
+}
+
+namespace {
+Event reduce_identity(Context& ctx, ReduceOp op, const Tensor& out) {
+  if (op == ReduceOp::argmax) return fill(ctx, out, 0xffffffffu);
+  return fill(ctx, out, op == ReduceOp::sum ? 0.f : -std::numeric_limits<float>::infinity());
+}
+void check_reduce_out(ReduceOp op, const Tensor& out, const std::string& name) {
+  check_dtype(out, {op == ReduceOp::argmax ? DType::u32 : DType::f32}, name, "out");
+}
+}  // namespace
+
+Event reduce(Context& ctx, ReduceOp op, const Tensor& in_view, const Tensor& out) {
+  const std::string name = "reduce";
+  check_owner(ctx, in_view, name, "in");
+  check_owner(ctx, out, name, "out");
+  check_dtype(in_view, {DType::f32}, name, "in");
+  check_reduce_out(op, out, name);
+  if (out.numel() != 1) fail(name, "out " + out.describe() + " must hold one element");
+  if (in_view.numel() == 0) return reduce_identity(ctx, op, out);
+  Event ev;
+  const Tensor in = contiguous_f32(ctx, in_view, ev);
+  const std::uint32_t n = u32(in.numel(), name, "element count");
+  const std::uint32_t wg = ctx.work_group_size();
+  const std::uint64_t per_group = std::uint64_t(wg) * UMW_REDUCE_ITEMS;
+
+  // Pass k folds blocks of WG * ITEMS partials of pass k-1; the block layout
+  // depends only on n and the work-group size, so results are repeatable.
+  Buffer cur_val = in.buffer(), cur_idx = in.buffer();
+  std::uint32_t cur_n = n, cur_off = u32(in.offset(), name, "offset");
+  bool has_idx = false;
+  while (true) {
+    const std::uint32_t groups = static_cast<std::uint32_t>((cur_n + per_group - 1) / per_group);
+    Buffer val = ctx.alloc(std::size_t(groups) * 4), idx = ctx.alloc(std::size_t(groups) * 4);
+    abi::ReduceBlocksParams p{};
+    p.op = static_cast<std::uint32_t>(op);
+    p.n = cur_n;
+    p.in_off = cur_off;
+    p.has_idx = has_idx ? 1u : 0u;
+    ev.append(launch(ctx, "reduce_blocks", {&cur_val, &cur_idx, &val, &idx}, p, groups * wg));
+    cur_val = val;
+    cur_idx = idx;
+    cur_n = groups;
+    cur_off = 0;
+    has_idx = true;
+    if (groups == 1) break;
+  }
+  const Buffer& result = op == ReduceOp::argmax ? cur_idx : cur_val;
+  ev.append(copy(ctx, Tensor(result, out.dtype(), {1}), out.reshape({1})));
+  return ev;
+}
+
+Event reduce_axis(Context& ctx, ReduceOp op, const Tensor& in_view, std::size_t axis, const Tensor& out) {
+  const std::string name = "reduce_axis";
+  check_owner(ctx, in_view, name, "in");
+  check_owner(ctx, out, name, "out");
+  check_dtype(in_view, {DType::f32}, name, "in");
+  check_reduce_out(op, out, name);
+  if (axis >= in_view.rank()) fail(name, "axis " + std::to_string(axis) + " is outside " + in_view.describe());
+  Shape expect = in_view.shape();
+  expect.erase(expect.begin() + static_cast<std::ptrdiff_t>(axis));
+  if (out.shape() != expect || !out.is_contiguous())
+    fail(name, "out " + out.describe() + " must be contiguous with shape " + to_string(expect));
+  if (out.numel() == 0) return {};
+  if (in_view.shape()[axis] == 0) return reduce_identity(ctx, op, out);
+  Event ev;
+  const Tensor in = contiguous_f32(ctx, in_view, ev);
+  std::size_t outer = 1, inner = 1;
+  for (std::size_t i = 0; i < axis; ++i) outer *= in.shape()[i];
+  for (std::size_t i = axis + 1; i < in.rank(); ++i) inner *= in.shape()[i];
+  const std::size_t len = in.shape()[axis];
+  abi::ReduceAxisParams p{};
+  p.op = static_cast<std::uint32_t>(op);
+  p.inner = u32(inner, name, "inner size");
+  p.len = u32(len, name, "axis length");
+  p.in_off = u32(in.offset(), name, "offset");
+  p.s_outer = u32(len * inner, name, "stride");
+  p.s_axis = p.inner;
+  p.s_inner = 1;
+  p.out_off = u32(out.offset(), name, "offset");
+  ev.append(launch(ctx, "reduce_axis", {&in.buffer(), &out.buffer(), &out.buffer()}, p,
+                   u32(outer * inner, name, "output count")));
+  return ev;
+}
+
+Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, const Tensor& grid,
+                  const Tensor& dropped) {
+  const std::string name = "scatter_add";
+  check_owner(ctx, indices, name, "indices");
+  check_owner(ctx, grid, name, "grid");
+  check_owner(ctx, dropped, name, "dropped");
+  check_dtype(indices, {DType::u32, DType::i32}, name, "indices");
+  check_dtype(grid, {DType::i32, DType::u32}, name, "grid");
+  check_dtype(dropped, {DType::u32}, name, "dropped");
+  const bool has_values = values.buffer().valid();
+  if (has_values) {
+    check_owner(ctx, values, name, "values");
+    check_dtype(values, {DType::i32, DType::u32}, name, "values");
+    if (values.numel() != indices.numel() || !values.is_contiguous())
+      fail(name, "values " + values.describe() + " must be contiguous with one value per index " + indices.describe());
+  }
+  for (const Tensor* t : {&indices, &grid, &dropped})
+    if (!t->is_contiguous()) fail(name, t->describe() + " must be contiguous");
+  if (dropped.numel() < 1) fail(name, "dropped " + dropped.describe() + " must hold a counter");
+  abi::ScatterAddParams p{};
+  p.idx_off = u32(indices.offset(), name, "offset");
+  p.val_off = has_values ? u32(values.offset(), name, "offset") : 0u;
+  p.grid_off = u32(grid.offset(), name, "offset");
+  p.grid_size = u32(grid.numel(), name, "grid size");
+  p.has_values = has_values ? 1u : 0u;
+  p.dropped_off = u32(dropped.offset(), name, "offset");
+  const Buffer& vals = has_values ? values.buffer() : indices.buffer();
+  return launch(ctx, "scatter_add", {&indices.buffer(), &vals, &grid.buffer(), &dropped.buffer()}, p,
+                u32(indices.numel(), name, "index count"));
+}
+
+}  // namespace umwelt::ops

@@ -1,0 +1,59 @@
+#include "registry.hpp"
+
+#include <string>
+
+#include "embedded.hpp"
+#include "umwelt/error.hpp"
+#include "umwelt_abi.h"
+
+namespace umwelt::detail {
+namespace {
+namespace abi = umwelt::abi;
+
+constexpr KernelEntry elementwise[] = {
+    {"elementwise", "fill", 1, sizeof(abi::FillParams), cpu::fill},
+    {"elementwise", "copy", 2, sizeof(abi::CopyParams), cpu::copy},
+    {"elementwise", "unary", 2, sizeof(abi::ElementwiseParams), cpu::unary},
+    {"elementwise", "binary", 3, sizeof(abi::ElementwiseParams), cpu::binary},
+};
+constexpr KernelEntry reduce[] = {
+    {"reduce", "reduce_blocks", 4, sizeof(abi::ReduceBlocksParams), cpu::reduce_blocks},
+    {"reduce", "reduce_axis", 3, sizeof(abi::ReduceAxisParams), cpu::reduce_axis},
+};
+constexpr KernelEntry scatter_add[] = {
+    {"scatter_add", "scatter_add", 4, sizeof(abi::ScatterAddParams), cpu::scatter_add},
+};
+constexpr KernelFamily families[] = {
+    {"elementwise", elementwise},
+    {"reduce", reduce},
+    {"scatter_add", scatter_add},
+};
+
+// Push constants hold 8-byte addresses plus the parameters; 128 bytes is the
+// minimum every Vulkan device guarantees.
+constexpr bool fits_push_constants() {
+  for (const auto& f : families)
+    for (const auto& e : f.entries)
+      if (e.buffer_count * 8 + e.params_size > 128) return false;
+  return true;
+}
+static_assert(fits_push_constants(), "kernel parameters exceed 128 bytes of push constants");
+
+}  // namespace
+
+std::span<const KernelFamily> kernel_families() { return families; }
+
+const KernelEntry& kernel_entry(std::string_view name) {
+  for (const auto& f : families)
+    for (const auto& e : f.entries)
+      if (e.name == name) return e;
+  throw Error(ErrorCode::invalid_argument, "no kernel entry named `" + std::string(name) + "`");
+}
+
+const EmbeddedFile& embedded_file(std::string_view name) {
+  for (const auto& f : embedded_files())
+    if (name == f.name) return f;
+  throw Error(ErrorCode::kernel_build, "`" + std::string(name) + "` was not embedded in this build");
+}
+
+}  // namespace umwelt::detail

@@ -1,0 +1,48 @@
+#pragma once
+// The kernel registry: every kernel family, its entry points, and the CPU
+// implementation of each. The OpenCL source ("cl:<family>") and the SPIR-V of
+// each entry ("spv:<entry>") are embedded under the same names.
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+namespace umwelt::detail {
+
+// What a CPU kernel receives: raw buffer pointers (in entry order), the
+// parameter struct, and the range of items [begin, end) of this dispatch.
+struct CpuCall {
+  void* const* buffers;
+  const void* params;
+  std::uint32_t begin, end;
+  std::uint32_t work_group_size;
+};
+using CpuKernelFn = void (*)(const CpuCall&);
+
+struct KernelEntry {
+  std::string_view family;
+  std::string_view name;
+  std::uint32_t buffer_count;
+  std::uint32_t params_size;
+  CpuKernelFn cpu;
+};
+
+struct KernelFamily {
+  std::string_view name;
+  std::span<const KernelEntry> entries;
+};
+
+std::span<const KernelFamily> kernel_families();
+const KernelEntry& kernel_entry(std::string_view name);
+
+// CPU implementations (runtime/src/cpu/*.cpp).
+namespace cpu {
+void fill(const CpuCall&);
+void copy(const CpuCall&);
+void unary(const CpuCall&);
+void binary(const CpuCall&);
+void reduce_blocks(const CpuCall&);
+void reduce_axis(const CpuCall&);
+void scatter_add(const CpuCall&);
+}  // namespace cpu
+
+}  // namespace umwelt::detail
