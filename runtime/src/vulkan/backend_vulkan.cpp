@@ -1,0 +1,613 @@
+// The vulkan backend: SPIR-V compiled from shaders/ at build time and embedded.
+// Shaders reach buffers through buffer device addresses in push constants, so a
+// buffer is not limited by maxStorageBufferRange (128 MiB on lavapipe) and no
+// descriptor sets exist. Dispatches are recorded into batches (one command
+// buffer, fence and timestamp pool each) and submitted when a batch fills, on
+// flush(), or when something waits: queuing N dispatches costs no round trip.
+#include <vulkan/vulkan.h>
+
+// Vulkan structs are written as {sType, pNext} with the rest zeroed, the usual idiom.
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+
+#include <cstdlib>
+#include <cstring>
+#include <algorithm>
+#include <deque>
+#include <map>
+
+#include "../backend.hpp"
+#include "../cache.hpp"
+#include "../embedded.hpp"
+#include "umwelt/error.hpp"
+
+namespace umwelt::detail {
+namespace {
+
+const char* vk_result_name(VkResult r) {
+  switch (r) {
+    case VK_SUCCESS: return "VK_SUCCESS";
+    case VK_NOT_READY: return "VK_NOT_READY";
+    case VK_TIMEOUT: return "VK_TIMEOUT";
+    case VK_ERROR_OUT_OF_HOST_MEMORY: return "VK_ERROR_OUT_OF_HOST_MEMORY";
+    case VK_ERROR_OUT_OF_DEVICE_MEMORY: return "VK_ERROR_OUT_OF_DEVICE_MEMORY";
+    case VK_ERROR_INITIALIZATION_FAILED: return "VK_ERROR_INITIALIZATION_FAILED";
+    case VK_ERROR_DEVICE_LOST: return "VK_ERROR_DEVICE_LOST";
+    case VK_ERROR_INCOMPATIBLE_DRIVER: return "VK_ERROR_INCOMPATIBLE_DRIVER";
+    case VK_ERROR_FEATURE_NOT_PRESENT: return "VK_ERROR_FEATURE_NOT_PRESENT";
+    case VK_ERROR_EXTENSION_NOT_PRESENT: return "VK_ERROR_EXTENSION_NOT_PRESENT";
+    case VK_ERROR_INVALID_SHADER_NV: return "VK_ERROR_INVALID_SHADER_NV";
+    default: return "VkResult";
+  }
+}
+
+void check(VkResult r, const std::string& what, ErrorCode code = ErrorCode::device_error) {
+  if (r == VK_SUCCESS) return;
+  if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY) code = ErrorCode::out_of_memory;
+  throw Error(code, what + ": " + vk_result_name(r) + " (" + std::to_string(static_cast<int>(r)) + ")");
+}
+
+// One instance per process: creating instances is slow (loader, ICD scan).
+VkInstance shared_instance() {
+  static VkInstance instance = [] {
+    VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+    app.pApplicationName = "umwelt";
+    app.apiVersion = VK_API_VERSION_1_2;
+    VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+    ci.pApplicationInfo = &app;
+    VkInstance inst = VK_NULL_HANDLE;
+    const VkResult r = vkCreateInstance(&ci, nullptr, &inst);
+    if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
+      throw Error(ErrorCode::backend_unavailable,
+                  "no Vulkan driver: the loader found no ICD (install mesa-vulkan-drivers or a GPU driver)");
+    check(r, "vkCreateInstance", ErrorCode::backend_unavailable);
+    return inst;
+  }();
+  return instance;
+}
+
+struct VkDeviceCandidate {
+  VkPhysicalDevice physical;
+  DeviceInfo info;
+  std::string unusable;  // why umwelt cannot run on it (empty: usable)
+  VkPhysicalDeviceProperties props;
+};
+
+std::vector<VkDeviceCandidate> enumerate() {
+  VkInstance inst = shared_instance();
+  std::uint32_t n = 0;
+  check(vkEnumeratePhysicalDevices(inst, &n, nullptr), "vkEnumeratePhysicalDevices", ErrorCode::backend_unavailable);
+  if (n == 0) throw Error(ErrorCode::backend_unavailable, "the Vulkan loader reports no physical devices");
+  std::vector<VkPhysicalDevice> pds(n);
+  vkEnumeratePhysicalDevices(inst, &n, pds.data());
+  std::vector<VkDeviceCandidate> out;
+  for (VkPhysicalDevice pd : pds) {
+    VkPhysicalDeviceDriverProperties driver{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES};
+    VkPhysicalDeviceSubgroupProperties subgroup{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES, &driver};
+    VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES, &subgroup};
+    VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3};
+    vkGetPhysicalDeviceProperties2(pd, &p2);
+    VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &f12};
+    vkGetPhysicalDeviceFeatures2(pd, &f2);
+    VkPhysicalDeviceMemoryProperties mem;
+    vkGetPhysicalDeviceMemoryProperties(pd, &mem);
+
+    const VkPhysicalDeviceProperties& p = p2.properties;
+    DeviceInfo i;
+    i.backend = Backend::vulkan;
+    i.index = static_cast<int>(out.size());
+    i.name = p.deviceName;
+    i.driver = std::string(driver.driverName) + " " + driver.driverInfo + ", Vulkan " +
+               std::to_string(VK_API_VERSION_MAJOR(p.apiVersion)) + "." +
+               std::to_string(VK_API_VERSION_MINOR(p.apiVersion)) + "." +
+               std::to_string(VK_API_VERSION_PATCH(p.apiVersion));
+    switch (p.deviceType) {
+      case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: i.type = DeviceType::integrated_gpu; break;
+      case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: i.type = DeviceType::discrete_gpu; break;
+      case VK_PHYSICAL_DEVICE_TYPE_CPU: i.type = DeviceType::cpu; break;
+      default: i.type = DeviceType::other; break;
+    }
+    i.software = p.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    i.compute_units = 0;  // Vulkan does not report it
+    for (std::uint32_t h = 0; h < mem.memoryHeapCount; ++h)
+      if (mem.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+        i.global_memory = std::max<std::uint64_t>(i.global_memory, mem.memoryHeaps[h].size);
+    // A shader indexes 32-bit words with a signed 32-bit index: 8 GiB at most.
+    i.max_allocation = std::min<std::uint64_t>({m3.maxMemoryAllocationSize, i.global_memory, 8ull << 30});
+    i.max_work_group = std::min(p.limits.maxComputeWorkGroupInvocations, p.limits.maxComputeWorkGroupSize[0]);
+    i.max_group_count = {p.limits.maxComputeWorkGroupCount[0], p.limits.maxComputeWorkGroupCount[1],
+                         p.limits.maxComputeWorkGroupCount[2]};
+    i.subgroup_size = subgroup.subgroupSize;
+    i.fp16 = f12.shaderFloat16 == VK_TRUE;
+
+    VkDeviceCandidate c{pd, i, "", p};
+    if (p.apiVersion < VK_API_VERSION_1_2)
+      c.unusable = "device supports Vulkan " + std::to_string(VK_API_VERSION_MINOR(p.apiVersion)) +
+                   ".x, umwelt needs 1.2";
+    else if (!f12.bufferDeviceAddress)
+      c.unusable = "device lacks the bufferDeviceAddress feature umwelt's shaders use";
+    out.push_back(c);
+  }
+  return out;
+}
+
+struct VkBuf : BufferImpl {
+  VkDevice device = VK_NULL_HANDLE;
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkDeviceMemory memory = VK_NULL_HANDLE;
+  VkDeviceAddress address = 0;
+  void* mapped = nullptr;          // persistent mapping of host-visible memory
+  std::vector<unsigned char> shadow;  // map() copy for device-local memory
+  ~VkBuf() override {
+    if (buffer) vkDestroyBuffer(device, buffer, nullptr);
+    if (memory) vkFreeMemory(device, memory, nullptr);
+  }
+};
+
+constexpr std::uint32_t kBatchDispatches = 256;
+
+// Results of one batch, shared with the records that point into it.
+struct BatchTimes {
+  std::vector<std::uint64_t> ns;
+  bool complete = false;
+};
+
+struct Batch {
+  VkCommandBuffer cmd = VK_NULL_HANDLE;
+  VkFence fence = VK_NULL_HANDLE;
+  VkQueryPool queries = VK_NULL_HANDLE;
+  std::uint32_t used = 0;
+  bool submitted = false;
+  std::vector<std::shared_ptr<BufferImpl>> keep;  // buffers the recorded work uses
+  std::shared_ptr<BatchTimes> times;
+};
+
+class VulkanBackend;
+
+struct VkRecord : DispatchRecord {
+  VulkanBackend* backend;
+  std::shared_ptr<Batch> batch;  // null once the batch completed
+  std::shared_ptr<BatchTimes> times;
+  std::uint32_t slot;
+  VkRecord(VulkanBackend* b, std::shared_ptr<Batch> bt, std::uint32_t s)
+      : backend(b), batch(std::move(bt)), times(batch->times), slot(s) {}
+  void wait() override;
+  bool done() override;
+  std::uint64_t device_ns() override { return times->complete ? times->ns[slot] : 0; }
+};
+
+class VulkanBackend final : public BackendImpl {
+ public:
+  explicit VulkanBackend(const BackendConfig& config) : cache_(config.cache_dir, "vulkan") {
+    auto devices = enumerate();
+    if (config.device_index < 0 || config.device_index >= static_cast<int>(devices.size()))
+      throw Error(ErrorCode::backend_unavailable, "Vulkan device index " + std::to_string(config.device_index) +
+                                                      " does not exist (" + std::to_string(devices.size()) +
+                                                      " devices)");
+    const VkDeviceCandidate& c = devices[static_cast<std::size_t>(config.device_index)];
+    if (!c.unusable.empty()) throw Error(ErrorCode::backend_unavailable, "Vulkan device `" + c.info.name + "`: " + c.unusable);
+    physical_ = c.physical;
+    props_ = c.props;
+    info_ = c.info;
+    work_group_size_ = choose_work_group_size(info_, config.work_group_size);
+    timestamp_period_ = props_.limits.timestampPeriod;
+
+    std::uint32_t nq = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);
+    std::vector<VkQueueFamilyProperties> qf(nq);
+    vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, qf.data());
+    queue_family_ = UINT32_MAX;
+    for (std::uint32_t q = 0; q < nq; ++q)
+      if (qf[q].queueFlags & VK_QUEUE_COMPUTE_BIT) {
+        queue_family_ = q;
+        break;
+      }
+    if (queue_family_ == UINT32_MAX)
+      throw Error(ErrorCode::backend_unavailable, "Vulkan device `" + info_.name + "` has no compute queue");
+    timestamp_mask_ = qf[queue_family_].timestampValidBits >= 64
+                          ? ~0ull
+                          : (qf[queue_family_].timestampValidBits == 0 ? 0ull
+                                                                      : (1ull << qf[queue_family_].timestampValidBits) - 1);
+
+    const float priority = 1.0f;
+    VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+    qci.queueFamilyIndex = queue_family_;
+    qci.queueCount = 1;
+    qci.pQueuePriorities = &priority;
+    VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    f12.bufferDeviceAddress = VK_TRUE;
+    VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO, &f12};
+    dci.queueCreateInfoCount = 1;
+    dci.pQueueCreateInfos = &qci;
+    check(vkCreateDevice(physical_, &dci, nullptr, &device_), "vkCreateDevice for `" + info_.name + "`",
+          ErrorCode::backend_unavailable);
+    vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+
+    VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    pci.queueFamilyIndex = queue_family_;
+    check(vkCreateCommandPool(device_, &pci, nullptr, &pool_), "vkCreateCommandPool");
+
+    vkGetPhysicalDeviceMemoryProperties(physical_, &memory_props_);
+    // Discrete GPUs keep buffers in device-local memory and copy through a
+    // staging buffer; UMA devices (integrated, lavapipe) map buffers directly.
+    // UMWELT_VULKAN_STAGING=1 forces the staging path so CI exercises it.
+    const char* staging = std::getenv("UMWELT_VULKAN_STAGING");
+    use_staging_ = info_.type == DeviceType::discrete_gpu || (staging && std::string(staging) == "1");
+    load_pipeline_cache();
+  }
+
+  ~VulkanBackend() override {
+    if (!device_) return;
+    try {
+      finish();
+    } catch (...) {
+      // the device is going away; errors were reported to whoever waited
+    }
+    save_pipeline_cache();
+    free_batches_.clear();
+    for (auto& b : all_batches_) {
+      vkDestroyFence(device_, b->fence, nullptr);
+      vkDestroyQueryPool(device_, b->queries, nullptr);
+    }
+    for (auto& [name, p] : pipelines_) {
+      vkDestroyPipeline(device_, p.pipeline, nullptr);
+      vkDestroyPipelineLayout(device_, p.layout, nullptr);
+    }
+    if (pipeline_cache_) vkDestroyPipelineCache(device_, pipeline_cache_, nullptr);
+    vkDestroyCommandPool(device_, pool_, nullptr);
+    vkDestroyDevice(device_, nullptr);
+  }
+
+  void prepare(const KernelFamily& family) override {
+    for (const auto& entry : family.entries) {
+      const EmbeddedFile& spv = embedded_file("spv:" + std::string(entry.name));
+      const std::string what = "cannot build kernel `" + std::string(entry.name) + "` (family `" +
+                               std::string(family.name) + "`) for vulkan device `" + info_.name + "`";
+      VkShaderModuleCreateInfo smci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+      smci.codeSize = spv.size;
+      smci.pCode = reinterpret_cast<const std::uint32_t*>(spv.data);
+      VkShaderModule module = VK_NULL_HANDLE;
+      check(vkCreateShaderModule(device_, &smci, nullptr, &module), what, ErrorCode::kernel_build);
+
+      Pipeline p;
+      p.push_size = entry.buffer_count * 8 + entry.params_size;
+      VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, p.push_size};
+      VkPipelineLayoutCreateInfo lci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+      lci.pushConstantRangeCount = 1;
+      lci.pPushConstantRanges = &range;
+      VkResult r = vkCreatePipelineLayout(device_, &lci, nullptr, &p.layout);
+      if (r != VK_SUCCESS) vkDestroyShaderModule(device_, module, nullptr);
+      check(r, what, ErrorCode::kernel_build);
+
+      // The work-group size is specialisation constant 0 (shaders/common.glsl).
+      const std::uint32_t wg = work_group_size_;
+      VkSpecializationMapEntry map{0, 0, sizeof wg};
+      VkSpecializationInfo spec{1, &map, sizeof wg, &wg};
+      VkComputePipelineCreateInfo cci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+      cci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+      cci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+      cci.stage.module = module;
+      cci.stage.pName = "main";
+      cci.stage.pSpecializationInfo = &spec;
+      cci.layout = p.layout;
+      r = vkCreateComputePipelines(device_, pipeline_cache_, 1, &cci, nullptr, &p.pipeline);
+      vkDestroyShaderModule(device_, module, nullptr);
+      if (r != VK_SUCCESS) vkDestroyPipelineLayout(device_, p.layout, nullptr);
+      check(r, what, ErrorCode::kernel_build);
+      pipelines_[std::string(entry.name)] = p;
+    }
+  }
+
+  std::shared_ptr<DispatchRecord> dispatch(const Launch& l) override {
+    const Pipeline& p = pipelines_.at(std::string(l.entry->name));
+    if (!open_ || open_->used == kBatchDispatches) {
+      if (open_) submit_open();
+      open_ = take_batch();
+    }
+    Batch& b = *open_;
+    const std::uint32_t slot = b.used++;
+    unsigned char push[128];
+    std::uint32_t pos = 0;
+    for (const auto& buf : l.buffers) {
+      const VkDeviceAddress a = static_cast<VkBuf&>(*buf).address;
+      std::memcpy(push + pos, &a, 8);
+      pos += 8;
+      b.keep.push_back(buf);
+    }
+    std::memcpy(push + pos, l.params.data(), l.params.size());
+
+    // Every dispatch waits for the writes of everything before it (in this
+    // batch or an earlier submission): in-order semantics like OpenCL's queue.
+    VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    vkCmdPipelineBarrier(b.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &barrier, 0, nullptr, 0, nullptr);
+    vkCmdWriteTimestamp(b.cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, b.queries, 2 * slot);
+    vkCmdBindPipeline(b.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipeline);
+    vkCmdPushConstants(b.cmd, p.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, p.push_size, push);
+    vkCmdDispatch(b.cmd, (l.count + work_group_size_ - 1) / work_group_size_, 1, 1);
+    vkCmdWriteTimestamp(b.cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, b.queries, 2 * slot + 1);
+    return std::make_shared<VkRecord>(this, open_, slot);
+  }
+
+  void flush() override {
+    if (open_) submit_open();
+  }
+
+  void finish() override {
+    flush();
+    while (!in_flight_.empty()) complete(in_flight_.front());
+  }
+
+  bool fence_signaled(const Batch& b) const { return vkGetFenceStatus(device_, b.fence) == VK_SUCCESS; }
+
+  // Waits for the batch holding a record; called by VkRecord.
+  void wait_for(const std::shared_ptr<Batch>& b) {
+    if (!b->submitted) submit_open();
+    while (!b->times->complete) complete(in_flight_.front());
+  }
+
+  void upload(BufferImpl& bi, std::size_t offset, const void* src, std::size_t bytes) override {
+    auto& b = static_cast<VkBuf&>(bi);
+    finish();
+    if (b.mapped) {
+      std::memcpy(static_cast<unsigned char*>(b.mapped) + offset, src, bytes);
+      return;
+    }
+    auto staging = allocate_buffer(bytes, true);
+    std::memcpy(staging->mapped, src, bytes);
+    copy_now(staging->buffer, 0, b.buffer, offset, bytes);
+  }
+
+  void download(BufferImpl& bi, std::size_t offset, void* dst, std::size_t bytes) override {
+    auto& b = static_cast<VkBuf&>(bi);
+    finish();
+    if (b.mapped) {
+      std::memcpy(dst, static_cast<unsigned char*>(b.mapped) + offset, bytes);
+      return;
+    }
+    auto staging = allocate_buffer(bytes, true);
+    copy_now(b.buffer, offset, staging->buffer, 0, bytes);
+    std::memcpy(dst, staging->mapped, bytes);
+  }
+
+  void* map(BufferImpl& bi) override {
+    auto& b = static_cast<VkBuf&>(bi);
+    finish();
+    if (b.mapped) return b.mapped;
+    b.shadow.resize(b.bytes);
+    download(b, 0, b.shadow.data(), b.bytes);
+    return b.shadow.data();
+  }
+
+  void unmap(BufferImpl& bi) override {
+    auto& b = static_cast<VkBuf&>(bi);
+    if (b.mapped || b.shadow.empty()) return;
+    upload(b, 0, b.shadow.data(), b.bytes);
+    b.shadow.clear();
+    b.shadow.shrink_to_fit();
+  }
+
+ protected:
+  std::shared_ptr<BufferImpl> allocate_device(std::size_t bytes) override { return allocate_buffer(bytes, !use_staging_); }
+
+ private:
+  struct Pipeline {
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    std::uint32_t push_size = 0;
+  };
+
+  std::uint32_t memory_type(std::uint32_t bits, VkMemoryPropertyFlags want) const {
+    for (std::uint32_t i = 0; i < memory_props_.memoryTypeCount; ++i)
+      if ((bits & (1u << i)) && (memory_props_.memoryTypes[i].propertyFlags & want) == want) return i;
+    return UINT32_MAX;
+  }
+
+  std::shared_ptr<VkBuf> allocate_buffer(std::size_t bytes, bool host_visible) {
+    auto b = std::make_shared<VkBuf>();
+    b->device = device_;
+    const std::string what = "cannot allocate " + std::to_string(bytes) + "-byte buffer on vulkan device `" + info_.name + "`";
+    VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bci.size = std::max<std::size_t>(bytes, 4);
+    bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT |
+                VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+    bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    check(vkCreateBuffer(device_, &bci, nullptr, &b->buffer), what, ErrorCode::out_of_memory);
+    VkMemoryRequirements req;
+    vkGetBufferMemoryRequirements(device_, b->buffer, &req);
+    std::uint32_t type = UINT32_MAX;
+    if (host_visible) {
+      type = memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT |
+                                                 VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+      if (type == UINT32_MAX)
+        type = memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    } else {
+      type = memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    }
+    if (type == UINT32_MAX) throw Error(ErrorCode::out_of_memory, what + ": no suitable memory type");
+    VkMemoryAllocateFlagsInfo flags{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+    flags.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO, &flags};
+    mai.allocationSize = req.size;
+    mai.memoryTypeIndex = type;
+    check(vkAllocateMemory(device_, &mai, nullptr, &b->memory), what, ErrorCode::out_of_memory);
+    check(vkBindBufferMemory(device_, b->buffer, b->memory, 0), what);
+    if (memory_props_.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)
+      check(vkMapMemory(device_, b->memory, 0, VK_WHOLE_SIZE, 0, &b->mapped), what);
+    VkBufferDeviceAddressInfo ai{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+    ai.buffer = b->buffer;
+    b->address = vkGetBufferDeviceAddress(device_, &ai);
+    return b;
+  }
+
+  std::shared_ptr<Batch> take_batch() {
+    std::shared_ptr<Batch> b;
+    if (!free_batches_.empty()) {
+      b = free_batches_.back();
+      free_batches_.pop_back();
+      check(vkResetCommandBuffer(b->cmd, 0), "vkResetCommandBuffer");
+      check(vkResetFences(device_, 1, &b->fence), "vkResetFences");
+    } else {
+      b = std::make_shared<Batch>();
+      VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+      ai.commandPool = pool_;
+      ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+      ai.commandBufferCount = 1;
+      check(vkAllocateCommandBuffers(device_, &ai, &b->cmd), "vkAllocateCommandBuffers");
+      VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+      check(vkCreateFence(device_, &fci, nullptr, &b->fence), "vkCreateFence");
+      VkQueryPoolCreateInfo qci{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+      qci.queryType = VK_QUERY_TYPE_TIMESTAMP;
+      qci.queryCount = 2 * kBatchDispatches;
+      check(vkCreateQueryPool(device_, &qci, nullptr, &b->queries), "vkCreateQueryPool");
+      all_batches_.push_back(b);
+    }
+    b->used = 0;
+    b->submitted = false;
+    b->times = std::make_shared<BatchTimes>();
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    check(vkBeginCommandBuffer(b->cmd, &bi), "vkBeginCommandBuffer");
+    vkCmdResetQueryPool(b->cmd, b->queries, 0, 2 * kBatchDispatches);
+    return b;
+  }
+
+  void submit_open() {
+    std::shared_ptr<Batch> b = std::move(open_);
+    open_.reset();
+    if (!b) return;
+    // Make the batch's writes visible to the host once its fence signals.
+    VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    barrier.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    vkCmdPipelineBarrier(b->cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &barrier, 0, nullptr, 0,
+                         nullptr);
+    check(vkEndCommandBuffer(b->cmd), "vkEndCommandBuffer");
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &b->cmd;
+    check(vkQueueSubmit(queue_, 1, &si, b->fence), "vkQueueSubmit on `" + info_.name + "`");
+    b->submitted = true;
+    in_flight_.push_back(b);
+  }
+
+  // Waits for the oldest in-flight batch, reads its timestamps, recycles it.
+  void complete(std::shared_ptr<Batch> b) {
+    check(vkWaitForFences(device_, 1, &b->fence, VK_TRUE, UINT64_MAX), "waiting for vulkan work on `" + info_.name + "`");
+    std::vector<std::uint64_t> stamps(2 * b->used);
+    if (b->used && timestamp_mask_) {
+      check(vkGetQueryPoolResults(device_, b->queries, 0, 2 * b->used, stamps.size() * 8, stamps.data(), 8,
+                                  VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+            "vkGetQueryPoolResults");
+    }
+    b->times->ns.resize(b->used);
+    for (std::uint32_t i = 0; i < b->used; ++i) {
+      const std::uint64_t t0 = stamps[2 * i] & timestamp_mask_, t1 = stamps[2 * i + 1] & timestamp_mask_;
+      b->times->ns[i] = t1 > t0 ? static_cast<std::uint64_t>(static_cast<double>(t1 - t0) * timestamp_period_) : 0;
+    }
+    b->times->complete = true;
+    b->keep.clear();
+    in_flight_.pop_front();
+    free_batches_.push_back(b);
+  }
+
+  // A one-off copy (staging path), waited for at once.
+  void copy_now(VkBuffer src, std::size_t src_off, VkBuffer dst, std::size_t dst_off, std::size_t bytes) {
+    auto b = take_batch();
+    VkBufferCopy region{src_off, dst_off, bytes};
+    vkCmdCopyBuffer(b->cmd, src, dst, 1, &region);
+    open_ = b;
+    submit_open();
+    complete(in_flight_.back());
+  }
+
+  std::string pipeline_cache_key() const {
+    std::string key = "vulkan|" + std::string(props_.deviceName) + "|" + std::to_string(props_.vendorID) + "|" +
+                      std::to_string(props_.deviceID) + "|" + std::to_string(props_.driverVersion) + "|";
+    for (std::uint8_t u : props_.pipelineCacheUUID) key += hex64(u).substr(14);
+    return key;
+  }
+
+  // Vulkan's own header check (vendor, device, UUID) on top of the DiskCache
+  // key and checksum: data from another driver is never handed to it.
+  void load_pipeline_cache() {
+    std::vector<unsigned char> data;
+    if (auto cached = cache_.read(pipeline_cache_key())) {
+      const auto& d = *cached;
+      std::uint32_t header[4] = {};
+      if (d.size() >= 32) std::memcpy(header, d.data(), 16);
+      if (d.size() >= 32 && header[0] >= 32 && header[1] == VK_PIPELINE_CACHE_HEADER_VERSION_ONE &&
+          header[2] == props_.vendorID && header[3] == props_.deviceID &&
+          std::memcmp(d.data() + 16, props_.pipelineCacheUUID, VK_UUID_SIZE) == 0)
+        data = d;
+    }
+    VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    ci.initialDataSize = data.size();
+    ci.pInitialData = data.empty() ? nullptr : data.data();
+    if (vkCreatePipelineCache(device_, &ci, nullptr, &pipeline_cache_) != VK_SUCCESS) {
+      ci.initialDataSize = 0;
+      ci.pInitialData = nullptr;
+      check(vkCreatePipelineCache(device_, &ci, nullptr, &pipeline_cache_), "vkCreatePipelineCache");
+    }
+    loaded_cache_size_ = data.size();
+  }
+
+  void save_pipeline_cache() {
+    if (!pipeline_cache_) return;
+    std::size_t size = 0;
+    if (vkGetPipelineCacheData(device_, pipeline_cache_, &size, nullptr) != VK_SUCCESS || size == 0) return;
+    std::vector<unsigned char> data(size);
+    if (vkGetPipelineCacheData(device_, pipeline_cache_, &size, data.data()) != VK_SUCCESS) return;
+    data.resize(size);
+    if (size != loaded_cache_size_) cache_.write(pipeline_cache_key(), data);  // best effort
+  }
+
+  DiskCache cache_;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkPhysicalDeviceProperties props_{};
+  VkPhysicalDeviceMemoryProperties memory_props_{};
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  std::uint32_t queue_family_ = 0;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkPipelineCache pipeline_cache_ = VK_NULL_HANDLE;
+  std::size_t loaded_cache_size_ = 0;
+  std::map<std::string, Pipeline> pipelines_;
+  std::shared_ptr<Batch> open_;
+  std::deque<std::shared_ptr<Batch>> in_flight_;
+  std::vector<std::shared_ptr<Batch>> free_batches_, all_batches_;
+  float timestamp_period_ = 1.f;
+  std::uint64_t timestamp_mask_ = ~0ull;
+  bool use_staging_ = false;
+};
+
+void VkRecord::wait() {
+  if (times->complete) return;
+  backend->wait_for(batch);
+  batch.reset();
+}
+
+bool VkRecord::done() {
+  if (times->complete) return true;
+  // Submitted batches are only recycled after completion, so an incomplete
+  // record's batch is still the one that holds its work.
+  return batch->submitted && backend->fence_signaled(*batch);
+}
+
+}  // namespace
+
+std::vector<DeviceInfo> vulkan_devices() {
+  std::vector<DeviceInfo> out;
+  for (auto& c : enumerate()) out.push_back(c.info);
+  return out;
+}
+
+std::shared_ptr<BackendImpl> make_vulkan_backend(const BackendConfig& config) {
+  return std::make_shared<VulkanBackend>(config);
+}
+
+}  // namespace umwelt::detail
