@@ -1,1 +1,40 @@
+# GoogleTest suites, grouped into a few processes (each start-up on PoCL and
+# lavapipe costs time). Conformance runs once per backend as its own CTest
+# entry so the backends run in parallel under `ctest -j2`.
+find_package(GTest REQUIRED)
 
+add_library(umwelt_test_support STATIC support/backends.cpp support/compare.cpp)
+target_include_directories(umwelt_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(umwelt_test_support PUBLIC umwelt::umwelt GTest::gtest umwelt_warnings)
+
+add_executable(umwelt_conformance
+  conformance/elementwise_test.cpp
+  conformance/reduce_test.cpp
+  conformance/scatter_add_test.cpp
+  conformance/limits_test.cpp
+  conformance/queue_test.cpp)
+target_link_libraries(umwelt_conformance PRIVATE umwelt_test_support GTest::gtest_main)
+
+add_executable(umwelt_runtime_tests
+  runtime/compare_test.cpp
+  runtime/tensor_test.cpp
+  runtime/fallback_test.cpp
+  runtime/cache_test.cpp
+  runtime/required_backends_test.cpp)
+target_link_libraries(umwelt_runtime_tests PRIVATE umwelt_test_support GTest::gtest_main)
+# The cache tests read the on-disk format directly.
+target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+target_sources(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/cache.cpp)
+
+set(test_env "UMWELT_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache;UMWELT_LOG=quiet")
+foreach(backend cpu opencl vulkan)
+  add_test(NAME conformance.${backend} COMMAND umwelt_conformance --gtest_filter=*/${backend}_*:*/${backend})
+  set_tests_properties(conformance.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 1200 LABELS conformance)
+endforeach()
+add_test(NAME runtime COMMAND umwelt_runtime_tests)
+set_tests_properties(runtime PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600)
+add_test(NAME cli.devices COMMAND umwelt_cli devices)
+add_test(NAME cli.demo COMMAND umwelt_cli demo --size 300)
+add_test(NAME cli.bad_backend COMMAND umwelt_cli devices extra)
+set_tests_properties(cli.bad_backend PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(cli.devices cli.demo PROPERTIES ENVIRONMENT "${test_env}")

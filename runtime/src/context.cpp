@@ -80,13 +80,17 @@ std::shared_ptr<BackendImpl> start_backend(Backend b, const detail::BackendConfi
   return impl;
 }
 
-// The device `auto` prefers: a GPU through Vulkan, then through OpenCL
-// (software devices only when allowed). Returns nullopt for "use cpu".
+// The device `auto` prefers: a GPU through Vulkan, then through OpenCL; then,
+// only when allowed, a software device in the same order. nullopt: use cpu.
 std::optional<Backend> auto_choice(bool allow_software) {
-  for (const auto& report : discover_devices()) {
-    if (report.backend == Backend::cpu) continue;
-    for (const auto& d : report.devices)
-      if (d.is_gpu() || (allow_software && d.software)) return report.backend;
+  const auto reports = discover_devices();
+  for (bool software : {false, true}) {
+    if (software && !allow_software) break;
+    for (Backend b : {Backend::vulkan, Backend::opencl})
+      for (const auto& report : reports)
+        if (report.backend == b)
+          for (const auto& d : report.devices)
+            if (software ? d.software : d.is_gpu()) return b;
   }
   return std::nullopt;
 }

@@ -3,6 +3,7 @@
 // number of passes and partials is the same on every backend.
 #include <algorithm>
 #include <limits>
+#include <vector>
 
 #include "parallel.hpp"
 #include "umwelt_abi.h"
@@ -11,15 +12,22 @@ namespace umwelt::detail::cpu {
 namespace {
 namespace abi = umwelt::abi;
 
-// Eight running sums in a fixed order: deterministic, and vectorisable.
+// The devices' order exactly (kernels/reduce.cl): lane l of WG folds elements
+// l, l + WG, ... l + 15 WG of the block, then lanes pair up in a halving tree.
+// Both loops run across lanes, so they vectorise; and the sum equals the
+// OpenCL and Vulkan results bit for bit.
 __attribute__((target_clones("avx512f", "avx2", "default")))
-float sum_block(const float* x, std::uint32_t n) {
-  float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  std::uint32_t i = 0;
-  for (; i + 8 <= n; i += 8)
-    for (int k = 0; k < 8; ++k) lane[k] += x[i + k];
-  for (; i < n; ++i) lane[i % 8] += x[i];
-  return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+float sum_block(const float* x, std::uint32_t n, std::uint32_t wg, float* lanes) {
+  for (std::uint32_t l = 0; l < wg; ++l) lanes[l] = 0.f;
+  for (std::uint32_t k = 0; k < UMW_REDUCE_ITEMS; ++k) {
+    const std::uint32_t first = k * wg;
+    if (first >= n) break;
+    const std::uint32_t m = std::min(wg, n - first);
+    for (std::uint32_t l = 0; l < m; ++l) lanes[l] += x[first + l];
+  }
+  for (std::uint32_t s = wg / 2; s > 0; s >>= 1)
+    for (std::uint32_t l = 0; l < s; ++l) lanes[l] = lanes[l] + lanes[l + s];
+  return lanes[0];
 }
 }  // namespace
 
@@ -33,11 +41,12 @@ void reduce_blocks(const CpuCall& c) {
   const std::uint32_t g0 = c.begin / c.work_group_size;
   const std::uint32_t g1 = (c.end + c.work_group_size - 1) / c.work_group_size;
   parallel_range(g0, g1, 1, [&](std::uint32_t b, std::uint32_t e) {
+    std::vector<float> lanes(c.work_group_size);
     for (std::uint32_t g = b; g < e; ++g) {
       const std::uint32_t lo = static_cast<std::uint32_t>(std::min<std::uint64_t>(p.n, g * per_group));
       const std::uint32_t hi = static_cast<std::uint32_t>(std::min<std::uint64_t>(p.n, (g + 1) * per_group));
       if (p.op == UMW_REDUCE_SUM) {
-        out_val[g] = sum_block(in_val + lo, hi - lo);
+        out_val[g] = sum_block(in_val + lo, hi - lo, c.work_group_size, lanes.data());
         out_idx[g] = 0;
       } else if (p.op == UMW_REDUCE_MAX) {
         float m = -std::numeric_limits<float>::infinity();

@@ -1,0 +1,39 @@
+#pragma once
+// Which backends and devices the tests run on, and one shared Context per
+// device per process (building kernels once, not once per test).
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "umwelt/umwelt.hpp"
+
+namespace umwelt::test {
+
+struct DeviceParam {
+  Backend backend;
+  int index;
+  std::string name;  // "cpu_0", "opencl_0", ...
+};
+
+// Every device discovery finds, cpu first.
+std::vector<DeviceParam> all_devices();
+// The shared context for a device (created on first use).
+Context& context_for(const DeviceParam& p);
+// Backends named in UMWELT_REQUIRE_BACKENDS (comma separated).
+std::vector<std::string> required_backends();
+// True when UMWELT_REQUIRE_PEERS=1: a missing peer fails instead of skipping.
+bool peers_required();
+
+std::string param_name(const testing::TestParamInfo<DeviceParam>& info);
+
+// Base fixture of the conformance suites: GetParam() is the device.
+class BackendTest : public testing::TestWithParam<DeviceParam> {
+ protected:
+  Context& ctx() { return context_for(GetParam()); }
+};
+
+}  // namespace umwelt::test
+
+#define UMWELT_INSTANTIATE_BACKENDS(Suite) \
+  INSTANTIATE_TEST_SUITE_P(Backends, Suite, testing::ValuesIn(umwelt::test::all_devices()), umwelt::test::param_name)
