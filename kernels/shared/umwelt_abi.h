@@ -54,6 +54,9 @@ typedef std::uint32_t uint;
 /* Element-wise kernels see every operand as a 4-D strided view of the output
  * shape [d0, d1, d2, d3]; a broadcast dimension has stride 0. */
 UMW_FN uint umw_offset4(uint i, uint d1, uint d2, uint d3, uint s0, uint s1, uint s2, uint s3) {
+  /* Fast path for the common 1-D case (everything coalesced into the last
+   * dimension): no integer divisions. */
+  if (d1 == 1u && d2 == 1u && i < d3) return i * s3;
   uint c3 = i % d3;
   i = i / d3;
   uint c2 = i % d2;

@@ -52,16 +52,17 @@ void unary_row(std::uint32_t op, float* out, const float* a, std::uint32_t n, st
   for (std::uint32_t i = 0; i < n; ++i) out[i * so] = abi::umw_unary(op, a[i * sa], alpha, beta);
 }
 
-// Walks [begin, end) of a 4-D elementwise launch row by row.
+// Walks [begin, end) of a 4-D elementwise launch in chunks of about
+// kGrainElements, each split at row ends, so one long row (the contiguous
+// case) is shared by all threads as well as many short ones.
 template <class RowFn>
 void for_rows(const abi::ElementwiseParams& p, std::uint32_t begin, std::uint32_t end, RowFn&& row) {
   const std::uint32_t d3 = p.d3;
-  const std::uint32_t grain = std::max<std::uint32_t>(1, kGrainElements / std::max<std::uint32_t>(d3, 1));
-  const std::uint32_t first_row = begin / d3, last_row = (end + d3 - 1) / d3;
-  parallel_range(first_row, last_row, grain, [&](std::uint32_t r0, std::uint32_t r1) {
-    for (std::uint32_t r = r0; r < r1; ++r) {
-      const std::uint32_t i0 = std::max(begin, r * d3), i1 = std::min(end, (r + 1) * d3);
-      row(i0, i1 - i0);
+  parallel_range(begin, end, kGrainElements, [&](std::uint32_t b, std::uint32_t e) {
+    for (std::uint32_t i = b; i < e;) {
+      const std::uint32_t row_end = static_cast<std::uint32_t>(std::min<std::uint64_t>(e, (std::uint64_t(i) / d3 + 1) * d3));
+      row(i, row_end - i);
+      i = row_end;
     }
   });
 }

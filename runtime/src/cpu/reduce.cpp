@@ -17,16 +17,17 @@ namespace abi = umwelt::abi;
 // Both loops run across lanes, so they vectorise; and the sum equals the
 // OpenCL and Vulkan results bit for bit.
 __attribute__((target_clones("avx512f", "avx2", "default")))
-float sum_block(const float* x, std::uint32_t n, std::uint32_t wg, float* lanes) {
-  for (std::uint32_t l = 0; l < wg; ++l) lanes[l] = 0.f;
+float sum_block(const float* __restrict x, std::uint32_t n, std::uint32_t wg, float* __restrict lanes) {
+  for (std::size_t l = 0; l < wg; ++l) lanes[l] = 0.f;
   for (std::uint32_t k = 0; k < UMW_REDUCE_ITEMS; ++k) {
     const std::uint32_t first = k * wg;
     if (first >= n) break;
-    const std::uint32_t m = std::min(wg, n - first);
-    for (std::uint32_t l = 0; l < m; ++l) lanes[l] += x[first + l];
+    const std::size_t m = std::min(wg, n - first);
+    const float* __restrict row = x + first;  // pointer + size_t index: provably contiguous, so it vectorises
+    for (std::size_t l = 0; l < m; ++l) lanes[l] += row[l];
   }
   for (std::uint32_t s = wg / 2; s > 0; s >>= 1)
-    for (std::uint32_t l = 0; l < s; ++l) lanes[l] = lanes[l] + lanes[l + s];
+    for (std::size_t l = 0; l < s; ++l) lanes[l] = lanes[l] + lanes[l + s];
   return lanes[0];
 }
 }  // namespace
@@ -40,7 +41,9 @@ void reduce_blocks(const CpuCall& c) {
   const std::uint64_t per_group = std::uint64_t(c.work_group_size) * UMW_REDUCE_ITEMS;
   const std::uint32_t g0 = c.begin / c.work_group_size;
   const std::uint32_t g1 = (c.end + c.work_group_size - 1) / c.work_group_size;
-  parallel_range(g0, g1, 1, [&](std::uint32_t b, std::uint32_t e) {
+  // Tasks of at least 64k elements: one block alone is too little work per task.
+  const std::uint32_t grain = static_cast<std::uint32_t>(std::max<std::uint64_t>(1, 65536 / per_group));
+  parallel_range(g0, g1, grain, [&](std::uint32_t b, std::uint32_t e) {
     std::vector<float> lanes(c.work_group_size);
     for (std::uint32_t g = b; g < e; ++g) {
       const std::uint32_t lo = static_cast<std::uint32_t>(std::min<std::uint64_t>(p.n, g * per_group));

@@ -1,0 +1,264 @@
+// Throughput of the first kernel families and dispatch latency, per backend,
+// next to plain single-threaded loops (std::transform, std::accumulate) and
+// memcpy in the same run. Prints a table of medians and ratios at the end.
+//
+//   build/bench/umwelt_bench_kernels                 # 16M and 256M elements
+//   UMWELT_BENCH_SMALL=1 build/bench/umwelt_bench_kernels   # 16M only
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <thread>
+
+#include "umwelt/umwelt.hpp"
+
+namespace {
+using namespace umwelt;
+using Clock = std::chrono::steady_clock;
+
+std::map<std::string, std::unique_ptr<Context>>& contexts() {
+  static std::map<std::string, std::unique_ptr<Context>> c;
+  return c;
+}
+
+struct Device {
+  std::string label;  // "opencl_0"
+  ContextOptions options;
+  std::string name;
+};
+
+std::vector<Device> devices() {
+  std::vector<Device> out;
+  for (const auto& r : discover_devices())
+    for (const auto& d : r.devices) {
+      ContextOptions o;
+      o.backend = std::string(to_string(r.backend));
+      o.device_index = d.index;
+      out.push_back({o.backend + "_" + std::to_string(d.index), o, d.name});
+    }
+  return out;
+}
+
+Context& context(const Device& d) {
+  auto& slot = contexts()[d.label];
+  if (!slot) slot = std::make_unique<Context>(d.options);
+  return *slot;
+}
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// ---- device kernels ---------------------------------------------------------
+void add_on_device(benchmark::State& state, Device d) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  try {
+    Context& ctx = context(d);
+    Tensor a = ctx.tensor(DType::f32, {n}), b = ctx.tensor(DType::f32, {n}), o = ctx.tensor(DType::f32, {n});
+    ops::fill(ctx, a, 1.f);
+    ops::fill(ctx, b, 2.f);
+    ctx.finish();
+    for (auto _ : state) {
+      const auto t0 = Clock::now();
+      ops::add(ctx, a, b, o);
+      ctx.finish();
+      state.SetIterationTime(seconds_since(t0));
+    }
+    state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n * 12));
+  } catch (const Error& e) {
+    state.SkipWithError(("device limit: " + std::string(e.what())).c_str());
+  }
+}
+
+void sum_on_device(benchmark::State& state, Device d) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  try {
+    Context& ctx = context(d);
+    Tensor a = ctx.tensor(DType::f32, {n}), s = ctx.tensor(DType::f32, {1});
+    ops::fill(ctx, a, 1.f);
+    ctx.finish();
+    for (auto _ : state) {
+      const auto t0 = Clock::now();
+      ops::reduce(ctx, ops::ReduceOp::sum, a, s);
+      ctx.finish();
+      state.SetIterationTime(seconds_since(t0));
+    }
+    state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n * 4));
+  } catch (const Error& e) {
+    state.SkipWithError(("device limit: " + std::string(e.what())).c_str());
+  }
+}
+
+// Submit one tiny dispatch and wait for it: the round trip.
+void dispatch_roundtrip(benchmark::State& state, Device d) {
+  Context& ctx = context(d);
+  Tensor t = ctx.tensor(DType::f32, {1});
+  for (auto _ : state) {
+    ops::fill(ctx, t, 1.f).wait();
+  }
+}
+
+// Queue 256 tiny dispatches with no wait between them, then wait once; the
+// time per dispatch is far below the round trip when submission is async.
+// Counter `enqueue_share`: fraction of the total spent before finish() was called.
+void dispatch_queued(benchmark::State& state, Device d) {
+  Context& ctx = context(d);
+  Tensor t = ctx.tensor(DType::f32, {1});
+  constexpr int kQueued = 256;
+  double enqueue = 0, total = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < kQueued; ++i) ops::fill(ctx, t, float(i));
+    const double e = seconds_since(t0);
+    ctx.finish();
+    const double all = seconds_since(t0);
+    enqueue += e;
+    total += all;
+    state.SetIterationTime(all / kQueued);
+  }
+  state.counters["enqueue_share"] = total > 0 ? enqueue / total : 0;
+}
+
+// ---- peers: plain loops on one core, memcpy ------------------------------------
+void peer_transform_add(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  std::vector<float> a(n, 1.f), b(n, 2.f), o(n);
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    std::transform(a.begin(), a.end(), b.begin(), o.begin(), std::plus<>());
+    benchmark::DoNotOptimize(o.data());
+    benchmark::ClobberMemory();
+    state.SetIterationTime(seconds_since(t0));
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n * 12));
+}
+
+void peer_accumulate(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  std::vector<float> a(n, 1.f);
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    float s = std::accumulate(a.begin(), a.end(), 0.f);
+    benchmark::DoNotOptimize(s);
+    state.SetIterationTime(seconds_since(t0));
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n * 4));
+}
+
+void peer_memcpy(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  std::vector<float> a(n, 1.f), o(n);
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    std::memcpy(o.data(), a.data(), n * 4);
+    benchmark::DoNotOptimize(o.data());
+    benchmark::ClobberMemory();
+    state.SetIterationTime(seconds_since(t0));
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n * 8));  // read + write
+}
+
+// Collects the median of every benchmark for the summary table.
+class SummaryReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const auto& r : runs) {
+      if (r.error_occurred) {
+        errors[r.run_name.function_name] = r.error_message;
+        continue;
+      }
+      if (r.run_type != Run::RT_Aggregate || r.aggregate_name != "median") continue;
+      auto it = r.counters.find("bytes_per_second");
+      Result res;
+      res.seconds = r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
+      res.gbps = it != r.counters.end() ? it->second.value / 1e9 : 0;
+      auto share = r.counters.find("enqueue_share");
+      res.share = share != r.counters.end() ? share->second.value : -1;
+      results[r.run_name.function_name] = res;
+    }
+  }
+  struct Result {
+    double seconds = 0, gbps = 0, share = -1;
+  };
+  std::map<std::string, Result> results;
+  std::map<std::string, std::string> errors;
+};
+
+std::string cpu_name() {
+  for (const auto& r : discover_devices())
+    if (r.backend == Backend::cpu && !r.devices.empty()) return r.devices[0].name;
+  return "?";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool small = std::getenv("UMWELT_BENCH_SMALL") != nullptr;
+  std::vector<std::int64_t> sizes = {1 << 24};
+  if (!small) sizes.push_back(std::int64_t(1) << 28);
+  const auto devs = devices();
+  auto configure = [](benchmark::internal::Benchmark* b) {
+    b->UseManualTime()->Unit(benchmark::kNanosecond)->Repetitions(5)->ReportAggregatesOnly(true)->MinTime(0.05);
+  };
+  for (auto n : sizes) {
+    configure(benchmark::RegisterBenchmark(("peer/memcpy/" + std::to_string(n)).c_str(), peer_memcpy)->Arg(n));
+    configure(benchmark::RegisterBenchmark(("peer/transform_add/" + std::to_string(n)).c_str(), peer_transform_add)->Arg(n));
+    configure(benchmark::RegisterBenchmark(("peer/accumulate/" + std::to_string(n)).c_str(), peer_accumulate)->Arg(n));
+    for (const auto& d : devs) {
+      configure(benchmark::RegisterBenchmark(("add/" + d.label + "/" + std::to_string(n)).c_str(), add_on_device, d)->Arg(n));
+      configure(benchmark::RegisterBenchmark(("sum/" + d.label + "/" + std::to_string(n)).c_str(), sum_on_device, d)->Arg(n));
+    }
+  }
+  for (const auto& d : devs) {
+    benchmark::RegisterBenchmark(("dispatch_roundtrip/" + d.label).c_str(), dispatch_roundtrip, d)
+        ->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true)->MinTime(0.05);
+    configure(benchmark::RegisterBenchmark(("dispatch_queued/" + d.label).c_str(), dispatch_queued, d));
+  }
+  benchmark::Initialize(&argc, argv);
+  SummaryReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+
+  std::printf("\n== umwelt kernel throughput (medians of 5), machine: %s, %u hardware threads ==\n", cpu_name().c_str(),
+              std::thread::hardware_concurrency());
+  std::printf("peers: std::transform / std::accumulate = plain single-threaded loop; memcpy counts read+write bytes\n");
+  auto get = [&](const std::string& k) -> const SummaryReporter::Result* {
+    auto it = reporter.results.find(k);
+    return it == reporter.results.end() ? nullptr : &it->second;
+  };
+  std::printf("%-30s %-10s %10s %12s %12s\n", "kernel/backend", "elements", "GB/s", "x plain loop", "x memcpy");
+  for (auto n : sizes) {
+    const std::string ns = std::to_string(n);
+    const auto* mc = get("peer/memcpy/" + ns);
+    const auto* tr = get("peer/transform_add/" + ns);
+    const auto* ac = get("peer/accumulate/" + ns);
+    auto row = [&](const std::string& name, const SummaryReporter::Result* r, const SummaryReporter::Result* peer) {
+      if (!r) {
+        auto e = reporter.errors.find(name + "/" + ns);
+        std::printf("%-30s %-10s %s\n", name.c_str(), ns.c_str(),
+                    e != reporter.errors.end() ? e->second.substr(0, 120).c_str() : "not run");
+        return;
+      }
+      std::printf("%-30s %-10s %10.2f %12.2f %12.2f\n", name.c_str(), ns.c_str(), r->gbps,
+                  peer && peer->gbps > 0 ? r->gbps / peer->gbps : 0.0, mc && mc->gbps > 0 ? r->gbps / mc->gbps : 0.0);
+    };
+    row("peer/memcpy", mc, mc);
+    row("peer/transform_add", tr, tr);
+    row("peer/accumulate", ac, ac);
+    for (const auto& d : devs) row("add/" + d.label, get("add/" + d.label + "/" + ns), tr);
+    for (const auto& d : devs) row("sum/" + d.label, get("sum/" + d.label + "/" + ns), ac);
+  }
+  std::printf("\n%-30s %14s %16s %14s\n", "dispatch latency/backend", "round trip us", "queued us/disp", "enqueue share");
+  for (const auto& d : devs) {
+    const auto* rt = get("dispatch_roundtrip/" + d.label);
+    const auto* q = get("dispatch_queued/" + d.label);
+    std::printf("%-30s %14.1f %16.2f %14.2f   %s\n", d.label.c_str(), rt ? rt->seconds * 1e6 : 0.0,
+                q ? q->seconds * 1e6 : 0.0, q ? q->share : 0.0, d.name.c_str());
+  }
+  benchmark::Shutdown();
+  return 0;
+}
