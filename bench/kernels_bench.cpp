@@ -61,6 +61,7 @@ void add_on_device(benchmark::State& state, Device d) {
     Tensor a = ctx.tensor(DType::f32, {n}), b = ctx.tensor(DType::f32, {n}), o = ctx.tensor(DType::f32, {n});
     ops::fill(ctx, a, 1.f);
     ops::fill(ctx, b, 2.f);
+    ops::fill(ctx, o, 0.f);  // touch every page before timing, as the peer's std::vector does
     ctx.finish();
     for (auto _ : state) {
       const auto t0 = Clock::now();
@@ -102,13 +103,13 @@ void dispatch_roundtrip(benchmark::State& state, Device d) {
   }
 }
 
-// Queue 256 tiny dispatches with no wait between them, then wait once; the
+// Queue kQueued tiny dispatches with no wait between them, then wait once; the
 // time per dispatch is far below the round trip when submission is async.
 // Counter `enqueue_share`: fraction of the total spent before finish() was called.
+constexpr int kQueued = 256;
 void dispatch_queued(benchmark::State& state, Device d) {
   Context& ctx = context(d);
   Tensor t = ctx.tensor(DType::f32, {1});
-  constexpr int kQueued = 256;
   double enqueue = 0, total = 0;
   for (auto _ : state) {
     const auto t0 = Clock::now();
@@ -118,7 +119,7 @@ void dispatch_queued(benchmark::State& state, Device d) {
     const double all = seconds_since(t0);
     enqueue += e;
     total += all;
-    state.SetIterationTime(all / kQueued);
+    state.SetIterationTime(all);
   }
   state.counters["enqueue_share"] = total > 0 ? enqueue / total : 0;
 }
@@ -257,7 +258,7 @@ int main(int argc, char** argv) {
     const auto* rt = get("dispatch_roundtrip/" + d.label);
     const auto* q = get("dispatch_queued/" + d.label);
     std::printf("%-30s %14.1f %16.2f %14.2f   %s\n", d.label.c_str(), rt ? rt->seconds * 1e6 : 0.0,
-                q ? q->seconds * 1e6 : 0.0, q ? q->share : 0.0, d.name.c_str());
+                q ? q->seconds * 1e6 / kQueued : 0.0, q ? q->share : 0.0, d.name.c_str());
   }
   benchmark::Shutdown();
   return 0;

@@ -38,12 +38,12 @@ layout(push_constant) uniform Params {
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
-  const uint oo = p.out_off + umw_offset4(i, p.d1, p.d2, p.d3, p.out_s0, p.out_s1, p.out_s2, p.out_s3);
-  const uint ao = p.a_off + umw_offset4(i, p.d1, p.d2, p.d3, p.a_s0, p.a_s1, p.a_s2, p.a_s3);
+  const uint oo = p.out_off + umw_item_offset(i, p.items, p.d1, p.d2, p.d3, p.out_s0, p.out_s1, p.out_s2, p.out_s3);
+  const uint ao = p.a_off + umw_item_offset(i, p.items, p.d1, p.d2, p.d3, p.a_s0, p.a_s1, p.a_s2, p.a_s3);
 #if defined(UMW_ENTRY_unary)
   Floats(p.out_addr).v[oo] = umw_unary(p.op, Floats(p.a_addr).v[ao], p.alpha, p.beta);
 #else
-  const uint bo = p.b_off + umw_offset4(i, p.d1, p.d2, p.d3, p.b_s0, p.b_s1, p.b_s2, p.b_s3);
+  const uint bo = p.b_off + umw_item_offset(i, p.items, p.d1, p.d2, p.d3, p.b_s0, p.b_s1, p.b_s2, p.b_s3);
   Floats(p.out_addr).v[oo] = umw_binary(p.op, Floats(p.a_addr).v[ao], Floats(p.b_addr).v[bo]);
 #endif
 }

@@ -38,3 +38,10 @@ add_test(NAME cli.demo COMMAND umwelt_cli demo --size 300)
 add_test(NAME cli.bad_backend COMMAND umwelt_cli devices extra)
 set_tests_properties(cli.bad_backend PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.devices cli.demo PROPERTIES ENVIRONMENT "${test_env}")
+# With no OpenCL ICD and no Vulkan driver, `umwelt devices` says why, and the demo still runs on cpu.
+add_test(NAME cli.devices_without_drivers COMMAND umwelt_cli devices)
+add_test(NAME cli.demo_without_drivers COMMAND umwelt_cli demo --size 64)
+set_tests_properties(cli.devices_without_drivers cli.demo_without_drivers PROPERTIES
+  ENVIRONMENT "OCL_ICD_VENDORS=/nonexistent;VK_ICD_FILENAMES=/nonexistent.json;UMWELT_LOG=quiet")
+set_tests_properties(cli.devices_without_drivers PROPERTIES
+  PASS_REGULAR_EXPRESSION "opencl:\n  unavailable: no OpenCL platform.*vulkan:\n  unavailable: no Vulkan driver.*auto picks: cpu")

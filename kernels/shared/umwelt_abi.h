@@ -54,9 +54,6 @@ typedef std::uint32_t uint;
 /* Element-wise kernels see every operand as a 4-D strided view of the output
  * shape [d0, d1, d2, d3]; a broadcast dimension has stride 0. */
 UMW_FN uint umw_offset4(uint i, uint d1, uint d2, uint d3, uint s0, uint s1, uint s2, uint s3) {
-  /* Fast path for the common 1-D case (everything coalesced into the last
-   * dimension): no integer divisions. */
-  if (d1 == 1u && d2 == 1u && i < d3) return i * s3;
   uint c3 = i % d3;
   i = i / d3;
   uint c2 = i % d2;
@@ -64,6 +61,15 @@ UMW_FN uint umw_offset4(uint i, uint d1, uint d2, uint d3, uint s0, uint s1, uin
   uint c1 = i % d1;
   uint c0 = i / d1;
   return c0 * s0 + c1 * s1 + c2 * s2 + c3 * s3;
+}
+
+/* The same offset for a device work-item. When the whole launch lies in the
+ * last dimension (the coalesced contiguous case) it needs no division; the test
+ * depends only on parameters, so it is uniform and compilers hoist it out of
+ * the work-item loop (PoCL) or keep warps coherent (GPUs). */
+UMW_FN uint umw_item_offset(uint i, uint items, uint d1, uint d2, uint d3, uint s0, uint s1, uint s2, uint s3) {
+  if (d1 == 1u && d2 == 1u && items <= d3) return i * s3;
+  return umw_offset4(i, d1, d2, d3, s0, s1, s2, s3);
 }
 
 UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {

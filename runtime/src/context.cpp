@@ -82,7 +82,11 @@ std::shared_ptr<BackendImpl> start_backend(Backend b, const detail::BackendConfi
 
 // The device `auto` prefers: a GPU through Vulkan, then through OpenCL; then,
 // only when allowed, a software device in the same order. nullopt: use cpu.
-std::optional<Backend> auto_choice(bool allow_software) {
+struct AutoChoice {
+  Backend backend;
+  int device_index;
+};
+std::optional<AutoChoice> auto_choice(bool allow_software) {
   const auto reports = discover_devices();
   for (bool software : {false, true}) {
     if (software && !allow_software) break;
@@ -90,7 +94,7 @@ std::optional<Backend> auto_choice(bool allow_software) {
       for (const auto& report : reports)
         if (report.backend == b)
           for (const auto& d : report.devices)
-            if (software ? d.software : d.is_gpu()) return b;
+            if (software ? d.software : d.is_gpu()) return AutoChoice{b, d.index};
   }
   return std::nullopt;
 }
@@ -114,14 +118,17 @@ Context::Context(const ContextOptions& options) {
 
   if (requested == "auto") {
     if (auto choice = auto_choice(allow_software)) {
+      detail::BackendConfig device_config = config;
+      device_config.device_index = choice->device_index;
       try {
-        impl_ = start_backend(*choice, config);
+        impl_ = start_backend(choice->backend, device_config);
       } catch (const Error& e) {
         fallback_reason_ = std::string(e.what());
-        detail::log_info("auto: " + std::string(to_string(*choice)) + " is unusable, running everything on cpu: " +
-                         fallback_reason_);
+        detail::log_info("auto: " + std::string(to_string(choice->backend)) +
+                         " is unusable, running everything on cpu: " + fallback_reason_);
       }
     }
+    config.device_index = 0;  // the cpu backend has one device
     if (!impl_) impl_ = start_backend(Backend::cpu, config);
   } else if (auto b = parse_backend(requested)) {
     try {

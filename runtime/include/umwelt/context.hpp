@@ -19,7 +19,7 @@ struct DispatchRecord;
 // variable named in the comment, then the default.
 struct ContextOptions {
   std::string backend;               // auto|cpu|opencl|vulkan (UMWELT_BACKEND; default auto)
-  int device_index = -1;             // among the backend's devices (UMWELT_DEVICE; default 0)
+  int device_index = -1;             // among an explicit backend's devices (UMWELT_DEVICE; default 0); auto picks its own
   bool allow_software_devices = false;  // let auto pick PoCL/lavapipe (UMWELT_AUTO_SOFTWARE=1)
   std::uint64_t memory_budget = 0;   // bytes this context may hold (UMWELT_MEMORY_BUDGET; default: device memory)
   int threads = 0;                   // cpu backend threads (UMWELT_THREADS; default all cores)

@@ -83,8 +83,8 @@ std::vector<ClDevice> enumerate() {
   cl_int e = clGetPlatformIDs(0, nullptr, &n);
   if (e == -1001 || (e == CL_SUCCESS && n == 0))
     throw Error(ErrorCode::backend_unavailable,
-                "no OpenCL platform: no ICD is installed (/etc/OpenCL/vendors is empty; install pocl-opencl-icd or a "
-                "GPU driver)");
+                "no OpenCL platform: the ICD loader found no driver (none in /etc/OpenCL/vendors or "
+                "$OCL_ICD_VENDORS; install pocl-opencl-icd or a GPU driver)");
   check(e, "clGetPlatformIDs", ErrorCode::backend_unavailable);
   std::vector<cl_platform_id> platforms(n);
   clGetPlatformIDs(n, platforms.data(), nullptr);

@@ -1,0 +1,14 @@
+# libFuzzer targets for umwelt's parsers. A separate project because it needs
+# clang (-fsanitize=fuzzer); CI builds it and runs each target for a while:
+#   cmake -S tests/fuzz -B build/fuzz -DCMAKE_CXX_COMPILER=clang++ && cmake --build build/fuzz
+cmake_minimum_required(VERSION 3.25)
+project(umwelt_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "fuzz targets need clang (-DCMAKE_CXX_COMPILER=clang++)")
+endif()
+set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
+add_executable(fuzz_disk_cache disk_cache_fuzz.cpp ${root}/runtime/src/cache.cpp)
+target_include_directories(fuzz_disk_cache PRIVATE ${root}/runtime/src)
+target_compile_options(fuzz_disk_cache PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+target_link_options(fuzz_disk_cache PRIVATE -fsanitize=fuzzer,address,undefined)
