@@ -166,9 +166,10 @@ const DeviceInfo& Context::device() const { return impl_->info(); }
 std::uint32_t Context::work_group_size() const { return impl_->work_group_size(); }
 Buffer Context::alloc(std::size_t bytes) { return Buffer(impl_->allocate(bytes)); }
 Tensor Context::tensor(DType dtype, Shape shape) {
-  std::size_t n = 1;
-  for (auto d : shape) n *= d;
-  return Tensor(alloc(n * dtype_size(dtype)), dtype, std::move(shape));
+  std::size_t bytes = 0;
+  if (__builtin_mul_overflow(checked_numel(shape), dtype_size(dtype), &bytes))
+    throw Error(ErrorCode::invalid_argument, "tensor " + to_string(shape) + " is larger than 2^64 bytes");
+  return Tensor(alloc(bytes), dtype, std::move(shape));
 }
 std::uint64_t Context::bytes_in_use() const { return impl_->bytes_in_use(); }
 std::uint64_t Context::memory_budget() const { return impl_->budget(); }

@@ -17,6 +17,14 @@ std::string_view to_string(DType t) {
   return "?";
 }
 
+std::size_t checked_numel(const Shape& shape) {
+  std::size_t n = 1;
+  for (auto d : shape)
+    if (__builtin_mul_overflow(n, d, &n))
+      throw Error(ErrorCode::invalid_argument, "shape " + to_string(shape) + " has more than 2^64 elements");
+  return n;
+}
+
 std::string to_string(const Shape& s) {
   std::ostringstream o;
   o << '[';
@@ -49,9 +57,14 @@ Tensor::Tensor(Buffer buffer, DType dtype, Shape shape, std::vector<std::size_t>
 }
 
 void Tensor::check_bounds() const {
+  checked_numel(shape_);  // throws on an element count that overflows
   if (numel() == 0) return;
   std::size_t last = offset_;
-  for (std::size_t i = 0; i < shape_.size(); ++i) last += (shape_[i] - 1) * strides_[i];
+  for (std::size_t i = 0; i < shape_.size(); ++i) {
+    std::size_t step = 0;
+    if (__builtin_mul_overflow(shape_[i] - 1, strides_[i], &step) || __builtin_add_overflow(last, step, &last))
+      throw Error(ErrorCode::invalid_argument, "tensor " + describe() + " addresses more than 2^64 elements");
+  }
   const std::size_t capacity = buffer_.bytes() / dtype_size(dtype_);
   if (last >= capacity)
     throw Error(ErrorCode::invalid_argument, "tensor " + describe() + " reaches element " + std::to_string(last) +

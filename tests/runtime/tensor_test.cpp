@@ -61,6 +61,21 @@ TEST(Tensor, ViewsOutsideTheirBufferAreRejected) {
   EXPECT_NO_THROW(Tensor(b, DType::f32, {0, 100}));  // empty views touch nothing
 }
 
+TEST(Tensor, AbsurdShapesAreErrorsNotOverflows) {
+  const std::size_t huge = std::size_t(1) << 40;
+  EXPECT_THROW(checked_numel({huge, huge}), Error);
+  EXPECT_THROW(cpu().tensor(DType::f32, {huge, huge}), Error);
+  EXPECT_THROW(cpu().tensor(DType::f32, {std::size_t(1) << 62}), Error);  // 2^64 bytes
+  try {
+    cpu().tensor(DType::f32, {huge});  // representable, but no device has 4 TiB
+    ADD_FAILURE() << "a 4 TiB tensor was allocated";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::out_of_memory) << e.what();
+  }
+  Buffer b = cpu().alloc(16);
+  EXPECT_THROW(Tensor(b, DType::f32, {2, 2}, {std::size_t(-1) / 2, 1}, 0), Error);
+}
+
 TEST(Tensor, TransfersCheckSizeAndLayout) {
   Tensor t = cpu().tensor(DType::f32, {2, 3});
   EXPECT_THROW(t.upload(std::vector<float>(5)), Error);

@@ -72,5 +72,7 @@ class Tensor {
 // Shape of NumPy broadcasting of a and b; throws invalid_argument if incompatible.
 Shape broadcast_shapes(const Shape& a, const Shape& b);
 std::string to_string(const Shape& s);
+// Product of the dimensions; throws invalid_argument if it overflows.
+std::size_t checked_numel(const Shape& shape);
 
 }  // namespace umwelt
