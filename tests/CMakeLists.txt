@@ -38,6 +38,12 @@ foreach(backend IN LISTS compiled_backends)
   add_test(NAME conformance.${backend} COMMAND umwelt_conformance --gtest_filter=*/${backend}_*:*/${backend})
   set_tests_properties(conformance.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 1200 LABELS conformance)
 endforeach()
+if(UMWELT_WITH_VULKAN)
+  # The discrete-GPU memory path (device-local buffers, staging copies), forced on lavapipe.
+  add_test(NAME conformance.vulkan_staging COMMAND umwelt_conformance --gtest_filter=*/vulkan_*)
+  set_tests_properties(conformance.vulkan_staging PROPERTIES ENVIRONMENT "${test_env};UMWELT_VULKAN_STAGING=1"
+                       TIMEOUT 1200 LABELS conformance)
+endif()
 add_test(NAME runtime COMMAND umwelt_runtime_tests)
 set_tests_properties(runtime PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600)
 add_test(NAME cli.devices COMMAND umwelt_cli devices)

@@ -435,8 +435,9 @@ class VulkanBackend final : public BackendImpl {
     mai.memoryTypeIndex = type;
     check(vkAllocateMemory(device_, &mai, nullptr, &b->memory), what, ErrorCode::out_of_memory);
     check(vkBindBufferMemory(device_, b->buffer, b->memory, 0), what);
-    if (memory_props_.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)
-      check(vkMapMemory(device_, b->memory, 0, VK_WHOLE_SIZE, 0, &b->mapped), what);
+    // Only buffers meant for host access are mapped; the others go through
+    // staging copies even where their memory happens to be host visible (lavapipe).
+    if (host_visible) check(vkMapMemory(device_, b->memory, 0, VK_WHOLE_SIZE, 0, &b->mapped), what);
     VkBufferDeviceAddressInfo ai{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
     ai.buffer = b->buffer;
     b->address = vkGetBufferDeviceAddress(device_, &ai);
