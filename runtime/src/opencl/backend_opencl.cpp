@@ -165,6 +165,10 @@ class OpenClBackend final : public BackendImpl {
     context_ = clCreateContext(nullptr, 1, &device_, nullptr, nullptr, &e);
     check(e, "clCreateContext for `" + info_.name + "`", ErrorCode::backend_unavailable);
     queue_ = clCreateCommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE, &e);
+    if (e != CL_SUCCESS) {
+      clReleaseContext(context_);  // no destructor runs for a half-built object
+      context_ = nullptr;
+    }
     check(e, "clCreateCommandQueue for `" + info_.name + "`", ErrorCode::backend_unavailable);
   }
 

@@ -222,7 +222,15 @@ class VulkanBackend final : public BackendImpl {
     check(vkCreateDevice(physical_, &dci, nullptr, &device_), "vkCreateDevice for `" + info_.name + "`",
           ErrorCode::backend_unavailable);
     vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+    try {
+      finish_setup();
+    } catch (...) {
+      release();  // no destructor runs for a half-built object
+      throw;
+    }
+  }
 
+  void finish_setup() {
     VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
     pci.queueFamilyIndex = queue_family_;
@@ -245,6 +253,13 @@ class VulkanBackend final : public BackendImpl {
       // the device is going away; errors were reported to whoever waited
     }
     save_pipeline_cache();
+    release();
+  }
+
+  // Destroys every Vulkan object this backend made (null handles are skipped by Vulkan).
+  void release() {
+    open_.reset();
+    in_flight_.clear();
     free_batches_.clear();
     for (auto& b : all_batches_) {
       vkDestroyFence(device_, b->fence, nullptr);
@@ -254,9 +269,12 @@ class VulkanBackend final : public BackendImpl {
       vkDestroyPipeline(device_, p.pipeline, nullptr);
       vkDestroyPipelineLayout(device_, p.layout, nullptr);
     }
+    all_batches_.clear();
+    pipelines_.clear();
     if (pipeline_cache_) vkDestroyPipelineCache(device_, pipeline_cache_, nullptr);
-    vkDestroyCommandPool(device_, pool_, nullptr);
+    if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
+    device_ = VK_NULL_HANDLE;
   }
 
   void prepare(const KernelFamily& family) override {
