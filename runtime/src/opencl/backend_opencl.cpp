@@ -198,25 +198,27 @@ class OpenClBackend final : public BackendImpl {
       cl_kernel k = clCreateKernel(program, std::string(entry.name).c_str(), &e);
       check(e, "cannot create OpenCL kernel `" + std::string(entry.name) + "` for `" + info_.name + "`",
             ErrorCode::kernel_build);
-      kernels_[std::string(entry.name)] = k;
+      kernels_[&entry] = k;
     }
   }
 
   std::shared_ptr<DispatchRecord> dispatch(const Launch& l) override {
-    cl_kernel k = kernels_.at(std::string(l.entry->name));
+    cl_kernel k = kernels_.at(l.entry);  // keyed by entry: no string work per dispatch
+    // Messages are built only on failure: this is the per-dispatch path.
+    auto ok = [&](cl_int e, const char* what) {
+      if (e != CL_SUCCESS) check(e, std::string(what) + " `" + std::string(l.entry->name) + "` on `" + info_.name + "`");
+    };
     cl_uint arg = 0;
     for (const auto& b : l.buffers) {
       cl_mem m = static_cast<ClBuffer&>(*b).mem;
-      check(clSetKernelArg(k, arg++, sizeof m, &m), "setting a buffer of `" + std::string(l.entry->name) + "`");
+      ok(clSetKernelArg(k, arg++, sizeof m, &m), "setting a buffer of");
     }
-    check(clSetKernelArg(k, arg, l.params.size(), l.params.data()),
-          "setting the parameters of `" + std::string(l.entry->name) + "`");
+    ok(clSetKernelArg(k, arg, l.params.size(), l.params.data()), "setting the parameters of");
     // PoCL has no non-uniform work-groups: round up, the kernel checks `items`.
     const std::size_t local = work_group_size_;
     const std::size_t global = (std::size_t(l.count) + local - 1) / local * local;
     cl_event ev = nullptr;
-    check(clEnqueueNDRangeKernel(queue_, k, 1, nullptr, &global, &local, 0, nullptr, &ev),
-          "enqueueing `" + std::string(l.entry->name) + "` on `" + info_.name + "`");
+    ok(clEnqueueNDRangeKernel(queue_, k, 1, nullptr, &global, &local, 0, nullptr, &ev), "enqueueing");
     return std::make_shared<ClRecord>(ev);
   }
 
@@ -316,7 +318,7 @@ class OpenClBackend final : public BackendImpl {
   cl_context context_ = nullptr;
   cl_command_queue queue_ = nullptr;
   std::vector<cl_program> programs_;
-  std::map<std::string, cl_kernel> kernels_;
+  std::map<const KernelEntry*, cl_kernel> kernels_;
 };
 
 }  // namespace

@@ -313,12 +313,12 @@ class VulkanBackend final : public BackendImpl {
       vkDestroyShaderModule(device_, module, nullptr);
       if (r != VK_SUCCESS) vkDestroyPipelineLayout(device_, p.layout, nullptr);
       check(r, what, ErrorCode::kernel_build);
-      pipelines_[std::string(entry.name)] = p;
+      pipelines_[&entry] = p;
     }
   }
 
   std::shared_ptr<DispatchRecord> dispatch(const Launch& l) override {
-    const Pipeline& p = pipelines_.at(std::string(l.entry->name));
+    const Pipeline& p = pipelines_.at(l.entry);  // keyed by entry: no string work per dispatch
     if (!open_ || open_->used == kBatchDispatches) {
       if (open_) submit_open();
       open_ = take_batch();
@@ -595,7 +595,7 @@ class VulkanBackend final : public BackendImpl {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkPipelineCache pipeline_cache_ = VK_NULL_HANDLE;
   std::size_t loaded_cache_size_ = 0;
-  std::map<std::string, Pipeline> pipelines_;
+  std::map<const KernelEntry*, Pipeline> pipelines_;
   std::shared_ptr<Batch> open_;
   std::deque<std::shared_ptr<Batch>> in_flight_;
   std::vector<std::shared_ptr<Batch>> free_batches_, all_batches_;
