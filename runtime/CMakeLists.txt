@@ -4,10 +4,11 @@
 # Kernel families and their entry points. Each entry is one SPIR-V module
 # (shaders/<family>.comp compiled with -DUMW_ENTRY_<entry>) and one kernel
 # function of that name in kernels/<family>.cl.
-set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add)
+set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d)
 set(UMWELT_ENTRIES_elementwise fill copy unary binary)
 set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
 set(UMWELT_ENTRIES_scatter_add scatter_add)
+set(UMWELT_ENTRIES_conv3d conv3d_direct)
 
 set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)
 file(GLOB shared_headers CONFIGURE_DEPENDS ${shared_dir}/*.h)
@@ -65,6 +66,7 @@ add_library(umwelt SHARED
   src/cpu/elementwise.cpp
   src/cpu/reduce.cpp
   src/cpu/scatter_add.cpp
+  src/cpu/conv3d.cpp
   ${embedded_cpp})
 add_library(umwelt::umwelt ALIAS umwelt)
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

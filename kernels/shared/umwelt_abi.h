@@ -120,6 +120,22 @@ UMW_FN bool umw_argmax_take(float a, uint ia, float b, uint ib) {
   return ib == UMW_NO_INDEX || umw_argmax_better(a, ia, b, ib);
 }
 
+/* ---- conv3d ------------------------------------------------------------ */
+#define UMW_ACT_NONE 0u
+#define UMW_ACT_RELU 1u
+#define UMW_ACT_LEAKY_RELU 2u /* x < 0 ? slope * x : x */
+
+UMW_FN float umw_activate(uint act, float x, float slope) {
+  if (act == UMW_ACT_RELU) return x < 0.0f ? 0.0f : x;
+  if (act == UMW_ACT_LEAKY_RELU) return x < 0.0f ? slope * x : x;
+  return x;
+}
+
+/* Per-axis convolution geometry packed in one word: stride | pad << 8 | dilation << 16. */
+UMW_FN uint umw_geo_stride(uint g) { return g & 255u; }
+UMW_FN uint umw_geo_pad(uint g) { return (g >> 8) & 255u; }
+UMW_FN uint umw_geo_dilation(uint g) { return g >> 16; }
+
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
 /* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
 typedef struct FillParams {
@@ -153,6 +169,19 @@ typedef struct ReduceAxisParams {
 typedef struct ScatterAddParams {
   uint base, items, idx_off, val_off, grid_off, grid_size, has_values, dropped_off;
 } ScatterAddParams;
+/* out[n,k,od,oh,ow] = act(bias[k] + sum over c, kd, kh, kw (in that order) of
+ * in[n,c,id,ih,iw] * w[k,c,kd,kh,kw]), id = od*stride - pad + kd*dilation, zero
+ * outside the input. NCDHW, contiguous; one item per output element. */
+typedef struct Conv3dParams {
+  uint base, items;
+  uint channels, in_d, in_h, in_w;
+  uint out_channels, k_d, k_h, k_w;
+  uint out_d, out_h, out_w;
+  uint geo_d, geo_h, geo_w;
+  uint in_off, w_off, b_off, out_off;
+  uint has_bias, act;
+  float slope;
+} Conv3dParams;
 #endif
 
 #if defined(__cplusplus)

@@ -329,4 +329,72 @@ Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, con
                 u32(indices.numel(), name, "index count"));
 }
 
+Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dOptions& o) {
+  const std::string name = "conv3d";
+  if (input.size() != 5) fail(name, "input " + to_string(input) + " is not [N, C, D, H, W]");
+  if (weight.size() != 5) fail(name, "weight " + to_string(weight) + " is not [K, C, kD, kH, kW]");
+  if (weight[1] != input[1])
+    fail(name, "weight " + to_string(weight) + " expects " + std::to_string(weight[1]) + " input channels, input " +
+                   to_string(input) + " has " + std::to_string(input[1]));
+  Shape out = {input[0], weight[0], 0, 0, 0};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const char* axis = a == 0 ? "d" : a == 1 ? "h" : "w";
+    if (o.stride[a] < 1 || o.stride[a] > 255 || o.dilation[a] < 1 || o.dilation[a] > 255 || o.padding[a] > 255)
+      fail(name, std::string("stride, dilation (1..255) or padding (0..255) of axis ") + axis + " out of range");
+    const std::int64_t span = std::int64_t(o.dilation[a]) * (std::int64_t(weight[2 + a]) - 1) + 1;
+    const std::int64_t room = std::int64_t(input[2 + a]) + 2 * std::int64_t(o.padding[a]) - span;
+    if (weight[2 + a] == 0 || room < 0)
+      fail(name, std::string("kernel extent ") + std::to_string(span) + " along " + axis + " exceeds the padded input " +
+                     std::to_string(input[2 + a] + 2 * o.padding[a]));
+    out[2 + a] = static_cast<std::size_t>(room / o.stride[a] + 1);
+  }
+  return out;
+}
+
+Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tensor& bias, const Tensor& out,
+             const Conv3dOptions& o) {
+  const std::string name = "conv3d";
+  check_owner(ctx, input, name, "input");
+  check_owner(ctx, weight, name, "weight");
+  check_owner(ctx, out, name, "out");
+  const bool has_bias = bias.buffer().valid();
+  std::vector<const Tensor*> all{&input, &weight, &out};
+  if (has_bias) {
+    check_owner(ctx, bias, name, "bias");
+    all.push_back(&bias);
+    if (bias.shape() != Shape{weight.shape().empty() ? 0 : weight.shape()[0]})
+      fail(name, "bias " + bias.describe() + " must be [K] for weight " + weight.describe());
+  }
+  for (const Tensor* t : all) {
+    check_dtype(*t, {DType::f32}, name, "operand");
+    if (!t->is_contiguous()) fail(name, t->describe() + " must be contiguous");
+  }
+  const Shape expect = conv3d_output_shape(input.shape(), weight.shape(), o);
+  if (out.shape() != expect) fail(name, "out " + out.describe() + " must be " + to_string(expect));
+  abi::Conv3dParams p{};
+  p.channels = u32(input.shape()[1], name, "channels");
+  p.in_d = u32(input.shape()[2], name, "input depth");
+  p.in_h = u32(input.shape()[3], name, "input height");
+  p.in_w = u32(input.shape()[4], name, "input width");
+  p.out_channels = u32(weight.shape()[0], name, "output channels");
+  p.k_d = u32(weight.shape()[2], name, "kernel depth");
+  p.k_h = u32(weight.shape()[3], name, "kernel height");
+  p.k_w = u32(weight.shape()[4], name, "kernel width");
+  p.out_d = u32(expect[2], name, "output depth");
+  p.out_h = u32(expect[3], name, "output height");
+  p.out_w = u32(expect[4], name, "output width");
+  std::uint32_t* geo[3] = {&p.geo_d, &p.geo_h, &p.geo_w};
+  for (std::size_t a = 0; a < 3; ++a) *geo[a] = o.stride[a] | (o.padding[a] << 8) | (o.dilation[a] << 16);
+  p.in_off = u32(input.offset(), name, "offset");
+  p.w_off = u32(weight.offset(), name, "offset");
+  p.b_off = has_bias ? u32(bias.offset(), name, "offset") : 0u;
+  p.out_off = u32(out.offset(), name, "offset");
+  p.has_bias = has_bias ? 1u : 0u;
+  p.act = static_cast<std::uint32_t>(o.activation);
+  p.slope = o.slope;
+  const Buffer& b = has_bias ? bias.buffer() : weight.buffer();
+  return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
+                u32(out.numel(), name, "output count"));
+}
+
 }  // namespace umwelt::ops

@@ -23,10 +23,14 @@ constexpr KernelEntry reduce[] = {
 constexpr KernelEntry scatter_add[] = {
     {"scatter_add", "scatter_add", 4, sizeof(abi::ScatterAddParams), cpu::scatter_add},
 };
+constexpr KernelEntry conv3d[] = {
+    {"conv3d", "conv3d_direct", 4, sizeof(abi::Conv3dParams), cpu::conv3d_direct},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
     {"scatter_add", scatter_add},
+    {"conv3d", conv3d},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

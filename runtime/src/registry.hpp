@@ -43,6 +43,7 @@ void binary(const CpuCall&);
 void reduce_blocks(const CpuCall&);
 void reduce_axis(const CpuCall&);
 void scatter_add(const CpuCall&);
+void conv3d_direct(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -151,4 +151,48 @@ inline void scatter_add(const std::vector<std::uint32_t>& idx, const std::vector
   }
 }
 
+struct Conv3dRef {
+  std::vector<double> out;      // exact-ish result (double accumulation)
+  std::vector<double> abs_sum;  // sum |w x| (+ |bias|) per output, for the error bound
+};
+
+// Direct 3-D convolution, NCDHW, zero padding, PyTorch's output size rule;
+// act: 0 none, 1 relu, 2 leaky relu with `slope`.
+inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::vector<float>& w, const Dims& ws,
+                        const std::vector<float>* bias, const Dims& stride, const Dims& pad, const Dims& dil, int act,
+                        float slope) {
+  const std::size_t N = xs[0], C = xs[1], K = ws[0];
+  Dims os = {N, K, 0, 0, 0};
+  for (int a = 0; a < 3; ++a) os[2 + a] = (xs[2 + a] + 2 * pad[a] - dil[a] * (ws[2 + a] - 1) - 1) / stride[a] + 1;
+  Conv3dRef r;
+  r.out.resize(count(os));
+  r.abs_sum.resize(count(os));
+  for (std::size_t i = 0; i < r.out.size(); ++i) {
+    const Dims c = unravel(i, os);  // n, k, od, oh, ow
+    double s = 0, a = 0;
+    for (std::size_t ch = 0; ch < C; ++ch)
+      for (std::size_t kd = 0; kd < ws[2]; ++kd)
+        for (std::size_t kh = 0; kh < ws[3]; ++kh)
+          for (std::size_t kw = 0; kw < ws[4]; ++kw) {
+            const long id = long(c[2] * stride[0] + kd * dil[0]) - long(pad[0]);
+            const long ih = long(c[3] * stride[1] + kh * dil[1]) - long(pad[1]);
+            const long iw = long(c[4] * stride[2] + kw * dil[2]) - long(pad[2]);
+            if (id < 0 || ih < 0 || iw < 0 || id >= long(xs[2]) || ih >= long(xs[3]) || iw >= long(xs[4])) continue;
+            const double xv = x[(((c[0] * C + ch) * xs[2] + id) * xs[3] + ih) * xs[4] + iw];
+            const double wv = w[(((c[1] * C + ch) * ws[2] + kd) * ws[3] + kh) * ws[4] + kw];
+            s += xv * wv;
+            a += std::fabs(xv * wv);
+          }
+    if (bias) {
+      s += (*bias)[c[1]];
+      a += std::fabs((*bias)[c[1]]);
+    }
+    if (act == 1 && s < 0) s = 0;
+    if (act == 2 && s < 0) s *= slope;
+    r.out[i] = s;
+    r.abs_sum[i] = a;
+  }
+  return r;
+}
+
 }  // namespace umwelt::naive

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "cache.hpp"
+#include "registry.hpp"
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
 #include "support/compare.hpp"
@@ -122,7 +123,8 @@ TEST(KernelCache, OpenClBinariesAreCachedAndCorruptOnesRebuilt) {
   const fs::path dir = fresh_dir("opencl");
   { Context c(options(Backend::opencl, dir)); }
   auto files = entries(dir / "opencl");
-  ASSERT_EQ(files.size(), 3u) << "one binary per kernel family";
+  const std::size_t families = detail::kernel_families().size();
+  ASSERT_EQ(files.size(), families) << "one binary per kernel family";
   std::map<fs::path, std::vector<unsigned char>> good;
   for (const auto& f : files) {
     good[f] = read_file(f);
@@ -144,7 +146,7 @@ TEST(KernelCache, OpenClBinariesAreCachedAndCorruptOnesRebuilt) {
     Context c(o);
     EXPECT_TRUE(sums_correctly(c));
   }
-  EXPECT_EQ(entries(dir / "opencl").size(), 6u);
+  EXPECT_EQ(entries(dir / "opencl").size(), 2 * families);
 }
 
 TEST(KernelCache, VulkanPipelineCacheIsPersistedAndCorruptOneIgnored) {

@@ -26,6 +26,8 @@ std::vector<std::string> required_backends();
 bool peers_required();
 
 std::string param_name(const testing::TestParamInfo<DeviceParam>& info);
+// How gtest prints a device in failure messages.
+inline void PrintTo(const DeviceParam& p, std::ostream* os) { *os << p.name; }
 
 // Base fixture of the conformance suites: GetParam() is the device.
 class BackendTest : public testing::TestWithParam<DeviceParam> {

@@ -2,6 +2,7 @@
 // The kernel calls. Each runs one kernel family on the context's backend
 // (OpenCL, Vulkan or CPU) and returns at once; the Event says when it is done.
 // Contracts and tolerances: docs/KERNELS.md.
+#include <array>
 #include <cstdint>
 
 #include "umwelt/context.hpp"
@@ -54,5 +55,24 @@ Event reduce_axis(Context& ctx, ReduceOp op, const Tensor& in, std::size_t axis,
 // addition, so any order of threads gives the same grid.
 Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, const Tensor& grid,
                   const Tensor& dropped);
+
+// ---- conv3d family --------------------------------------------------------
+enum class Activation { none, relu, leaky_relu };
+
+struct Conv3dOptions {
+  // Per axis, in (d, h, w) order. Stride and dilation 1..255, padding 0..255 (zeros).
+  std::array<std::uint32_t, 3> stride{1, 1, 1}, padding{0, 0, 0}, dilation{1, 1, 1};
+  Activation activation = Activation::none;  // fused after the bias
+  float slope = 0.01f;                       // of leaky_relu
+};
+
+// [N, K, OD, OH, OW] for input [N, C, D, H, W] and weight [K, C, kD, kH, kW], with
+// PyTorch's rule OD = floor((D + 2 pad - dilation (kD - 1) - 1) / stride) + 1.
+// Throws invalid_argument when the shapes do not fit together or the output is empty.
+Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dOptions& options = {});
+// out = activation(conv3d(input, weight) + bias), NCDHW f32, contiguous views; `bias`
+// [K] may be an empty Tensor. Direct convolution: the correct baseline.
+Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tensor& bias, const Tensor& out,
+             const Conv3dOptions& options = {});
 
 }  // namespace umwelt::ops

@@ -1,0 +1,57 @@
+#version 450
+// conv3d family: direct 3-D convolution, the same loop order as
+// kernels/conv3d.cl. Contract: docs/KERNELS.md.
+#extension GL_GOOGLE_include_directive : require
+#include "common.glsl"
+
+#if defined(UMW_ENTRY_conv3d_direct)
+layout(push_constant) uniform Params {
+  uvec2 in_addr, w_addr, bias_addr, out_addr;
+  uint base, items;
+  uint channels, in_d, in_h, in_w;
+  uint out_channels, k_d, k_h, k_w;
+  uint out_d, out_h, out_w;
+  uint geo_d, geo_h, geo_w;
+  uint in_off, w_off, b_off, out_off;
+  uint has_bias, act;
+  float slope;
+} p;
+void main() {
+  const uint o = umw_item(p.base);
+  if (o >= p.items) return;
+  Floats x = Floats(p.in_addr);
+  Floats wt = Floats(p.w_addr);
+  uint r = o;
+  const uint ow = r % p.out_w; r /= p.out_w;
+  const uint oh = r % p.out_h; r /= p.out_h;
+  const uint od = r % p.out_d; r /= p.out_d;
+  const uint k = r % p.out_channels;
+  const uint n = r / p.out_channels;
+  const int d0 = int(od * umw_geo_stride(p.geo_d)) - int(umw_geo_pad(p.geo_d));
+  const int h0 = int(oh * umw_geo_stride(p.geo_h)) - int(umw_geo_pad(p.geo_h));
+  const int w0 = int(ow * umw_geo_stride(p.geo_w)) - int(umw_geo_pad(p.geo_w));
+  const int dd = int(umw_geo_dilation(p.geo_d)), dh = int(umw_geo_dilation(p.geo_h)), dw = int(umw_geo_dilation(p.geo_w));
+  float acc = 0.0f;
+  for (uint c = 0; c < p.channels; ++c) {
+    const uint in_c = p.in_off + (n * p.channels + c) * p.in_d * p.in_h * p.in_w;
+    const uint w_c = p.w_off + (k * p.channels + c) * p.k_d * p.k_h * p.k_w;
+    for (uint kd = 0; kd < p.k_d; ++kd) {
+      const int id = d0 + int(kd) * dd;
+      if (id < 0 || id >= int(p.in_d)) continue;
+      for (uint kh = 0; kh < p.k_h; ++kh) {
+        const int ih = h0 + int(kh) * dh;
+        if (ih < 0 || ih >= int(p.in_h)) continue;
+        const uint in_row = in_c + (uint(id) * p.in_h + uint(ih)) * p.in_w;
+        const uint w_row = w_c + (kd * p.k_h + kh) * p.k_w;
+        for (uint kw = 0; kw < p.k_w; ++kw) {
+          const int iw = w0 + int(kw) * dw;
+          if (iw < 0 || iw >= int(p.in_w)) continue;
+          acc += x.v[in_row + uint(iw)] * wt.v[w_row + kw];
+        }
+      }
+    }
+  }
+  if (p.has_bias != 0u) acc += Floats(p.bias_addr).v[p.b_off + k];
+  Floats(p.out_addr).v[p.out_off + o] = umw_activate(p.act, acc, p.slope);
+}
+#endif
