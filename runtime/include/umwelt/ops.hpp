@@ -4,14 +4,17 @@
 // Contracts and tolerances: docs/KERNELS.md.
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "umwelt/context.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::ops {
 
-enum class UnaryOp { identity, scale_shift, clamp, relu, abs, neg, square };
-enum class BinaryOp { add, sub, mul, div, max, min };
+// leaky_relu: x >= 0 ? x : alpha * x.
+enum class UnaryOp { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu };
+// prelu: a >= 0 ? a : a * b (b: the slope, broadcast like any operand).
+enum class BinaryOp { add, sub, mul, div, max, min, prelu };
 enum class ReduceOp { sum, max, argmax };
 
 // ---- elementwise family -------------------------------------------------
@@ -60,8 +63,13 @@ Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, con
 enum class Activation { none, relu, leaky_relu };
 
 struct Conv3dOptions {
-  // Per axis, in (d, h, w) order. Stride and dilation 1..255, padding 0..255 (zeros).
+  // Per axis, in (d, h, w) order. Stride and dilation 1..255, padding 0..255 (zeros)
+  // before the first element; padding_end after the last one (unset: same as padding).
   std::array<std::uint32_t, 3> stride{1, 1, 1}, padding{0, 0, 0}, dilation{1, 1, 1};
+  std::optional<std::array<std::uint32_t, 3>> padding_end;
+  // Grouped convolution: input channels C and output channels K split into `groups`
+  // equal parts; weight is [K, C / groups, kD, kH, kW].
+  std::uint32_t groups = 1;
   Activation activation = Activation::none;  // fused after the bias
   float slope = 0.01f;                       // of leaky_relu
 };
@@ -74,5 +82,45 @@ Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dO
 // [K] may be an empty Tensor. Direct convolution: the correct baseline.
 Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tensor& bias, const Tensor& out,
              const Conv3dOptions& options = {});
+
+// ---- pool3d family ---------------------------------------------------------
+struct Pool3dOptions {
+  // Per axis (d, h, w). Window 1..255, stride 1..255, dilation 1..255, padding
+  // 0..255 before (padding) and after (padding_end) each axis.
+  std::array<std::uint32_t, 3> kernel{2, 2, 2}, stride{2, 2, 2}, padding{0, 0, 0}, padding_end{0, 0, 0},
+      dilation{1, 1, 1};
+  bool ceil_mode = false;          // PyTorch/ONNX ceil_mode; floor (the default) otherwise
+  bool count_include_pad = false;  // avgpool3d: divide by the full window, padding included
+};
+// [N, C, OD, OH, OW] for input [N, C, D, H, W] (PyTorch/ONNX output-size rule).
+Shape pool3d_output_shape(const Shape& input, const Pool3dOptions& options);
+// Max over each window; padding never wins (it is -inf). NCDHW f32, contiguous.
+Event maxpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
+// Mean over each window (of its in-bounds elements unless count_include_pad).
+Event avgpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
+// Mean over all spatial positions: input [N, C, ...], out [N, C] (or [N, C, 1, ...]).
+Event global_avgpool(Context& ctx, const Tensor& input, const Tensor& out);
+
+// ---- gemm family ------------------------------------------------------------
+struct GemmOptions {
+  float alpha = 1.f, beta = 1.f;  // out = act(alpha * a @ b + beta * c)
+  Activation activation = Activation::none;
+  float slope = 0.01f;  // of leaky_relu
+};
+// Matrix product, optionally batched: a [M, K] or [B, M, K], b [K, N] or [B, K, N],
+// out [M, N] or [B, M, N] contiguous. a and b may be any strided views (a transpose
+// is a permuted view; a batch stride of 0 broadcasts). c broadcasts to out's shape
+// (e.g. a bias [N]) or is an empty Tensor. f32.
+Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out,
+           const GemmOptions& options = {});
+// Fully connected layer: out [M, N] = act(x [M, K] @ weight [N, K]^T + bias [N]).
+Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& bias, const Tensor& out,
+            Activation activation = Activation::none, float slope = 0.01f);
+
+// ---- softmax family ---------------------------------------------------------
+// Softmax (or log-softmax) along dimension `axis` of a contiguous f32 tensor,
+// i.e. over the middle axis of the [outer, shape[axis], inner] view. out has
+// in's shape. Numerically stable (the maximum is subtracted first).
+Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log = false);
 
 }  // namespace umwelt::ops
