@@ -33,6 +33,9 @@ endif()
 
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+# ONNX import (host/onnx): Debian's libonnx-dev and libprotobuf-dev.
+find_package(Protobuf REQUIRED)
+find_package(ONNX CONFIG REQUIRED)
 
 add_library(umwelt_warnings INTERFACE)
 target_compile_options(umwelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor

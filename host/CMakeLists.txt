@@ -1,3 +1,5 @@
+add_subdirectory(onnx)
+
 # The `umwelt` command line.
 add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp)
 set_target_properties(umwelt_cli PROPERTIES OUTPUT_NAME umwelt)

@@ -67,6 +67,8 @@ add_library(umwelt SHARED
   src/cpu/reduce.cpp
   src/cpu/scatter_add.cpp
   src/cpu/conv3d.cpp
+  src/nn/graph.cpp
+  src/nn/network.cpp
   ${embedded_cpp})
 add_library(umwelt::umwelt ALIAS umwelt)
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -63,3 +63,11 @@ else()
   set(why_missing "unavailable: this build of umwelt has no .* support.*auto picks: cpu")
 endif()
 set_tests_properties(cli.devices_without_drivers PROPERTIES PASS_REGULAR_EXPRESSION "${why_missing}")
+
+# Network executor and ONNX import (with ONNX's own backend tests), once per backend.
+add_executable(umwelt_nn_tests nn/network_test.cpp nn/onnx_conformance_test.cpp)
+target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx onnx_proto GTest::gtest_main)
+foreach(backend IN LISTS compiled_backends)
+  add_test(NAME nn.${backend} COMMAND umwelt_nn_tests --gtest_filter=*/${backend}_*:*/${backend})
+  set_tests_properties(nn.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS nn)
+endforeach()

@@ -1,0 +1,43 @@
+#pragma once
+// ONNX import: an ONNX model (read with Debian's libonnx protobuf classes) turned
+// into an umwelt::nn::Graph. What is supported is one declared table (support.cpp,
+// docs/ONNX.md); anything outside it is an Error(invalid_argument) naming the
+// node, its op and the attribute or input at fault.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "umwelt/nn.hpp"
+
+namespace umwelt::onnx {
+
+// One row of the support table.
+struct OpSupport {
+  std::string op;
+  int first_opset = 6, last_opset = 17;
+  std::vector<std::string> attributes;  // every attribute the importer understands
+  std::string constraints;              // what it accepts beyond that, in words
+};
+const std::vector<OpSupport>& support_table();
+// Opsets of the default domain a model may import.
+constexpr int kMinOpset = 6, kMaxOpset = 17;
+
+struct ImportOptions {
+  std::size_t batch = 1;  // used for a symbolic (named) first input dimension
+};
+
+struct Model {
+  nn::Graph graph;
+  int opset = 0;
+  std::vector<std::string> input_names, output_names;
+};
+
+// `what` names the source in errors (usually the file path).
+Model parse_model(const void* data, std::size_t bytes, const std::string& what, const ImportOptions& options = {});
+Model load_model(const std::string& path, const ImportOptions& options = {});
+
+// A serialized onnx.TensorProto (the test_data_set_*/*.pb files) as f32.
+nn::HostTensor parse_tensor(const void* data, std::size_t bytes, const std::string& what);
+nn::HostTensor load_tensor(const std::string& path);
+
+}  // namespace umwelt::onnx

@@ -1,0 +1,178 @@
+// The network executor on every backend: the memory plan reuses buffers, runs
+// match a host reference, and sub-batching under a small budget gives the same
+// outputs as one batch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "support/backends.hpp"
+#include "support/compare.hpp"
+#include "umwelt/nn.hpp"
+
+namespace umwelt::test {
+namespace {
+
+using nn::Graph;
+using nn::HostTensor;
+using nn::Layer;
+using nn::LayerKind;
+
+// x [N, 2, 8, 8] -> conv 3x3 (4 ch, relu fused) -> conv 3x3 (4 ch) -> leaky -> flatten
+// -> gemm (3 outputs, + bias) -> add of a constant: a chain whose activations die one by one.
+Graph chain(std::size_t batch) {
+  Graph g;
+  const auto x = g.input("x", {batch, 2, 8, 8});
+  const auto w1 = g.constant("w1", {{4, 2, 3, 3}, random_floats(72, 1, -1, 1)});
+  const auto b1 = g.constant("b1", {{4}, random_floats(4, 2, -1, 1)});
+  const auto w2 = g.constant("w2", {{4, 4, 3, 3}, random_floats(144, 3, -1, 1)});
+  const auto w3 = g.constant("w3", {{64, 3}, random_floats(192, 4, -1, 1)});
+  const auto b3 = g.constant("b3", {{3}, random_floats(3, 5, -1, 1)});
+  const auto k = g.constant("k", {{1, 3}, {0.5f, -1.f, 2.f}});
+  Layer c1;
+  c1.kind = LayerKind::conv;
+  c1.name = "c1";
+  c1.inputs = {x, w1, b1};
+  c1.activation = ops::Activation::relu;
+  const auto y1 = g.add(c1);
+  Layer c2 = c1;
+  c2.name = "c2";
+  c2.inputs = {y1, w2};
+  c2.activation = ops::Activation::none;
+  const auto y2 = g.add(c2);
+  Layer lr;
+  lr.kind = LayerKind::unary;
+  lr.name = "leaky";
+  lr.unary = ops::UnaryOp::leaky_relu;
+  lr.alpha = 0.1f;
+  lr.inputs = {y2};
+  const auto y3 = g.reshape(g.add(lr), {batch, 64});
+  Layer fc;
+  fc.kind = LayerKind::gemm;
+  fc.name = "fc";
+  fc.inputs = {y3, w3, b3};
+  const auto y4 = g.add(fc);
+  Layer add;
+  add.kind = LayerKind::binary;
+  add.name = "add";
+  add.inputs = {y4, k};
+  g.output(g.add(add), "y");
+  return g;
+}
+
+// The same network on the host, in double.
+std::vector<double> chain_reference(const Graph& g, const std::vector<float>& x, std::size_t n) {
+  auto c = [&](const char* name) {
+    for (std::size_t v = 0; v < g.value_count(); ++v)
+      if (g.values()[v].name == name && g.is_constant(v)) return g.constant_data(v).data;
+    return std::vector<float>{};
+  };
+  const auto w1 = c("w1"), b1 = c("b1"), w2 = c("w2"), w3 = c("w3"), b3 = c("b3");
+  auto conv = [](const std::vector<double>& in, std::size_t ch, std::size_t hw, const std::vector<float>& w,
+                 const std::vector<float>* b) {
+    const std::size_t o = hw - 2;
+    std::vector<double> out(4 * o * o);
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t i = 0; i < o; ++i)
+        for (std::size_t j = 0; j < o; ++j) {
+          double s = b ? (*b)[k] : 0.0;
+          for (std::size_t cc = 0; cc < ch; ++cc)
+            for (std::size_t di = 0; di < 3; ++di)
+              for (std::size_t dj = 0; dj < 3; ++dj)
+                s += w[((k * ch + cc) * 3 + di) * 3 + dj] * in[(cc * hw + i + di) * hw + j + dj];
+          out[(k * o + i) * o + j] = s;
+        }
+    return out;
+  };
+  std::vector<double> out;
+  for (std::size_t s = 0; s < n; ++s) {
+    std::vector<double> in(x.begin() + s * 128, x.begin() + (s + 1) * 128);
+    auto y1 = conv(in, 2, 8, w1, &b1);
+    for (double& v : y1) v = std::max(v, 0.0);
+    auto y2 = conv(y1, 4, 6, w2, nullptr);
+    for (double& v : y2) v = v >= 0 ? v : 0.1 * v;
+    const double k[3] = {0.5, -1, 2};
+    for (std::size_t j = 0; j < 3; ++j) {
+      double acc = b3[j];
+      for (std::size_t i = 0; i < 64; ++i) acc += y2[i] * w3[i * 3 + j];
+      out.push_back(acc + k[j]);
+    }
+  }
+  return out;
+}
+
+class NetworkTest : public BackendTest {};
+
+TEST_P(NetworkTest, PlanReusesActivationBuffers) {
+  nn::Network net(ctx(), chain(1));
+  for (std::size_t batch : {1u, 7u}) {
+    const nn::MemoryPlan p = net.plan(batch);
+    EXPECT_GT(p.peak_bytes, 0u);
+    // Five activations live one or two at a time: the plan must be well under their sum.
+    EXPECT_LT(p.peak_bytes, p.activation_bytes);
+  }
+  // Overlap of live activations would show as wrong outputs in the tests below.
+}
+
+TEST_P(NetworkTest, ChainMatchesHostReference) {
+  nn::Network net(ctx(), chain(1));
+  ASSERT_TRUE(net.graph().batch_separable());
+  for (std::size_t n : {1u, 3u}) {
+    HostTensor x{{n, 2, 8, 8}, random_floats(n * 128, 9, -1, 1)};
+    const auto out = net.run({x});
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_EQ(out[0].shape, (Shape{n, 3}));
+    const auto want = chain_reference(net.graph(), x.data, n);
+    std::vector<double> bound(want.size(), 1e-4);
+    EXPECT_TRUE(all_within(out[0].data, want, bound)) << "batch " << n;
+  }
+}
+
+TEST_P(NetworkTest, SubBatchesUnderASmallBudgetGiveTheSameOutputs) {
+  const std::size_t n = 10;
+  HostTensor x{{n, 2, 8, 8}, random_floats(n * 128, 11, -1, 1)};
+  nn::Network whole(ctx(), chain(1));
+  EXPECT_EQ(whole.sub_batch(n), n);
+  const auto ref = whole.run({x});
+
+  // A context whose budget holds the constants and about 3 samples of activations
+  ContextOptions o;
+  o.backend = std::string(to_string(GetParam().backend));
+  o.device_index = GetParam().index;
+  // (plus 4 KiB for the small temporaries some layers allocate).
+  o.memory_budget = whole.constant_bytes() + 3 * whole.plan(1).peak_bytes + 4096;
+  Context small(o);
+  nn::Network split(small, chain(1));
+  const std::size_t step = split.sub_batch(n);
+  EXPECT_GE(step, 1u);
+  EXPECT_LT(step, n);
+  const auto got = split.run({x});
+  EXPECT_TRUE(all_same(got[0].data, ref[0].data));
+}
+
+TEST_P(NetworkTest, BadInputsAreErrors) {
+  nn::Network net(ctx(), chain(1));
+  auto expect_invalid = [&](const std::vector<HostTensor>& in, const char* needle) {
+    try {
+      net.run(in);
+      ADD_FAILURE() << "no error for " << needle;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expect_invalid({}, "expects 1 inputs");
+  expect_invalid({{{1, 2, 8, 7}, std::vector<float>(112)}}, "does not match");
+  expect_invalid({{{1, 2, 8, 8}, std::vector<float>(5)}}, "has 5 values");
+  Graph g;
+  const auto x = g.input("x", {1, 3});
+  Layer l;
+  l.kind = LayerKind::binary;
+  l.name = "bad_add";
+  l.inputs = {x, g.constant("c", {{4}, std::vector<float>(4)})};
+  EXPECT_THROW(g.add(l), Error);
+}
+
+UMWELT_INSTANTIATE_BACKENDS(NetworkTest);
+
+}  // namespace
+}  // namespace umwelt::test
