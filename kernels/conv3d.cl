@@ -14,15 +14,17 @@ void conv3d_direct(__global const float* in, __global const float* w, __global c
   const uint od = r % p.out_d; r /= p.out_d;
   const uint k = r % p.out_channels;
   const uint n = r / p.out_channels;
+  const uint cg = p.channels / p.groups;                 /* input channels per group */
+  const uint c0 = k / (p.out_channels / p.groups) * cg;  /* first input channel of k's group */
   /* int: the first tap may lie in the padding, before the input */
   const int d0 = (int)(od * umw_geo_stride(p.geo_d)) - (int)umw_geo_pad(p.geo_d);
   const int h0 = (int)(oh * umw_geo_stride(p.geo_h)) - (int)umw_geo_pad(p.geo_h);
   const int w0 = (int)(ow * umw_geo_stride(p.geo_w)) - (int)umw_geo_pad(p.geo_w);
   const int dd = (int)umw_geo_dilation(p.geo_d), dh = (int)umw_geo_dilation(p.geo_h), dw = (int)umw_geo_dilation(p.geo_w);
   float acc = 0.0f;
-  for (uint c = 0; c < p.channels; ++c) {
-    const uint in_c = p.in_off + (n * p.channels + c) * p.in_d * p.in_h * p.in_w;
-    const uint w_c = p.w_off + (k * p.channels + c) * p.k_d * p.k_h * p.k_w;
+  for (uint c = 0; c < cg; ++c) {
+    const uint in_c = p.in_off + (n * p.channels + c0 + c) * p.in_d * p.in_h * p.in_w;
+    const uint w_c = p.w_off + (k * cg + c) * p.k_d * p.k_h * p.k_w;
     for (uint kd = 0; kd < p.k_d; ++kd) {
       const int id = d0 + (int)kd * dd;
       if (id < 0 || id >= (int)p.in_d) continue;
@@ -39,6 +41,6 @@ void conv3d_direct(__global const float* in, __global const float* w, __global c
       }
     }
   }
-  if (p.has_bias) acc += bias[p.b_off + k];
-  out[p.out_off + o] = umw_activate(p.act, acc, p.slope);
+  if (p.flags & 1u) acc += bias[p.b_off + k];
+  out[p.out_off + o] = umw_activate((p.flags >> 8) & 255u, acc, p.slope);
 }

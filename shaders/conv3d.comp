@@ -13,7 +13,7 @@ layout(push_constant) uniform Params {
   uint out_d, out_h, out_w;
   uint geo_d, geo_h, geo_w;
   uint in_off, w_off, b_off, out_off;
-  uint has_bias, act;
+  uint groups, flags;
   float slope;
 } p;
 void main() {
@@ -27,14 +27,16 @@ void main() {
   const uint od = r % p.out_d; r /= p.out_d;
   const uint k = r % p.out_channels;
   const uint n = r / p.out_channels;
+  const uint cg = p.channels / p.groups;
+  const uint c0 = k / (p.out_channels / p.groups) * cg;
   const int d0 = int(od * umw_geo_stride(p.geo_d)) - int(umw_geo_pad(p.geo_d));
   const int h0 = int(oh * umw_geo_stride(p.geo_h)) - int(umw_geo_pad(p.geo_h));
   const int w0 = int(ow * umw_geo_stride(p.geo_w)) - int(umw_geo_pad(p.geo_w));
   const int dd = int(umw_geo_dilation(p.geo_d)), dh = int(umw_geo_dilation(p.geo_h)), dw = int(umw_geo_dilation(p.geo_w));
   float acc = 0.0f;
-  for (uint c = 0; c < p.channels; ++c) {
-    const uint in_c = p.in_off + (n * p.channels + c) * p.in_d * p.in_h * p.in_w;
-    const uint w_c = p.w_off + (k * p.channels + c) * p.k_d * p.k_h * p.k_w;
+  for (uint c = 0; c < cg; ++c) {
+    const uint in_c = p.in_off + (n * p.channels + c0 + c) * p.in_d * p.in_h * p.in_w;
+    const uint w_c = p.w_off + (k * cg + c) * p.k_d * p.k_h * p.k_w;
     for (uint kd = 0; kd < p.k_d; ++kd) {
       const int id = d0 + int(kd) * dd;
       if (id < 0 || id >= int(p.in_d)) continue;
@@ -51,7 +53,7 @@ void main() {
       }
     }
   }
-  if (p.has_bias != 0u) acc += Floats(p.bias_addr).v[p.b_off + k];
-  Floats(p.out_addr).v[p.out_off + o] = umw_activate(p.act, acc, p.slope);
+  if ((p.flags & 1u) != 0u) acc += Floats(p.bias_addr).v[p.b_off + k];
+  Floats(p.out_addr).v[p.out_off + o] = umw_activate((p.flags >> 8) & 255u, acc, p.slope);
 }
 #endif

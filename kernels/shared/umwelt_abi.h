@@ -179,7 +179,8 @@ typedef struct Conv3dParams {
   uint out_d, out_h, out_w;
   uint geo_d, geo_h, geo_w;
   uint in_off, w_off, b_off, out_off;
-  uint has_bias, act;
+  uint groups; /* channels and out_channels are totals, each divisible by groups */
+  uint flags;  /* bit 0: has bias; bits 8..15: activation */
   float slope;
 } Conv3dParams;
 #endif

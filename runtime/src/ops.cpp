@@ -333,19 +333,26 @@ Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dO
   const std::string name = "conv3d";
   if (input.size() != 5) fail(name, "input " + to_string(input) + " is not [N, C, D, H, W]");
   if (weight.size() != 5) fail(name, "weight " + to_string(weight) + " is not [K, C, kD, kH, kW]");
-  if (weight[1] != input[1])
-    fail(name, "weight " + to_string(weight) + " expects " + std::to_string(weight[1]) + " input channels, input " +
-                   to_string(input) + " has " + std::to_string(input[1]));
+  const std::size_t g = o.groups;
+  if (g < 1 || input[1] % g != 0 || weight[0] % g != 0)
+    fail(name, "groups " + std::to_string(g) + " must divide the input channels " + std::to_string(input[1]) +
+                   " and the output channels " + std::to_string(weight[0]));
+  if (weight[1] * g != input[1])
+    fail(name, "weight " + to_string(weight) + " expects " + std::to_string(weight[1] * g) + " input channels (" +
+                   std::to_string(g) + " groups), input " + to_string(input) + " has " + std::to_string(input[1]));
+  const std::array<std::uint32_t, 3> pad_end = o.padding_end.value_or(o.padding);
   Shape out = {input[0], weight[0], 0, 0, 0};
   for (std::size_t a = 0; a < 3; ++a) {
     const char* axis = a == 0 ? "d" : a == 1 ? "h" : "w";
-    if (o.stride[a] < 1 || o.stride[a] > 255 || o.dilation[a] < 1 || o.dilation[a] > 255 || o.padding[a] > 255)
+    if (o.stride[a] < 1 || o.stride[a] > 255 || o.dilation[a] < 1 || o.dilation[a] > 255 || o.padding[a] > 255 ||
+        pad_end[a] > 255)
       fail(name, std::string("stride, dilation (1..255) or padding (0..255) of axis ") + axis + " out of range");
     const std::int64_t span = std::int64_t(o.dilation[a]) * (std::int64_t(weight[2 + a]) - 1) + 1;
-    const std::int64_t room = std::int64_t(input[2 + a]) + 2 * std::int64_t(o.padding[a]) - span;
+    const std::int64_t padded = std::int64_t(input[2 + a]) + std::int64_t(o.padding[a]) + std::int64_t(pad_end[a]);
+    const std::int64_t room = padded - span;
     if (weight[2 + a] == 0 || room < 0)
       fail(name, std::string("kernel extent ") + std::to_string(span) + " along " + axis + " exceeds the padded input " +
-                     std::to_string(input[2 + a] + 2 * o.padding[a]));
+                     std::to_string(padded));
     out[2 + a] = static_cast<std::size_t>(room / o.stride[a] + 1);
   }
   return out;
@@ -389,8 +396,8 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
   p.w_off = u32(weight.offset(), name, "offset");
   p.b_off = has_bias ? u32(bias.offset(), name, "offset") : 0u;
   p.out_off = u32(out.offset(), name, "offset");
-  p.has_bias = has_bias ? 1u : 0u;
-  p.act = static_cast<std::uint32_t>(o.activation);
+  p.groups = o.groups;
+  p.flags = (has_bias ? 1u : 0u) | (static_cast<std::uint32_t>(o.activation) << 8);
   p.slope = o.slope;
   const Buffer& b = has_bias ? bias.buffer() : weight.buffer();
   return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,

@@ -2,6 +2,8 @@
 // Tolerance (docs/KERNELS.md): each output sums T = C*kD*kH*kW products (plus
 // the bias) in sequence, fused or not, so |d| <= (T + 2) * eps * sum|w x|
 // (scaled by the leaky slope where it applies).
+#include <optional>
+
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
 #include "support/compare.hpp"
@@ -16,6 +18,8 @@ struct ConvCase {
   std::array<std::uint32_t, 3> stride, pad, dilation;
   bool bias;
   Activation act;
+  std::optional<std::array<std::uint32_t, 3>> pad_end{};  // unset: same as pad
+  std::uint32_t groups = 1;
 };
 
 class Conv3d : public BackendTest {
@@ -23,11 +27,14 @@ class Conv3d : public BackendTest {
   void check(const ConvCase& c) {
     auto x = random_floats(naive::count(c.input), 3, -1.f, 1.f);
     auto w = random_floats(naive::count(c.weight), 4, -0.5f, 0.5f);
+    const auto pe = c.pad_end.value_or(c.pad);
     auto b = random_floats(c.weight[0], 5, -0.5f, 0.5f);
     ops::Conv3dOptions o;
     o.stride = c.stride;
     o.padding = c.pad;
     o.dilation = c.dilation;
+    o.padding_end = c.pad_end;
+    o.groups = c.groups;
     o.activation = c.act;
     o.slope = 0.1f;
     const Shape os = ops::conv3d_output_shape(c.input, c.weight, o);
@@ -38,8 +45,8 @@ class Conv3d : public BackendTest {
     tb.upload(b);
     ops::conv3d(ctx(), tx, tw, c.bias ? tb : Tensor(), to, o);
     const auto ref = naive::conv3d(x, c.input, w, c.weight, c.bias ? &b : nullptr, {c.stride[0], c.stride[1], c.stride[2]},
-                                   {c.pad[0], c.pad[1], c.pad[2]}, {c.dilation[0], c.dilation[1], c.dilation[2]},
-                                   static_cast<int>(c.act), 0.1f);
+                                   {c.pad[0], c.pad[1], c.pad[2]}, {pe[0], pe[1], pe[2]},
+                                   {c.dilation[0], c.dilation[1], c.dilation[2]}, c.groups, static_cast<int>(c.act), 0.1f);
     ASSERT_EQ(ref.out.size(), naive::count(os)) << c.label << ": output shape differs from the reference";
     const double terms = double(c.weight[1] * c.weight[2] * c.weight[3] * c.weight[4]);
     std::vector<double> bound(ref.out.size());
@@ -69,6 +76,11 @@ TEST_P(Conv3d, BatchStrideDilationPaddingAndOddSizes) {
       {"2D as depth 1", {2, 3, 1, 17, 13}, {6, 3, 1, 3, 3}, {1, 1, 1}, {0, 1, 1}, {1, 1, 1}, true, Activation::none},
       {"kernel = input", {1, 2, 3, 4, 5}, {2, 2, 3, 4, 5}, {1, 1, 1}, {0, 0, 0}, {1, 1, 1}, true, Activation::none},
       {"padding wider than kernel", {1, 1, 2, 2, 2}, {1, 1, 2, 2, 2}, {1, 1, 1}, {3, 3, 3}, {1, 1, 1}, true, Activation::none},
+      {"asymmetric padding", {2, 3, 6, 7, 8}, {4, 3, 3, 2, 3}, {1, 2, 1}, {0, 1, 2}, {1, 1, 1}, true, Activation::none,
+       std::array<std::uint32_t, 3>{2, 0, 1}},
+      {"2 groups", {2, 4, 5, 6, 7}, {6, 2, 3, 3, 3}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, true, Activation::relu, {}, 2},
+      {"depthwise (groups = channels), strided", {1, 5, 9, 8, 7}, {10, 1, 3, 3, 3}, {2, 1, 2}, {1, 1, 1}, {1, 2, 1}, false,
+       Activation::none, {}, 5},
   };
   for (const auto& c : cases) check(c);
 }
@@ -92,9 +104,17 @@ TEST_P(Conv3d, OutputShapesAndBadArguments) {
   expect_invalid([] { ops::conv3d_output_shape({1, 2, 8, 8, 8}, {4, 3, 3, 3, 3}); });           // channels
   expect_invalid([] { ops::conv3d_output_shape({1, 2, 2, 8, 8}, {4, 2, 3, 3, 3}); });           // kernel > input
   expect_invalid([] { ops::conv3d_output_shape({1, 2, 8, 8}, {4, 2, 3, 3, 3}); });              // rank
+  o = {};
+  o.padding_end = std::array<std::uint32_t, 3>{0, 1, 2};
+  EXPECT_EQ(ops::conv3d_output_shape({1, 1, 4, 4, 4}, {1, 1, 3, 3, 3}, o), (Shape{1, 1, 2, 3, 4}));
   ops::Conv3dOptions bad;
   bad.stride = {0, 1, 1};
   expect_invalid([&] { ops::conv3d_output_shape({1, 2, 8, 8, 8}, {4, 2, 3, 3, 3}, bad); });
+  ops::Conv3dOptions grouped;
+  grouped.groups = 3;  // 3 does not divide 4 channels
+  expect_invalid([&] { ops::conv3d_output_shape({1, 4, 8, 8, 8}, {6, 4, 3, 3, 3}, grouped); });
+  grouped.groups = 2;  // weight must then have 2 channels, not 4
+  expect_invalid([&] { ops::conv3d_output_shape({1, 4, 8, 8, 8}, {6, 4, 3, 3, 3}, grouped); });
   Tensor x = ctx().tensor(DType::f32, {1, 2, 6, 6, 6}), w = ctx().tensor(DType::f32, {3, 2, 3, 3, 3});
   Tensor wrong_out = ctx().tensor(DType::f32, {1, 3, 4, 4, 5}), wrong_bias = ctx().tensor(DType::f32, {2});
   Tensor out = ctx().tensor(DType::f32, {1, 3, 4, 4, 4});

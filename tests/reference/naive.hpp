@@ -156,14 +156,16 @@ struct Conv3dRef {
   std::vector<double> abs_sum;  // sum |w x| (+ |bias|) per output, for the error bound
 };
 
-// Direct 3-D convolution, NCDHW, zero padding, PyTorch's output size rule;
-// act: 0 none, 1 relu, 2 leaky relu with `slope`.
+// Direct 3-D convolution, NCDHW, zero padding (`pad` before, `pad_end` after
+// each axis), `groups` channel groups (weight [K, C / groups, ...]), PyTorch's
+// output size rule; act: 0 none, 1 relu, 2 leaky relu with `slope`.
 inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::vector<float>& w, const Dims& ws,
-                        const std::vector<float>* bias, const Dims& stride, const Dims& pad, const Dims& dil, int act,
-                        float slope) {
-  const std::size_t N = xs[0], C = xs[1], K = ws[0];
+                        const std::vector<float>* bias, const Dims& stride, const Dims& pad, const Dims& pad_end,
+                        const Dims& dil, std::size_t groups, int act, float slope) {
+  const std::size_t N = xs[0], C = ws[1], K = ws[0], Kg = K / groups;  // C: channels per group
   Dims os = {N, K, 0, 0, 0};
-  for (int a = 0; a < 3; ++a) os[2 + a] = (xs[2 + a] + 2 * pad[a] - dil[a] * (ws[2 + a] - 1) - 1) / stride[a] + 1;
+  for (int a = 0; a < 3; ++a)
+    os[2 + a] = (xs[2 + a] + pad[a] + pad_end[a] - dil[a] * (ws[2 + a] - 1) - 1) / stride[a] + 1;
   Conv3dRef r;
   r.out.resize(count(os));
   r.abs_sum.resize(count(os));
@@ -178,7 +180,8 @@ inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::
             const long ih = long(c[3] * stride[1] + kh * dil[1]) - long(pad[1]);
             const long iw = long(c[4] * stride[2] + kw * dil[2]) - long(pad[2]);
             if (id < 0 || ih < 0 || iw < 0 || id >= long(xs[2]) || ih >= long(xs[3]) || iw >= long(xs[4])) continue;
-            const double xv = x[(((c[0] * C + ch) * xs[2] + id) * xs[3] + ih) * xs[4] + iw];
+            const std::size_t xc = c[1] / Kg * C + ch;  // input channel in k's group
+            const double xv = x[(((c[0] * xs[1] + xc) * xs[2] + id) * xs[3] + ih) * xs[4] + iw];
             const double wv = w[(((c[1] * C + ch) * ws[2] + kd) * ws[3] + kh) * ws[4] + kw];
             s += xv * wv;
             a += std::fabs(xv * wv);
@@ -193,6 +196,12 @@ inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::
     r.abs_sum[i] = a;
   }
   return r;
+}
+
+inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::vector<float>& w, const Dims& ws,
+                        const std::vector<float>* bias, const Dims& stride, const Dims& pad, const Dims& dil, int act,
+                        float slope) {
+  return conv3d(x, xs, w, ws, bias, stride, pad, pad, dil, 1, act, slope);
 }
 
 }  // namespace umwelt::naive

@@ -50,10 +50,11 @@ void conv3d_direct(const CpuCall& c) {
       const int od = int(r % p.out_d); r /= p.out_d;
       const std::uint32_t k = r % p.out_channels;
       const std::uint32_t n = r / p.out_channels;
+      const std::uint32_t cg = p.channels / p.groups, c0 = k / (p.out_channels / p.groups) * cg;
       std::fill(acc.begin(), acc.end(), 0.f);
-      for (std::uint32_t ch = 0; ch < p.channels; ++ch) {
-        const float* in_c = in + (std::uint64_t(n) * p.channels + ch) * in_plane;
-        const float* w_c = w + (std::uint64_t(k) * p.channels + ch) * w_block;
+      for (std::uint32_t ch = 0; ch < cg; ++ch) {
+        const float* in_c = in + (std::uint64_t(n) * p.channels + c0 + ch) * in_plane;
+        const float* w_c = w + (std::uint64_t(k) * cg + ch) * w_block;
         for (int kd = 0; kd < int(p.k_d); ++kd) {
           const int id = od * sd - pd + kd * dd;
           if (id < 0 || id >= int(p.in_d)) continue;
@@ -75,8 +76,8 @@ void conv3d_direct(const CpuCall& c) {
       const std::uint32_t b = std::max(c.begin, o0), e = std::min(c.end, o0 + ow_n);
       for (std::uint32_t o = b; o < e; ++o) {
         float v = acc[o - o0];
-        if (p.has_bias) v += bias[k];
-        out[o] = abi::umw_activate(p.act, v, p.slope);
+        if (p.flags & 1u) v += bias[k];
+        out[o] = abi::umw_activate((p.flags >> 8) & 255u, v, p.slope);
       }
     }
   });
