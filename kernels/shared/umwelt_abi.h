@@ -41,7 +41,8 @@ typedef std::uint32_t uint;
 #define UMW_UNARY_ABS 4u
 #define UMW_UNARY_NEG 5u
 #define UMW_UNARY_SQUARE 6u
-#define UMW_UNARY_COUNT 7u
+#define UMW_UNARY_LEAKY_RELU 7u /* x >= 0 ? x : alpha * x; NaN stays NaN */
+#define UMW_UNARY_COUNT 8u
 
 #define UMW_BINARY_ADD 0u
 #define UMW_BINARY_SUB 1u
@@ -49,7 +50,8 @@ typedef std::uint32_t uint;
 #define UMW_BINARY_DIV 3u
 #define UMW_BINARY_MAX 4u /* NaN in either operand gives NaN */
 #define UMW_BINARY_MIN 5u
-#define UMW_BINARY_COUNT 6u
+#define UMW_BINARY_PRELU 6u /* a >= 0 ? a : a * b (b: the slope); NaN stays NaN */
+#define UMW_BINARY_COUNT 7u
 
 /* Element-wise kernels see every operand as a 4-D strided view of the output
  * shape [d0, d1, d2, d3]; a broadcast dimension has stride 0. */
@@ -79,6 +81,7 @@ UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {
   if (op == UMW_UNARY_ABS) return x < 0.0f ? -x : x;
   if (op == UMW_UNARY_NEG) return -x;
   if (op == UMW_UNARY_SQUARE) return x * x;
+  if (op == UMW_UNARY_LEAKY_RELU) return x >= 0.0f ? x : alpha * x;
   return x;
 }
 
@@ -91,6 +94,7 @@ UMW_FN float umw_binary(uint op, float a, float b) {
   if (op == UMW_BINARY_MUL) return a * b;
   if (op == UMW_BINARY_DIV) return a / b;
   if (op == UMW_BINARY_MAX) return umw_max_nan(a, b);
+  if (op == UMW_BINARY_PRELU) return a >= 0.0f ? a : a * b;
   return umw_min_nan(a, b);
 }
 

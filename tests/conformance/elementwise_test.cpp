@@ -58,7 +58,7 @@ TEST_P(Elementwise, CopyContiguousAndStrided) {
 }
 
 const char* unary_name(UnaryOp op) {
-  const char* names[] = {"identity", "scale_shift", "clamp", "relu", "abs", "neg", "square"};
+  const char* names[] = {"identity", "scale_shift", "clamp", "relu", "abs", "neg", "square", "leaky_relu"};
   return names[static_cast<int>(op)];
 }
 
@@ -72,9 +72,10 @@ TEST_P(Elementwise, UnaryOpsMatchReference) {
   Tensor in = ctx().tensor(DType::f32, {x.size()});
   Tensor out = ctx().tensor(DType::f32, {x.size()});
   in.upload(x);
-  for (int o = 0; o <= static_cast<int>(UnaryOp::square); ++o) {
+  for (int o = 0; o <= static_cast<int>(UnaryOp::leaky_relu); ++o) {
     const auto op = static_cast<UnaryOp>(o);
-    const float a = op == UnaryOp::clamp ? -2.f : alpha, b = op == UnaryOp::clamp ? 2.5f : beta;
+    float a = op == UnaryOp::clamp ? -2.f : alpha, b = op == UnaryOp::clamp ? 2.5f : beta;
+    if (op == UnaryOp::leaky_relu) a = 0.1f;  // a slope that rounds: alpha * x is not exact
     ops::unary(ctx(), op, in, out, a, b);
     std::vector<double> want(x.size()), bound(x.size());
     for (std::size_t i = 0; i < x.size(); ++i) {
@@ -125,7 +126,7 @@ TEST_P(Elementwise, BinaryOpsWithBroadcasting) {
     Tensor ta = ctx().tensor(DType::f32, c.a), tb = ctx().tensor(DType::f32, c.b), to = ctx().tensor(DType::f32, os);
     ta.upload(xa);
     tb.upload(xb);
-    for (int o = 0; o <= static_cast<int>(BinaryOp::min); ++o) {
+    for (int o = 0; o <= static_cast<int>(BinaryOp::prelu); ++o) {
       ops::binary(ctx(), static_cast<BinaryOp>(o), ta, tb, to);
       const auto want = naive::broadcast_binary(static_cast<naive::Binary>(o), xa, c.a, xb, c.b, os);
       EXPECT_TRUE(all_same(to.download<float>(), want)) << "op " << o << " " << to_string(c.a) << " x " << to_string(c.b);
@@ -142,6 +143,38 @@ TEST_P(Elementwise, BinaryNanPropagatesThroughMaxMin) {
   EXPECT_TRUE(all_same(o.download<float>(), {nan, nan, nan, 3.f}));
   ops::binary(ctx(), BinaryOp::min, a, b, o);
   EXPECT_TRUE(all_same(o.download<float>(), {nan, nan, nan, -2.f}));
+}
+
+TEST_P(Elementwise, LeakyReluKeepsSignedZeroAndNan) {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  Tensor in = ctx().tensor(DType::f32, {6}), out = ctx().tensor(DType::f32, {6});
+  in.upload(std::vector<float>{-0.f, 0.f, nan, -inf, inf, -2.f});
+  ops::unary(ctx(), UnaryOp::leaky_relu, in, out, 0.25f);
+  EXPECT_TRUE(all_same(out.download<float>(), {-0.f, 0.f, nan, -inf, inf, -0.5f}));
+}
+
+TEST_P(Elementwise, PreluWithPerChannelSlope) {
+  // PReLU as the ENet blocks use it: input [N, C, D, H, W], slope view [C, 1, 1, 1].
+  const naive::Dims xs = {2, 5, 3, 4, 7}, ss = {5, 1, 1, 1};
+  auto x = random_floats(naive::count(xs), 51, -3.f, 3.f);
+  x[0] = -0.f;
+  x[1] = std::numeric_limits<float>::quiet_NaN();
+  x[2] = -std::numeric_limits<float>::infinity();
+  auto slope = random_floats(5, 52, -0.5f, 0.5f);
+  Tensor tx = ctx().tensor(DType::f32, xs), ts = ctx().tensor(DType::f32, ss), to = ctx().tensor(DType::f32, xs);
+  tx.upload(x);
+  ts.upload(slope);
+  ops::binary(ctx(), BinaryOp::prelu, tx, ts, to);
+  const auto want = naive::broadcast_binary(naive::Binary::prelu, x, xs, slope, ss, xs);
+  EXPECT_TRUE(all_same(to.download<float>(), want));
+  // In place, with the slope taken from a strided view (every second element of a [10] buffer).
+  Tensor wide = ctx().tensor(DType::f32, {10});
+  std::vector<float> wide_host(10, 99.f);
+  for (std::size_t c = 0; c < 5; ++c) wide_host[2 * c] = slope[c];
+  wide.upload(wide_host);
+  const Tensor strided_slope = Tensor(wide.buffer(), DType::f32, {5, 1, 1, 1}, {2, 1, 1, 1}, 0);
+  ops::binary(ctx(), BinaryOp::prelu, tx, strided_slope, tx);
+  EXPECT_TRUE(all_same(tx.download<float>(), want));
 }
 
 TEST_P(Elementwise, StridedOutputAndOffsets) {

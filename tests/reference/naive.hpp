@@ -59,7 +59,7 @@ inline float min_nan(float a, float b) {
   return a < b ? a : b;
 }
 
-enum class Binary { add, sub, mul, div, max, min };
+enum class Binary { add, sub, mul, div, max, min, prelu };
 inline float binary(Binary op, float a, float b) {
   switch (op) {
     case Binary::add: return a + b;
@@ -68,6 +68,7 @@ inline float binary(Binary op, float a, float b) {
     case Binary::div: return a / b;
     case Binary::max: return max_nan(a, b);
     case Binary::min: return min_nan(a, b);
+    case Binary::prelu: return std::isnan(a) || a >= 0 ? a : a * b;
   }
   return 0;
 }
@@ -82,7 +83,7 @@ inline std::vector<float> broadcast_binary(Binary op, const std::vector<float>& 
   return out;
 }
 
-enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square };
+enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu };
 // Exact value in double (scale_shift is the only op that rounds more than once in f32).
 inline double unary(Unary op, float x, float alpha, float beta) {
   switch (op) {
@@ -93,6 +94,7 @@ inline double unary(Unary op, float x, float alpha, float beta) {
     case Unary::abs: return std::fabs(x);
     case Unary::neg: return -double(x);
     case Unary::square: return float(x * x);
+    case Unary::leaky_relu: return std::isnan(x) || x >= 0 ? x : float(alpha * x);
   }
   return 0;
 }

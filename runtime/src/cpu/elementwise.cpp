@@ -33,6 +33,8 @@ void binary_row(std::uint32_t op, float* out, const float* a, const float* b, st
     switch (op) {
       case UMW_BINARY_ADD: for (std::uint32_t i = 0; i < n; ++i) out[i] = a[i] + bv; return;
       case UMW_BINARY_MUL: for (std::uint32_t i = 0; i < n; ++i) out[i] = a[i] * bv; return;
+      // PReLU with a per-channel slope: the slope is constant along a row.
+      case UMW_BINARY_PRELU: for (std::uint32_t i = 0; i < n; ++i) out[i] = a[i] >= 0.f ? a[i] : a[i] * bv; return;
       default: break;
     }
   }
@@ -46,6 +48,7 @@ void unary_row(std::uint32_t op, float* out, const float* a, std::uint32_t n, st
     switch (op) {
       case UMW_UNARY_SCALE_SHIFT: for (std::uint32_t i = 0; i < n; ++i) out[i] = alpha * a[i] + beta; return;
       case UMW_UNARY_IDENTITY: std::memcpy(out, a, std::size_t(n) * 4); return;
+      case UMW_UNARY_LEAKY_RELU: for (std::uint32_t i = 0; i < n; ++i) out[i] = a[i] >= 0.f ? a[i] : alpha * a[i]; return;
       default: break;
     }
   }
