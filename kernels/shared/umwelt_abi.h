@@ -33,6 +33,17 @@ typedef std::uint32_t uint;
 #define UMW_NEG_INF uintBitsToFloat(0xff800000u)
 #endif
 
+/* Conversions spelled so C, C++ and GLSL all accept them (GLSL has no casts). */
+#if defined(__OPENCL_VERSION__) || defined(__cplusplus)
+#define UMW_INT(x) ((int)(x))
+#define UMW_UINT(x) ((uint)(x))
+#define UMW_FLOAT(x) ((float)(x))
+#else
+#define UMW_INT(x) int(x)
+#define UMW_UINT(x) uint(x)
+#define UMW_FLOAT(x) float(x)
+#endif
+
 /* ---- element-wise ---------------------------------------------------- */
 #define UMW_UNARY_IDENTITY 0u
 #define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */
@@ -140,6 +151,26 @@ UMW_FN uint umw_geo_stride(uint g) { return g & 255u; }
 UMW_FN uint umw_geo_pad(uint g) { return (g >> 8) & 255u; }
 UMW_FN uint umw_geo_dilation(uint g) { return g >> 16; }
 
+/* ---- pool3d ------------------------------------------------------------ */
+#define UMW_POOL_MAX 0u
+#define UMW_POOL_AVG 1u             /* divide by the in-bounds taps */
+#define UMW_POOL_AVG_INCLUDE_PAD 2u /* divide by the taps inside the padded input */
+
+/* A window axis has n taps at start + k * dil (start may be negative, in the
+ * leading padding). The taps inside [lo, hi) are k in [umw_tap_first, umw_tap_end). */
+UMW_FN uint umw_tap_first(int start, uint dil, int lo) {
+  return start >= lo ? 0u : UMW_UINT((lo - start + UMW_INT(dil) - 1) / UMW_INT(dil));
+}
+UMW_FN uint umw_tap_end(int start, uint n, uint dil, int hi) {
+  if (start >= hi) return 0u;
+  const uint e = UMW_UINT((hi - 1 - start) / UMW_INT(dil)) + 1u;
+  return e < n ? e : n;
+}
+UMW_FN uint umw_tap_count(int start, uint n, uint dil, int lo, int hi) {
+  const uint f = umw_tap_first(start, dil, lo), e = umw_tap_end(start, n, dil, hi);
+  return e > f ? e - f : 0u;
+}
+
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
 /* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
 typedef struct FillParams {
@@ -186,6 +217,25 @@ typedef struct Conv3dParams {
   uint has_bias, act;
   float slope;
 } Conv3dParams;
+/* pool3d: out[nc, od, oh, ow] = max or mean over the window taps of
+ * in[nc, id, ih, iw], id = od*stride - pad + kd*dilation (geo_* packs stride,
+ * pad and dilation as in conv3d; end_* is the padding after the last element).
+ * nc runs over N*C; NCDHW contiguous; one item per output element. */
+typedef struct Pool3dParams {
+  uint base, items, op;
+  uint in_d, in_h, in_w;
+  uint out_d, out_h, out_w;
+  uint k_d, k_h, k_w;
+  uint geo_d, geo_h, geo_w;
+  uint end_d, end_h, end_w;
+  uint in_off, out_off;
+} Pool3dParams;
+/* global_avgpool: out[g] = (sum of in[g*spatial .. (g+1)*spatial)) / spatial.
+ * One work-group per output: item l of the group sums elements l, l+WG, ...
+ * in order, then the group adds its items in a halving tree. items = outputs*WG. */
+typedef struct GlobalPoolParams {
+  uint base, items, spatial, in_off, out_off;
+} GlobalPoolParams;
 #endif
 
 #if defined(__cplusplus)

@@ -397,4 +397,101 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
                 u32(out.numel(), name, "output count"));
 }
 
+Shape pool3d_output_shape(const Shape& input, const Pool3dOptions& o) {
+  const std::string name = "pool3d";
+  if (input.size() != 5) fail(name, "input " + to_string(input) + " is not [N, C, D, H, W]");
+  Shape out = {input[0], input[1], 0, 0, 0};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::string axis = a == 0 ? "d" : a == 1 ? "h" : "w";
+    if (o.kernel[a] < 1 || o.kernel[a] > 255) fail(name, "kernel size of axis " + axis + " must be 1..255");
+    if (o.stride[a] < 1 || o.stride[a] > 255) fail(name, "stride of axis " + axis + " must be 1..255");
+    if (o.dilation[a] < 1 || o.dilation[a] > 255) fail(name, "dilation of axis " + axis + " must be 1..255");
+    if (o.padding[a] > 255 || o.padding_end[a] > 255) fail(name, "padding of axis " + axis + " must be 0..255");
+    const std::int64_t in = std::int64_t(input[2 + a]), stride = o.stride[a];
+    const std::int64_t extent = std::int64_t(o.dilation[a]) * (o.kernel[a] - 1) + 1;
+    const std::int64_t room = in + o.padding[a] + o.padding_end[a] - extent;
+    if (room < 0)
+      fail(name, "window extent " + std::to_string(extent) + " along " + axis + " exceeds the padded input " +
+                     std::to_string(in + o.padding[a] + o.padding_end[a]));
+    std::int64_t n = (room + (o.ceil_mode ? stride - 1 : 0)) / stride + 1;
+    // PyTorch's ceil_mode rule: the last window must start inside the input
+    // or the leading padding, never in the trailing padding alone.
+    if (o.ceil_mode && (n - 1) * stride >= in + o.padding[a]) --n;
+    out[2 + a] = static_cast<std::size_t>(n);
+  }
+  return out;
+}
+
+namespace {
+Event pool3d_call(Context& ctx, const std::string& name, std::uint32_t op, const Tensor& input, const Tensor& out,
+                  const Pool3dOptions& o) {
+  check_owner(ctx, input, name, "input");
+  check_owner(ctx, out, name, "out");
+  check_dtype(input, {DType::f32}, name, "input");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!input.is_contiguous()) fail(name, "input " + input.describe() + " must be contiguous");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  const Shape expect = pool3d_output_shape(input.shape(), o);
+  if (out.shape() != expect) fail(name, "out " + out.describe() + " must be " + to_string(expect));
+  abi::Pool3dParams p{};
+  p.op = op;
+  p.in_d = u32(input.shape()[2], name, "input depth");
+  p.in_h = u32(input.shape()[3], name, "input height");
+  p.in_w = u32(input.shape()[4], name, "input width");
+  p.out_d = u32(expect[2], name, "output depth");
+  p.out_h = u32(expect[3], name, "output height");
+  p.out_w = u32(expect[4], name, "output width");
+  p.k_d = o.kernel[0];
+  p.k_h = o.kernel[1];
+  p.k_w = o.kernel[2];
+  std::uint32_t* geo[3] = {&p.geo_d, &p.geo_h, &p.geo_w};
+  for (std::size_t a = 0; a < 3; ++a) *geo[a] = o.stride[a] | (o.padding[a] << 8) | (o.dilation[a] << 16);
+  p.end_d = o.padding_end[0];
+  p.end_h = o.padding_end[1];
+  p.end_w = o.padding_end[2];
+  u32(input.numel(), name, "input element count");
+  p.in_off = u32(input.offset(), name, "offset");
+  p.out_off = u32(out.offset(), name, "offset");
+  return launch(ctx, "pool3d", {&input.buffer(), &out.buffer()}, p, u32(out.numel(), name, "output count"));
+}
+}  // namespace
+
+Event maxpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options) {
+  return pool3d_call(ctx, "maxpool3d", UMW_POOL_MAX, input, out, options);
+}
+
+Event avgpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options) {
+  return pool3d_call(ctx, "avgpool3d", options.count_include_pad ? UMW_POOL_AVG_INCLUDE_PAD : UMW_POOL_AVG, input,
+                     out, options);
+}
+
+Event global_avgpool(Context& ctx, const Tensor& input_view, const Tensor& out) {
+  const std::string name = "global_avgpool";
+  check_owner(ctx, input_view, name, "input");
+  check_owner(ctx, out, name, "out");
+  check_dtype(input_view, {DType::f32}, name, "input");
+  check_dtype(out, {DType::f32}, name, "out");
+  const Shape& is = input_view.shape();
+  if (is.size() < 2) fail(name, "input " + input_view.describe() + " is not [N, C, ...]");
+  std::size_t spatial = 1;
+  for (std::size_t i = 2; i < is.size(); ++i) spatial *= is[i];
+  bool out_ok = out.rank() >= 2 && out.shape()[0] == is[0] && out.shape()[1] == is[1];
+  for (std::size_t i = 2; out_ok && i < out.rank(); ++i) out_ok = out.shape()[i] == 1;
+  if (!out_ok || !out.is_contiguous())
+    fail(name, "out " + out.describe() + " must be contiguous [" + std::to_string(is[0]) + ", " +
+                   std::to_string(is[1]) + "] or that with trailing 1s");
+  if (out.numel() == 0) return {};
+  if (spatial == 0) fail(name, "input " + input_view.describe() + " has no spatial elements to average");
+  Event ev;
+  const Tensor in = contiguous_f32(ctx, input_view, ev);
+  abi::GlobalPoolParams p{};
+  p.spatial = u32(spatial, name, "spatial size");
+  u32(in.numel(), name, "input element count");
+  p.in_off = u32(in.offset(), name, "offset");
+  p.out_off = u32(out.offset(), name, "offset");
+  const std::uint64_t items = std::uint64_t(out.numel()) * ctx.work_group_size();
+  ev.append(launch(ctx, "global_avgpool", {&in.buffer(), &out.buffer()}, p, u32(items, name, "N*C*work-group size")));
+  return ev;
+}
+
 }  // namespace umwelt::ops

@@ -26,11 +26,16 @@ constexpr KernelEntry scatter_add[] = {
 constexpr KernelEntry conv3d[] = {
     {"conv3d", "conv3d_direct", 4, sizeof(abi::Conv3dParams), cpu::conv3d_direct},
 };
+constexpr KernelEntry pool3d[] = {
+    {"pool3d", "pool3d", 2, sizeof(abi::Pool3dParams), cpu::pool3d},
+    {"pool3d", "global_avgpool", 2, sizeof(abi::GlobalPoolParams), cpu::global_avgpool},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
     {"scatter_add", scatter_add},
     {"conv3d", conv3d},
+    {"pool3d", pool3d},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

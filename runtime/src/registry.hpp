@@ -44,6 +44,8 @@ void reduce_blocks(const CpuCall&);
 void reduce_axis(const CpuCall&);
 void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
+void pool3d(const CpuCall&);
+void global_avgpool(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -197,4 +197,75 @@ inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::
   return r;
 }
 
+// Pooling geometry of one axis, PyTorch/ONNX: n = floor or ceil of
+// (in + pad + pad_end - dil (k - 1) - 1) / stride, + 1; in ceil mode the last
+// window must start before in + pad.
+inline std::size_t pool_out(std::size_t in, std::size_t k, std::size_t stride, std::size_t pad, std::size_t pad_end,
+                            std::size_t dil, bool ceil_mode) {
+  const long room = long(in + pad + pad_end) - long(dil * (k - 1) + 1);
+  long n = (ceil_mode ? (room + long(stride) - 1) / long(stride) : room / long(stride)) + 1;
+  if (ceil_mode && (n - 1) * long(stride) >= long(in + pad)) --n;
+  return std::size_t(n);
+}
+
+struct PoolRef {
+  Dims shape;
+  std::vector<double> out;
+  std::vector<double> abs_sum;       // sum |x| over the window's in-bounds taps
+  std::vector<std::size_t> terms;    // in-bounds taps (the terms summed)
+  std::vector<std::size_t> divisor;  // what avg divides by
+};
+
+// Max (avg = false) or mean pooling of NCDHW x. Every tap of every window is
+// visited; a tap outside the input is padding: never the max, counted in the
+// divisor only with include_pad and only if inside [-pad, in + pad_end).
+// A window with no input tap gives -inf (max) or 0 (mean).
+inline PoolRef pool3d(const std::vector<float>& x, const Dims& xs, const Dims& k, const Dims& stride, const Dims& pad,
+                      const Dims& pad_end, const Dims& dil, bool ceil_mode, bool avg, bool include_pad) {
+  PoolRef r;
+  r.shape = {xs[0], xs[1], 0, 0, 0};
+  for (int a = 0; a < 3; ++a) r.shape[2 + a] = pool_out(xs[2 + a], k[a], stride[a], pad[a], pad_end[a], dil[a], ceil_mode);
+  const std::size_t n = count(r.shape);
+  r.out.resize(n);
+  r.abs_sum.resize(n);
+  r.terms.resize(n);
+  r.divisor.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Dims c = unravel(i, r.shape);
+    double m = -std::numeric_limits<double>::infinity(), s = 0, as = 0;
+    bool nan = false;
+    std::size_t terms = 0, padded = 0;
+    for (std::size_t a = 0; a < k[0]; ++a)
+      for (std::size_t b = 0; b < k[1]; ++b)
+        for (std::size_t e = 0; e < k[2]; ++e) {
+          const long pos[3] = {long(c[2] * stride[0] + a * dil[0]) - long(pad[0]),
+                               long(c[3] * stride[1] + b * dil[1]) - long(pad[1]),
+                               long(c[4] * stride[2] + e * dil[2]) - long(pad[2])};
+          bool inside = true, in_padded = true;
+          for (int q = 0; q < 3; ++q) {
+            inside = inside && pos[q] >= 0 && pos[q] < long(xs[2 + q]);
+            in_padded = in_padded && pos[q] >= -long(pad[q]) && pos[q] < long(xs[2 + q] + pad_end[q]);
+          }
+          if (in_padded) ++padded;
+          if (!inside) continue;
+          const float v = x[(((c[0] * xs[1] + c[1]) * xs[2] + std::size_t(pos[0])) * xs[3] + std::size_t(pos[1])) * xs[4] +
+                            std::size_t(pos[2])];
+          ++terms;
+          if (std::isnan(v)) nan = true;
+          if (v > m) m = v;
+          s += v;
+          as += std::fabs(v);
+        }
+    const std::size_t div = include_pad ? padded : terms;
+    if (avg)
+      r.out[i] = div == 0 ? 0.0 : s / double(div);
+    else
+      r.out[i] = nan ? std::numeric_limits<double>::quiet_NaN() : m;
+    r.abs_sum[i] = as;
+    r.terms[i] = terms;
+    r.divisor[i] = div;
+  }
+  return r;
+}
+
 }  // namespace umwelt::naive
