@@ -136,6 +136,21 @@ UMW_FN uint umw_geo_stride(uint g) { return g & 255u; }
 UMW_FN uint umw_geo_pad(uint g) { return (g >> 8) & 255u; }
 UMW_FN uint umw_geo_dilation(uint g) { return g >> 16; }
 
+/* ---- gemm ---------------------------------------------------------------
+ * A work-group of WG items computes a TILE_M x TILE_N block of one output
+ * matrix: its items form UMW_GEMM_TY rows of WG / UMW_GEMM_TY, and each item
+ * holds RM x RN results in registers, rows ty + i*TY and columns tx + j*TX.
+ * TILE_N follows the device's work-group size (-DUMW_WG / specialisation
+ * constant 0); the launch has one work-group per tile per batch. */
+#define UMW_GEMM_RM 4u
+#define UMW_GEMM_RN 4u
+#define UMW_GEMM_TY 8u
+#define UMW_GEMM_BK 16u /* k-values staged in local memory per step */
+#define UMW_GEMM_TILE_M (UMW_GEMM_TY * UMW_GEMM_RM)
+#define UMW_GEMM_TILE_N(wg) ((wg) / UMW_GEMM_TY * UMW_GEMM_RN)
+#define UMW_GEMM_TILES(m, n, wg) \
+  ((((m) + UMW_GEMM_TILE_M - 1u) / UMW_GEMM_TILE_M) * (((n) + UMW_GEMM_TILE_N(wg) - 1u) / UMW_GEMM_TILE_N(wg)))
+
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
 /* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
 typedef struct FillParams {
@@ -182,6 +197,18 @@ typedef struct Conv3dParams {
   uint has_bias, act;
   float slope;
 } Conv3dParams;
+/* out[b,i,j] = act(alpha * sum_k a[b,i,k] * b[b,k,j] + beta * c[b,i,j]) with
+ * out contiguous [batch, m, n] at out_off, a, b and c strided (a stride 0
+ * broadcasts; c only if has_c). Items: batch * UMW_GEMM_TILES(m, n, WG) * WG. */
+typedef struct GemmParams {
+  uint base, items;
+  uint m, n, k;
+  uint a_off, a_sb, a_sm, a_sk;
+  uint b_off, b_sb, b_sk, b_sn;
+  uint c_off, c_sb, c_sm, c_sn;
+  uint out_off, has_c, act;
+  float alpha, beta, slope;
+} GemmParams;
 #endif
 
 #if defined(__cplusplus)

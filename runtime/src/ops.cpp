@@ -3,6 +3,7 @@
 #include "umwelt/ops.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -395,6 +396,113 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
   const Buffer& b = has_bias ? bias.buffer() : weight.buffer();
   return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
                 u32(out.numel(), name, "output count"));
+}
+
+namespace {
+// Largest element index a strided view reaches (0 for an empty view).
+std::uint64_t last_index(const Tensor& t) {
+  std::uint64_t at = t.offset();
+  for (std::size_t d = 0; d < t.rank(); ++d) {
+    if (t.shape()[d] == 0) return 0;
+    at += std::uint64_t(t.shape()[d] - 1) * t.strides()[d];
+  }
+  return at;
+}
+}  // namespace
+
+Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out, const GemmOptions& o) {
+  const std::string name = "gemm";
+  check_owner(ctx, a, name, "a");
+  check_owner(ctx, b, name, "b");
+  check_owner(ctx, out, name, "out");
+  check_dtype(a, {DType::f32}, name, "a");
+  check_dtype(b, {DType::f32}, name, "b");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (a.rank() != 2 && a.rank() != 3) fail(name, "a " + a.describe() + " is not [M, K] or [B, M, K]");
+  if (b.rank() != 2 && b.rank() != 3) fail(name, "b " + b.describe() + " is not [K, N] or [B, K, N]");
+  const std::size_t M = a.shape()[a.rank() - 2], K = a.shape()[a.rank() - 1];
+  const std::size_t N = b.shape()[b.rank() - 1];
+  if (b.shape()[b.rank() - 2] != K)
+    fail(name, "a " + a.describe() + " has K = " + std::to_string(K) + " columns but b " + b.describe() + " has " +
+                   std::to_string(b.shape()[b.rank() - 2]) + " rows");
+  const std::size_t ba = a.rank() == 3 ? a.shape()[0] : 1, bb = b.rank() == 3 ? b.shape()[0] : 1;
+  if (ba != bb && ba != 1 && bb != 1)
+    fail(name, "batch sizes of a " + a.describe() + " and b " + b.describe() + " differ and neither is 1");
+  const std::size_t batch = std::max(ba, bb);
+  const Shape expect = (a.rank() == 3 || b.rank() == 3) ? Shape{batch, M, N} : Shape{M, N};
+  if (out.shape() != expect || !out.is_contiguous())
+    fail(name, "out " + out.describe() + " must be contiguous with shape " + to_string(expect));
+  if (!std::isfinite(o.alpha) || !std::isfinite(o.beta) || !std::isfinite(o.slope))
+    fail(name, "alpha, beta and slope must be finite");
+  const bool has_c = c.buffer().valid();
+  Tensor cb;
+  if (has_c) {
+    check_owner(ctx, c, name, "c");
+    check_dtype(c, {DType::f32}, name, "c");
+    bool fits = c.rank() <= expect.size();
+    for (std::size_t i = 0; fits && i < c.rank(); ++i) {
+      const std::size_t want = expect[expect.size() - c.rank() + i];
+      fits = c.shape()[i] == want || c.shape()[i] == 1;
+    }
+    if (!fits) fail(name, "c " + c.describe() + " does not broadcast to out's shape " + to_string(expect));
+    cb = c.broadcast_to(expect);
+  }
+  if (out.numel() == 0) return {};
+
+  // Batch strides of 0 repeat a matrix that has no batch dim (or a batch of 1).
+  auto batch_stride = [](const Tensor& t) -> std::size_t { return t.rank() == 3 && t.shape()[0] > 1 ? t.strides()[0] : 0; };
+  for (const Tensor* t : std::initializer_list<const Tensor*>{&a, &b, &cb})
+    if (t->buffer().valid() && last_index(*t) > std::numeric_limits<std::uint32_t>::max())
+      fail(name, t->describe() + " reaches past the 2^32 elements a kernel indexes");
+  abi::GemmParams p{};
+  p.m = u32(M, name, "M");
+  p.n = u32(N, name, "N");
+  p.k = u32(K, name, "K");
+  p.a_off = u32(a.offset(), name, "offset");
+  p.a_sb = u32(batch_stride(a), name, "stride");
+  p.a_sm = u32(a.strides()[a.rank() - 2], name, "stride");
+  p.a_sk = u32(a.strides()[a.rank() - 1], name, "stride");
+  p.b_off = u32(b.offset(), name, "offset");
+  p.b_sb = u32(batch_stride(b), name, "stride");
+  p.b_sk = u32(b.strides()[b.rank() - 2], name, "stride");
+  p.b_sn = u32(b.strides()[b.rank() - 1], name, "stride");
+  if (has_c) {
+    const std::size_t r = cb.rank();
+    p.c_off = u32(cb.offset(), name, "offset");
+    p.c_sb = r == 3 ? u32(cb.strides()[0], name, "stride") : 0u;
+    p.c_sm = u32(cb.strides()[r - 2], name, "stride");
+    p.c_sn = u32(cb.strides()[r - 1], name, "stride");
+  }
+  p.out_off = u32(out.offset(), name, "offset");
+  p.has_c = has_c ? 1u : 0u;
+  p.act = static_cast<std::uint32_t>(o.activation);
+  p.alpha = o.alpha;
+  p.beta = o.beta;
+  p.slope = o.slope;
+  // One work-group per output tile per batch (tile geometry: umwelt_abi.h).
+  const std::uint64_t wg = ctx.work_group_size(), tm = UMW_GEMM_TILE_M, tn = UMW_GEMM_TILE_N(wg);
+  const std::uint64_t groups = std::uint64_t(batch) * ((M + tm - 1) / tm) * ((N + tn - 1) / tn);
+  const Buffer& cbuf = has_c ? cb.buffer() : out.buffer();
+  return launch(ctx, "gemm_tiled", {&a.buffer(), &b.buffer(), &cbuf, &out.buffer()}, p,
+                u32(groups * wg, name, "work-item count"));
+}
+
+Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& bias, const Tensor& out,
+            Activation activation, float slope) {
+  const std::string name = "dense";
+  check_owner(ctx, x, name, "x");
+  check_owner(ctx, weight, name, "weight");
+  if (x.rank() != 2) fail(name, "x " + x.describe() + " is not [M, K]");
+  if (weight.rank() != 2) fail(name, "weight " + weight.describe() + " is not [N, K]");
+  if (weight.shape()[1] != x.shape()[1])
+    fail(name, "weight " + weight.describe() + " expects K = " + std::to_string(weight.shape()[1]) + " inputs, x " +
+                   x.describe() + " has " + std::to_string(x.shape()[1]));
+  if (bias.buffer().valid() && bias.shape() != Shape{weight.shape()[0]})
+    fail(name, "bias " + bias.describe() + " must be [N] = [" + std::to_string(weight.shape()[0]) + "]");
+  GemmOptions o;
+  o.activation = activation;
+  o.slope = slope;
+  return gemm(ctx, x, weight.permute({1, 0}), bias, out, o);
 }
 
 }  // namespace umwelt::ops

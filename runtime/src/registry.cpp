@@ -26,11 +26,15 @@ constexpr KernelEntry scatter_add[] = {
 constexpr KernelEntry conv3d[] = {
     {"conv3d", "conv3d_direct", 4, sizeof(abi::Conv3dParams), cpu::conv3d_direct},
 };
+constexpr KernelEntry gemm[] = {
+    {"gemm", "gemm_tiled", 4, sizeof(abi::GemmParams), cpu::gemm_tiled},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
     {"scatter_add", scatter_add},
     {"conv3d", conv3d},
+    {"gemm", gemm},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

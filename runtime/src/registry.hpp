@@ -44,6 +44,7 @@ void reduce_blocks(const CpuCall&);
 void reduce_axis(const CpuCall&);
 void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
+void gemm_tiled(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -195,4 +195,48 @@ inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::
   return r;
 }
 
+// A strided matrix operand of a (batched) product: element (b, i, j) is
+// data[off + b * s[0] + i * s[1] + j * s[2]]; a stride 0 repeats (broadcasts).
+struct MatView {
+  const std::vector<float>* data;
+  std::size_t off;
+  std::size_t s[3];
+  double at(std::size_t b, std::size_t i, std::size_t j) const { return (*data)[off + b * s[0] + i * s[1] + j * s[2]]; }
+};
+
+struct GemmRef {
+  std::vector<double> out;      // [batch, M, N], double accumulation
+  std::vector<double> abs_sum;  // |alpha| sum |a b| + |beta c| per output, for the error bound
+};
+
+// out[b,i,j] = act(alpha * sum_k a(b,i,k) b(b,k,j) + beta * c(b,i,j)); c may be null.
+// act: 0 none, 1 relu, 2 leaky relu with `slope`.
+inline GemmRef gemm(std::size_t batch, std::size_t M, std::size_t N, std::size_t K, const MatView& a, const MatView& b,
+                    const MatView* c, double alpha, double beta, int act, double slope) {
+  GemmRef r;
+  r.out.resize(batch * M * N);
+  r.abs_sum.resize(batch * M * N);
+  for (std::size_t q = 0; q < batch; ++q)
+    for (std::size_t i = 0; i < M; ++i)
+      for (std::size_t j = 0; j < N; ++j) {
+        double s = 0, abs = 0;
+        for (std::size_t k = 0; k < K; ++k) {
+          const double t = a.at(q, i, k) * b.at(q, k, j);
+          s += t;
+          abs += std::fabs(t);
+        }
+        s *= alpha;
+        abs *= std::fabs(alpha);
+        if (c) {
+          s += beta * c->at(q, i, j);
+          abs += std::fabs(beta * c->at(q, i, j));
+        }
+        if (act == 1 && s < 0) s = 0;
+        if (act == 2 && s < 0) s *= slope;
+        r.out[(q * M + i) * N + j] = s;
+        r.abs_sum[(q * M + i) * N + j] = abs;
+      }
+  return r;
+}
+
 }  // namespace umwelt::naive
