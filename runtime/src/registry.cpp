@@ -30,12 +30,16 @@ constexpr KernelEntry pool3d[] = {
     {"pool3d", "pool3d", 2, sizeof(abi::Pool3dParams), cpu::pool3d},
     {"pool3d", "global_avgpool", 2, sizeof(abi::GlobalPoolParams), cpu::global_avgpool},
 };
+constexpr KernelEntry gemm[] = {
+    {"gemm", "gemm_tiled", 4, sizeof(abi::GemmParams), cpu::gemm_tiled},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
     {"scatter_add", scatter_add},
     {"conv3d", conv3d},
     {"pool3d", pool3d},
+    {"gemm", gemm},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

@@ -46,6 +46,7 @@ void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
 void pool3d(const CpuCall&);
 void global_avgpool(const CpuCall&);
+void gemm_tiled(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail
