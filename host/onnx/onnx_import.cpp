@@ -170,9 +170,10 @@ void Importer::run(const ::onnx::ModelProto& model) {
   for (const auto& op : model.opset_import())
     if (op.domain().empty() || op.domain() == "ai.onnx") opset = static_cast<int>(op.version());
   if (opset == 0) fail("the model imports no opset of the default ONNX domain");
-  if (opset < kMinOpset || opset > kMaxOpset)
-    fail("opset " + std::to_string(opset) + " is outside the supported " + std::to_string(kMinOpset) + "-" +
-         std::to_string(kMaxOpset));
+  // Each op's row says from which opset its semantics are implemented (6 for most;
+  // earlier for ops unchanged since opset 1).
+  if (opset < 1 || opset > kMaxOpset)
+    fail("opset " + std::to_string(opset) + " is outside the supported 1-" + std::to_string(kMaxOpset));
   const auto& g = model.graph();
   for (const auto& t : g.initializer()) consts_[t.name()] = decode(t, what_ + ": initializer `" + t.name() + "`");
   for (const auto& n : g.node())
@@ -297,15 +298,71 @@ void build_conv(Importer& im, const NodeProto&) {
                                  [](std::int64_t a, std::size_t b) { return a == std::int64_t(b); }))
     im.fail("attribute `kernel_shape` does not match the weight " + to_string(ws));
   const std::int64_t group = im.attr_int("group", 1);
-  if (group != 1) im.fail("attribute `group` = " + std::to_string(group) + " is not supported (only 1)");
+  if (group < 1 || ws[0] % std::uint64_t(group) || xs[1] != ws[1] * std::uint64_t(group))
+    im.fail("attribute `group` = " + std::to_string(group) + " does not fit input " + to_string(xs) + " and weight " +
+            to_string(ws));
   Spatial s = spatial_attrs(im, dims, xs, {ws.begin() + 2, ws.end()});
-  if (s.pad_begin != s.pad_end) im.fail("attribute `pads`: asymmetric padding is not supported");
   Layer l = im.layer(LayerKind::conv);
   l.inputs = {x, w};
   if (im.has_input(2)) l.inputs.push_back(im.in(2));
   l.conv.stride = s.stride;
   l.conv.padding = s.pad_begin;
+  l.conv.padding_end = s.pad_end;
   l.conv.dilation = s.dilation;
+  l.conv.groups = static_cast<std::uint32_t>(group);
+  im.define(0, im.graph.add(l));
+}
+
+// MaxPool / AveragePool on the 3-D kernels (1-3 spatial dims).
+void build_pool(Importer& im, const NodeProto& n) {
+  const bool max = n.op_type() == "MaxPool";
+  im.no_extra_outputs(1);  // MaxPool's Indices output is not supported
+  const ValueId x = im.in(0);
+  const Shape& xs = im.graph.shape(x);
+  if (xs.size() < 3 || xs.size() > 5) im.fail("input " + to_string(xs) + ": only 1-3 spatial dims are supported");
+  const std::size_t dims = xs.size() - 2;
+  const auto ks = im.attr_ints("kernel_shape");
+  if (ks.size() != dims) im.fail("attribute `kernel_shape` must have " + std::to_string(dims) + " values");
+  std::vector<std::size_t> kernel;
+  for (auto k : ks) {
+    if (k < 1 || k > 255) im.fail("attribute `kernel_shape` value " + std::to_string(k) + " is outside 1..255");
+    kernel.push_back(static_cast<std::size_t>(k));
+  }
+  if (im.attr_int("storage_order", 0) != 0) im.fail("attribute `storage_order` = 1 is not supported");
+  const Spatial s = spatial_attrs(im, dims, xs, kernel);
+  Layer l = im.layer(max ? LayerKind::maxpool : LayerKind::avgpool);
+  l.inputs = {x};
+  l.pool.kernel = s.kernel;
+  l.pool.stride = s.stride;
+  l.pool.padding = s.pad_begin;
+  l.pool.padding_end = s.pad_end;
+  l.pool.dilation = s.dilation;
+  l.pool.ceil_mode = im.attr_int("ceil_mode", 0) != 0;
+  l.pool.count_include_pad = im.attr_int("count_include_pad", 0) != 0;
+  im.define(0, im.graph.add(l));
+}
+
+void build_global_avgpool(Importer& im, const NodeProto&) {
+  Layer l = im.layer(LayerKind::global_avgpool);
+  l.inputs = {im.in(0)};
+  im.define(0, im.graph.add(l));
+}
+
+// PRelu: slope broadcast to x (opset 7+: unidirectional NumPy broadcasting).
+void build_prelu(Importer& im, const NodeProto&) {
+  Layer l = im.layer(LayerKind::binary);
+  l.binary = ops::BinaryOp::prelu;
+  l.inputs = {im.in(0), im.in(1)};
+  const Shape &xs = im.graph.shape(l.inputs[0]), &ss = im.graph.shape(l.inputs[1]);
+  // Before opset 7 a 1-D slope of size C is per channel (how old PyTorch exports use it).
+  if (im.opset < 7 && ss.size() == 1 && xs.size() > 2 && ss[0] == xs[1] && ss[0] != xs.back()) {
+    Shape per_channel(xs.size() - 1, 1);
+    per_channel[0] = ss[0];
+    l.inputs[1] = im.graph.reshape(l.inputs[1], per_channel);
+  }
+  if (broadcast_shapes(im.graph.shape(l.inputs[0]), im.graph.shape(l.inputs[1])) != im.graph.shape(l.inputs[0]))
+    im.fail("slope " + to_string(im.graph.shape(l.inputs[1])) + " does not broadcast to the input " +
+            to_string(im.graph.shape(l.inputs[0])));
   im.define(0, im.graph.add(l));
 }
 
@@ -353,8 +410,8 @@ void build_gemm(Importer& im, const NodeProto&) {
 void build_matmul(Importer& im, const NodeProto&) {
   Layer l = im.layer(LayerKind::gemm);
   l.inputs = {im.in(0), im.in(1)};
-  if (im.rank(l.inputs[0]) < 2 || im.rank(l.inputs[1]) != 2)
-    im.fail("only A [..., K] @ B [K, N] is supported (B must be 2-D, A at least 2-D)");
+  if (im.rank(l.inputs[0]) < 2 || im.rank(l.inputs[1]) < 2)
+    im.fail("1-D operands are not supported (A and B must be at least 2-D)");
   im.define(0, im.graph.add(l));
 }
 
@@ -383,7 +440,7 @@ void build_binary(Importer& im, const NodeProto& n) {
       const ValueId m = side ? b : a, c = side ? a : b;
       nn::Layer* p = im.graph.producer(m);
       if (p && p->kind == LayerKind::gemm && p->inputs.size() == 2 && p->activation == ops::Activation::none &&
-          im.single_use(side) && im.graph.is_constant(c) &&
+          im.single_use(side) && im.graph.is_constant(c) && im.rank(c) <= (im.rank(m) > 2 ? 1u : 2u) &&
           broadcast_shapes(im.graph.shape(c), im.graph.shape(m)) == im.graph.shape(m)) {
         p->inputs.push_back(c);
         im.define(0, m);
@@ -549,21 +606,31 @@ void build_constant(Importer& im, const NodeProto& n) {
 const std::vector<Row>& rows() {
   static const std::vector<Row> table = {
       {{"Conv", 6, 17, {"auto_pad", "dilations", "group", "kernel_shape", "pads", "strides"},
-        "1-3 spatial dims; group 1; symmetric pads (auto_pad SAME_* only where it is symmetric)"},
+        "1-3 spatial dims; groups; pads, auto_pad (NOTSET, VALID, SAME_UPPER, SAME_LOWER)"},
        build_conv},
+      {{"MaxPool", 6, 17, {"auto_pad", "ceil_mode", "dilations", "kernel_shape", "pads", "storage_order", "strides"},
+        "1-3 spatial dims; no Indices output; storage_order 0"},
+       build_pool},
+      {{"AveragePool", 6, 17, {"auto_pad", "ceil_mode", "count_include_pad", "kernel_shape", "pads", "strides"},
+        "1-3 spatial dims"},
+       build_pool},
+      {{"GlobalAveragePool", 1, 17, {}, "[N, C, spatial...] -> [N, C, 1...]"}, build_global_avgpool},
+      {{"PRelu", 6, 17, {}, "slope broadcasts to the input (NumPy rules; opset 6: a [C] slope is per channel)"},
+       build_prelu},
       {{"Relu", 6, 17, {}, "fused into a preceding Conv/Gemm when it is the only reader"}, build_activation},
       {{"LeakyRelu", 6, 17, {"alpha"}, "fused into a preceding Conv/Gemm when it is the only reader"},
        build_activation},
       {{"Gemm", 6, 17, {"alpha", "beta", "transA", "transB", "broadcast"},
         "A, B 2-D; C broadcasts to the output (opset 6: `broadcast`)"},
        build_gemm},
-      {{"MatMul", 6, 17, {}, "A [..., K] @ B [K, N]; a following Add of a constant becomes its bias"}, build_matmul},
+      {{"MatMul", 1, 17, {}, "A [..., M, K] @ B [K, N], or batched with equal leading dims (or a 2-D A); a following Add of a constant becomes its bias"},
+       build_matmul},
       {{"Add", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"}, build_binary},
       {{"Mul", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"}, build_binary},
-      {{"Flatten", 6, 17, {"axis"}, "a view, no copy"}, build_flatten},
+      {{"Flatten", 1, 17, {"axis"}, "a view, no copy"}, build_flatten},
       {{"Reshape", 6, 17, {"allowzero"}, "shape must be a constant; 0 copies a dim, -1 is inferred; a view"},
        build_reshape},
-      {{"Identity", 6, 17, {}, "a view"}, build_identity},
+      {{"Identity", 1, 17, {}, "a view"}, build_identity},
       {{"Dropout", 6, 17, {"is_test", "ratio", "seed"}, "inference: identity; no mask output; training_mode false"},
        build_identity},
       {{"BatchNormalization", 6, 17, {"epsilon", "momentum", "is_test", "spatial", "training_mode"},

@@ -19,8 +19,8 @@ struct OpSupport {
   std::string constraints;              // what it accepts beyond that, in words
 };
 const std::vector<OpSupport>& support_table();
-// Opsets of the default domain a model may import.
-constexpr int kMinOpset = 6, kMaxOpset = 17;
+// Newest opset of the default domain a model may import (each row has its own range).
+constexpr int kMaxOpset = 17;
 
 struct ImportOptions {
   std::size_t batch = 1;  // used for a symbolic (named) first input dimension

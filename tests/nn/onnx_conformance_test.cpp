@@ -37,17 +37,6 @@ const std::map<std::string, std::string> kKnownUnclaimed = {
     {"test_dropout_default_mask", "mask output"},
     {"test_dropout_default_mask_ratio", "mask output"},
     {"test_dropout_random_old", "training (is_test 0)"},
-    // Pending kernels (claimed once they land): grouped conv3d, batched gemm.
-    {"test_Conv1d_groups", "conv groups"},
-    {"test_Conv2d_depthwise", "conv groups"},
-    {"test_Conv2d_depthwise_padded", "conv groups"},
-    {"test_Conv2d_depthwise_strided", "conv groups"},
-    {"test_Conv2d_depthwise_with_multiplier", "conv groups"},
-    {"test_Conv2d_groups", "conv groups"},
-    {"test_Conv2d_groups_thnn", "conv groups"},
-    {"test_Conv3d_groups", "conv groups"},
-    {"test_matmul_3d", "batched MatMul"},
-    {"test_matmul_4d", "batched MatMul"},
 };
 
 struct Case {

@@ -111,18 +111,32 @@ Shape Graph::infer(const Layer& l) const {
       return out;
     }
     case LayerKind::gemm: {
+      // a [..., M, K] (or [K, M] transposed) @ b [K, N] (or [N, K]); with a batched b
+      // [B..., K, N], a is [B..., M, K] with the same leading dims or 2-D (shared).
       need_inputs(2, 3);
       const Shape &a = in(0), &b = in(1);
-      if (b.size() != 2 || a.size() < 2 || (l.trans_a && a.size() != 2))
-        fail(l.name, "gemm needs a 2-D b and a 2-D a (or a [..., K] a when not transposed), got " + to_string(a) +
+      if (a.size() < 2 || b.size() < 2 || ((l.trans_a || l.trans_b) && (a.size() != 2 || b.size() != 2)))
+        fail(l.name, "gemm needs a [..., M, K] and b [..., K, N] (2-D when transposed), got " + to_string(a) +
                          " and " + to_string(b));
       const std::size_t k = l.trans_a ? a[0] : a.back();
-      const std::size_t kb = l.trans_b ? b[1] : b[0], n = l.trans_b ? b[0] : b[1];
+      const std::size_t kb = l.trans_b ? b[1] : b[b.size() - 2], n = l.trans_b ? b[0] : b.back();
       if (k != kb) fail(l.name, "inner dimensions differ: a " + to_string(a) + ", b " + to_string(b));
-      Shape out = l.trans_a ? Shape{a[1], n} : a;
-      out.back() = n;
+      Shape out;
+      if (b.size() == 2) {
+        out = l.trans_a ? Shape{a[1], n} : a;
+        out.back() = n;
+      } else {
+        if (a.size() != 2 && (a.size() != b.size() || !std::equal(a.begin(), a.end() - 2, b.begin())))
+          fail(l.name, "batched product needs equal leading dims (or a 2-D a): " + to_string(a) + " @ " +
+                           to_string(b));
+        out = Shape(b.begin(), b.end() - 2);
+        out.push_back(a[a.size() - 2]);
+        out.push_back(n);
+      }
       if (l.inputs.size() == 3 && broadcast_shapes(in(2), out) != out)
         fail(l.name, "c " + to_string(in(2)) + " does not broadcast to the output " + to_string(out));
+      if (l.inputs.size() == 3 && out.size() > 2 && in(2).size() > 1 && in(2) != out)
+        fail(l.name, "c " + to_string(in(2)) + " must be [N] or the output's shape " + to_string(out));
       return out;
     }
     case LayerKind::unary:
@@ -150,11 +164,24 @@ Shape Graph::infer(const Layer& l) const {
       if (l.axis >= in(0).size()) fail(l.name, "softmax axis " + std::to_string(l.axis) + " out of range");
       return in(0);
     case LayerKind::maxpool:
-    case LayerKind::avgpool:
-    case LayerKind::global_avgpool:
-      break;
+    case LayerKind::avgpool: {
+      need_inputs(1, 1);
+      const Shape& x = in(0);
+      if (x.size() < 3 || x.size() > 5) fail(l.name, "pooling needs [N, C, spatial...] with 1-3 spatial dims");
+      const Shape out5 = ops::pool3d_output_shape(to_5d(x), l.pool);
+      Shape out(out5.begin(), out5.begin() + 2);
+      out.insert(out.end(), out5.end() - static_cast<std::ptrdiff_t>(x.size() - 2), out5.end());
+      return out;
+    }
+    case LayerKind::global_avgpool: {
+      need_inputs(1, 1);
+      Shape out = in(0);
+      if (out.size() < 3) fail(l.name, "global pooling needs [N, C, spatial...]");
+      std::fill(out.begin() + 2, out.end(), 1);
+      return out;
+    }
   }
-  fail(l.name, "this layer kind is not available in this build");
+  fail(l.name, "unknown layer kind");
 }
 
 ValueId Graph::add(Layer layer) {
@@ -179,7 +206,9 @@ ValueId Graph::add(Layer layer) {
         if (layer.kind == LayerKind::gemm && i == 2 && reaches_dim0) ok = false;
       }
     }
-    if (layer.kind == LayerKind::gemm && (layer.trans_a || values_[layer.inputs[1]].batched)) ok = false;
+    if (layer.kind == LayerKind::gemm &&
+        (layer.trans_a || values_[layer.inputs[1]].batched || values_[layer.inputs[1]].shape.size() > 2))
+      ok = false;
     if ((layer.kind == LayerKind::concat || layer.kind == LayerKind::softmax) && layer.axis == 0) ok = false;
     if (!ok) separable_ = false;
   }

@@ -150,58 +150,33 @@ void Network::dispatch(const Layer& l, std::size_t batch, const MemoryPlan& plan
       return;
     }
     case LayerKind::gemm: {
-      // Until the gemm family lands: a [M, K] @ w [N, K]^T as a 1x1x1 convolution
-      // of M samples with K channels.
-      Tensor a = in(0), b = in(1);
-      const std::size_t k = l.trans_a ? a.shape()[0] : a.shape().back();
-      const std::size_t m = l.trans_a ? a.shape()[1] : a.numel() / k;
-      const std::size_t n = l.trans_b ? b.shape()[0] : b.shape()[1];
-      if (l.trans_a) {
-        Tensor t = ctx.tensor(DType::f32, {m, k});
-        ops::copy(ctx, a.permute({1, 0}), t);
-        a = t;
+      ops::GemmOptions o;
+      o.alpha = l.alpha;
+      o.beta = l.beta;
+      o.activation = l.activation;
+      o.slope = l.slope;
+      const Tensor a = in(0), b = in(1);
+      const Tensor c = l.inputs.size() > 2 ? in(2) : Tensor{};
+      if (b.rank() == 2) {
+        // Rows of a (any leading dims) times one matrix; transposes are permuted views.
+        const Tensor a2 = l.trans_a ? a.permute({1, 0}) : a.reshape({a.numel() / a.shape().back(), a.shape().back()});
+        const Tensor b2 = l.trans_b ? b.permute({1, 0}) : b;
+        const Tensor out2 = out.reshape({a2.shape()[0], b2.shape()[1]});
+        // c is [N], 2-D with a 2-D output, or the full output shape (checked by the graph).
+        const Tensor c2 = c.buffer().valid() && c.rank() > 1 && out.rank() > 2 ? c.reshape(out2.shape()) : c;
+        ops::gemm(ctx, a2, b2, c2, out2, o);
+        return;
       }
-      if (!l.trans_b) {
-        Tensor t = ctx.tensor(DType::f32, {n, k});
-        ops::copy(ctx, b.permute({1, 0}), t);
-        b = t;
-      }
-      const bool has_c = l.inputs.size() > 2;
-      const Tensor c = has_c ? in(2) : Tensor{};
-      const bool c_is_bias = has_c && c.shape() == Shape{n} && l.beta == 1.f && l.alpha == 1.f;
-      const bool fuse = !has_c || c_is_bias;
-      ops::Conv3dOptions o;
-      if (fuse) {
-        o.activation = l.activation;
-        o.slope = l.slope;
-      }
-      const Tensor out5 = out.reshape({m, n, 1, 1, 1});
-      ops::conv3d(ctx, a.reshape({m, k, 1, 1, 1}), b.reshape({n, k, 1, 1, 1}), c_is_bias ? c : Tensor{}, out5, o);
-      if (fuse) return;
-      if (l.alpha != 1.f) ops::scale_shift(ctx, out, out, l.alpha, 0.f);
-      if (has_c) {
-        Tensor cb = c;
-        if (l.beta != 1.f) {
-          cb = ctx.tensor(DType::f32, c.shape());
-          ops::scale_shift(ctx, c, cb, l.beta, 0.f);
-        }
-        ops::add(ctx, out, cb, out);
-      }
-      if (l.activation == ops::Activation::relu) ops::unary(ctx, ops::UnaryOp::relu, out, out);
-      if (l.activation == ops::Activation::leaky_relu) {
-        Tensor t = ctx.tensor(DType::f32, out.shape());
-        ops::scale_shift(ctx, out, t, l.slope, 0.f);
-        ops::binary(ctx, l.slope <= 1.f ? ops::BinaryOp::max : ops::BinaryOp::min, out, t, out);
-      }
+      // Batched: leading dims flattened; a 2-D a is shared by every batch (stride 0).
+      const std::size_t m = out.shape()[out.rank() - 2], n = out.shape().back(), k = a.shape().back();
+      const std::size_t batches = out.numel() / (m * n);
+      const Tensor a3 = a.rank() == 2 ? Tensor(a.buffer(), DType::f32, {batches, m, k}, {0, k, 1}, a.offset())
+                                      : a.reshape({batches, m, k});
+      const Tensor c3 = c.buffer().valid() && c.rank() > 1 ? c.reshape({batches, m, n}) : c;
+      ops::gemm(ctx, a3, b.reshape({batches, k, n}), c3, out.reshape({batches, m, n}), o);
       return;
     }
     case LayerKind::unary:
-      if (l.unary == ops::UnaryOp::leaky_relu) {
-        // max(x, a x) for a <= 1 (min otherwise), until the unary kernel has leaky_relu.
-        ops::scale_shift(ctx, in(0), out, l.alpha, 0.f);
-        ops::binary(ctx, l.alpha <= 1.f ? ops::BinaryOp::max : ops::BinaryOp::min, in(0), out, out);
-        return;
-      }
       ops::unary(ctx, l.unary, in(0), out, l.alpha, l.beta);
       return;
     case LayerKind::binary:
@@ -217,10 +192,20 @@ void Network::dispatch(const Layer& l, std::size_t batch, const MemoryPlan& plan
       }
       return;
     }
-    case LayerKind::softmax:
     case LayerKind::maxpool:
-    case LayerKind::avgpool:
+    case LayerKind::avgpool: {
+      const Tensor x = in(0);
+      const Tensor x5 = x.reshape(to_5d(x.shape())), out5 = out.reshape(to_5d(out.shape()));
+      if (l.kind == LayerKind::maxpool)
+        ops::maxpool3d(ctx, x5, out5, l.pool);
+      else
+        ops::avgpool3d(ctx, x5, out5, l.pool);
+      return;
+    }
     case LayerKind::global_avgpool:
+      ops::global_avgpool(ctx, in(0), out);
+      return;
+    case LayerKind::softmax:
       break;
   }
   fail("layer `" + l.name + "`", "this layer kind is not available in this build");
