@@ -8,7 +8,7 @@ set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d)
 set(UMWELT_ENTRIES_elementwise fill copy unary binary)
 set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
 set(UMWELT_ENTRIES_scatter_add scatter_add)
-set(UMWELT_ENTRIES_conv3d conv3d_direct)
+set(UMWELT_ENTRIES_conv3d conv3d_direct conv3d_tiled)
 
 set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)
 file(GLOB shared_headers CONFIGURE_DEPENDS ${shared_dir}/*.h)
@@ -67,6 +67,7 @@ add_library(umwelt SHARED
   src/cpu/reduce.cpp
   src/cpu/scatter_add.cpp
   src/cpu/conv3d.cpp
+  src/cpu/conv3d_tiled_generic.cpp
   ${embedded_cpp})
 add_library(umwelt::umwelt ALIAS umwelt)
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
@@ -80,6 +81,16 @@ target_compile_features(umwelt PUBLIC cxx_std_20)
 target_link_libraries(umwelt PRIVATE TBB::tbb Threads::Threads $<BUILD_INTERFACE:umwelt_warnings>)
 target_compile_definitions(umwelt PRIVATE UMWELT_HAVE_OPENCL=$<BOOL:${UMWELT_WITH_OPENCL}>
                                           UMWELT_HAVE_VULKAN=$<BOOL:${UMWELT_WITH_VULKAN}>)
+
+# Per-ISA micro-kernels (runtime dispatch in src/cpu/conv3d.cpp): one portable
+# library that uses AVX-512 or AVX2 where the CPU has it.
+set_source_files_properties(src/cpu/conv3d_tiled_generic.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  target_sources(umwelt PRIVATE src/cpu/conv3d_tiled_avx512.cpp src/cpu/conv3d_tiled_avx2.cpp)
+  set_source_files_properties(src/cpu/conv3d_tiled_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mfma;-ffp-contract=fast")
+  set_source_files_properties(src/cpu/conv3d_tiled_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast")
+endif()
 
 if(UMWELT_WITH_OPENCL)
   target_sources(umwelt PRIVATE src/opencl/backend_opencl.cpp)

@@ -45,6 +45,12 @@ if(UMWELT_WITH_VULKAN)
   set_tests_properties(conformance.vulkan_staging PROPERTIES ENVIRONMENT "${test_env};UMWELT_VULKAN_STAGING=1"
                        TIMEOUT 1200 LABELS conformance)
 endif()
+# The narrower CPU micro-kernel sets, forced on a CPU that has the wider ones.
+foreach(isa avx2 generic)
+  add_test(NAME conformance.cpu_${isa} COMMAND umwelt_conformance --gtest_filter=*Conv3d*/cpu_*)
+  set_tests_properties(conformance.cpu_${isa} PROPERTIES ENVIRONMENT "${test_env};UMWELT_CPU_ISA=${isa}"
+                       TIMEOUT 600 LABELS conformance)
+endforeach()
 add_test(NAME runtime COMMAND umwelt_runtime_tests)
 set_tests_properties(runtime PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600)
 add_test(NAME cli.devices COMMAND umwelt_cli devices)

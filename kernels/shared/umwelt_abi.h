@@ -34,6 +34,12 @@ typedef std::uint32_t uint;
 #endif
 
 /* ---- element-wise ---------------------------------------------------- */
+/* conv3d_tiled on the devices: output channels per work item (registers).
+ * Host and device code both read it; override with -DUMW_CONV3D_TILE_K. */
+#ifndef UMW_CONV3D_TILE_K
+#define UMW_CONV3D_TILE_K 8
+#endif
+
 #define UMW_UNARY_IDENTITY 0u
 #define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */
 #define UMW_UNARY_CLAMP 2u       /* clamp to [alpha, beta]; NaN stays NaN */

@@ -400,8 +400,13 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
   p.flags = (has_bias ? 1u : 0u) | (static_cast<std::uint32_t>(o.activation) << 8);
   p.slope = o.slope;
   const Buffer& b = has_bias ? bias.buffer() : weight.buffer();
-  return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
-                u32(out.numel(), name, "output count"));
+  if (o.algorithm == Conv3dAlgorithm::direct)
+    return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
+                  u32(out.numel(), name, "output count"));
+  // conv3d_tiled: one item per output position and block of UMW_CONV3D_TILE_K channels of a group.
+  const std::size_t kg = expect[1] / o.groups, blocks = (kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
+  return launch(ctx, "conv3d_tiled", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
+                u32(out.numel() / expect[1] * o.groups * blocks, name, "output count"));
 }
 
 }  // namespace umwelt::ops

@@ -25,6 +25,7 @@ constexpr KernelEntry scatter_add[] = {
 };
 constexpr KernelEntry conv3d[] = {
     {"conv3d", "conv3d_direct", 4, sizeof(abi::Conv3dParams), cpu::conv3d_direct},
+    {"conv3d", "conv3d_tiled", 4, sizeof(abi::Conv3dParams), cpu::conv3d_tiled},
 };
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},

@@ -44,6 +44,8 @@ void reduce_blocks(const CpuCall&);
 void reduce_axis(const CpuCall&);
 void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
+void conv3d_tiled(const CpuCall&);
+const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or generic
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -1,7 +1,9 @@
-// Conformance of conv3d_direct on every backend against the naive reference.
+// Conformance of conv3d (direct and tiled) on every backend against the naive reference.
 // Tolerance (docs/KERNELS.md): each output sums T = C*kD*kH*kW products (plus
 // the bias) in sequence, fused or not, so |d| <= (T + 2) * eps * sum|w x|
 // (scaled by the leaky slope where it applies).
+#include <cstdlib>
+#include <limits>
 #include <optional>
 
 #include "reference/naive.hpp"
@@ -43,7 +45,6 @@ class Conv3d : public BackendTest {
     tx.upload(x);
     tw.upload(w);
     tb.upload(b);
-    ops::conv3d(ctx(), tx, tw, c.bias ? tb : Tensor(), to, o);
     const auto ref = naive::conv3d(x, c.input, w, c.weight, c.bias ? &b : nullptr, {c.stride[0], c.stride[1], c.stride[2]},
                                    {c.pad[0], c.pad[1], c.pad[2]}, {pe[0], pe[1], pe[2]},
                                    {c.dilation[0], c.dilation[1], c.dilation[2]}, c.groups, static_cast<int>(c.act), 0.1f);
@@ -51,7 +52,13 @@ class Conv3d : public BackendTest {
     const double terms = double(c.weight[1] * c.weight[2] * c.weight[3] * c.weight[4]);
     std::vector<double> bound(ref.out.size());
     for (std::size_t i = 0; i < bound.size(); ++i) bound[i] = (terms + 2) * kEps32 * ref.abs_sum[i];
-    EXPECT_TRUE(all_within(to.download<float>(), ref.out, bound)) << c.label;
+    for (auto algorithm : {ops::Conv3dAlgorithm::direct, ops::Conv3dAlgorithm::tiled}) {
+      o.algorithm = algorithm;
+      ops::fill(ctx(), to, std::numeric_limits<float>::quiet_NaN());  // every output must be written
+      ops::conv3d(ctx(), tx, tw, c.bias ? tb : Tensor(), to, o);
+      EXPECT_TRUE(all_within(to.download<float>(), ref.out, bound))
+          << c.label << (algorithm == ops::Conv3dAlgorithm::direct ? " (direct)" : " (tiled)");
+    }
   }
 };
 
@@ -78,11 +85,21 @@ TEST_P(Conv3d, BatchStrideDilationPaddingAndOddSizes) {
       {"padding wider than kernel", {1, 1, 2, 2, 2}, {1, 1, 2, 2, 2}, {1, 1, 1}, {3, 3, 3}, {1, 1, 1}, true, Activation::none},
       {"asymmetric padding", {2, 3, 6, 7, 8}, {4, 3, 3, 2, 3}, {1, 2, 1}, {0, 1, 2}, {1, 1, 1}, true, Activation::none,
        std::array<std::uint32_t, 3>{2, 0, 1}},
+      {"K = 40 (a partial channel block), rows longer than a tile", {1, 3, 5, 6, 31}, {40, 3, 2, 3, 3}, {1, 1, 1},
+       {0, 1, 1}, {1, 1, 1}, true, Activation::leaky_relu},
+      {"K = 70 (several channel blocks), batch 7", {7, 2, 4, 5, 9}, {70, 2, 2, 2, 2}, {1, 1, 2}, {1, 0, 0}, {1, 1, 1},
+       true, Activation::none},
       {"2 groups", {2, 4, 5, 6, 7}, {6, 2, 3, 3, 3}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, true, Activation::relu, {}, 2},
       {"depthwise (groups = channels), strided", {1, 5, 9, 8, 7}, {10, 1, 3, 3, 3}, {2, 1, 2}, {1, 1, 1}, {1, 2, 1}, false,
        Activation::none, {}, 5},
   };
   for (const auto& c : cases) check(c);
+}
+
+TEST_P(Conv3d, CpuKernelSetIsTheOneAskedFor) {
+  const char* isa = std::getenv("UMWELT_CPU_ISA");
+  if (ctx().device().backend != Backend::cpu || !isa) GTEST_SKIP() << "only with UMWELT_CPU_ISA on cpu";
+  EXPECT_NE(ctx().device().driver.find(std::string("kernels ") + isa), std::string::npos) << ctx().device().driver;
 }
 
 TEST_P(Conv3d, OutputShapesAndBadArguments) {

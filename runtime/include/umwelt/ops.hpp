@@ -61,6 +61,9 @@ Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, con
 
 // ---- conv3d family --------------------------------------------------------
 enum class Activation { none, relu, leaky_relu };
+// direct: one item per output, the plain baseline; tiled: register-tiled over
+// output channels (the fast path, and what `automatic` picks).
+enum class Conv3dAlgorithm { automatic, direct, tiled };
 
 struct Conv3dOptions {
   // Per axis, in (d, h, w) order. Stride and dilation 1..255, padding 0..255 (zeros)
@@ -72,6 +75,7 @@ struct Conv3dOptions {
   std::uint32_t groups = 1;
   Activation activation = Activation::none;  // fused after the bias
   float slope = 0.01f;                       // of leaky_relu
+  Conv3dAlgorithm algorithm = Conv3dAlgorithm::automatic;
 };
 
 // [N, K, OD, OH, OW] for input [N, C, D, H, W] and weight [K, C, kD, kH, kW], with
@@ -79,7 +83,7 @@ struct Conv3dOptions {
 // Throws invalid_argument when the shapes do not fit together or the output is empty.
 Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dOptions& options = {});
 // out = activation(conv3d(input, weight) + bias), NCDHW f32, contiguous views; `bias`
-// [K] may be an empty Tensor. Direct convolution: the correct baseline.
+// [K] may be an empty Tensor.
 Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tensor& bias, const Tensor& out,
              const Conv3dOptions& options = {});
 

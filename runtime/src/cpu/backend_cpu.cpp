@@ -69,7 +69,8 @@ DeviceInfo cpu_info() {
   d.backend = Backend::cpu;
   d.index = 0;
   d.name = cpu_model_name();
-  d.driver = "oneTBB " + std::to_string(TBB_VERSION_MAJOR) + "." + std::to_string(TBB_VERSION_MINOR);
+  d.driver = "oneTBB " + std::to_string(TBB_VERSION_MAJOR) + "." + std::to_string(TBB_VERSION_MINOR) +
+             ", kernels " + cpu::conv3d_tiled_isa();
   d.type = DeviceType::cpu;
   d.compute_units = static_cast<std::uint32_t>(tbb::info::default_concurrency());
   d.global_memory = std::uint64_t(::sysconf(_SC_PHYS_PAGES)) * std::uint64_t(::sysconf(_SC_PAGESIZE));

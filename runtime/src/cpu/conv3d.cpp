@@ -1,10 +1,14 @@
-// CPU implementation of conv3d_direct. Each output element sums its terms in
+// CPU implementations of conv3d_direct and conv3d_tiled. conv3d_direct: Each output element sums its terms in
 // the devices' order (c, kd, kh, kw); a whole output row (all ow) advances
 // together, so the innermost loop runs over contiguous outputs and vectorises
 // for unit stride. This is the correct baseline, not the fast path.
 #include <algorithm>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "conv3d_tiled.hpp"
 #include "parallel.hpp"
 #include "umwelt_abi.h"
 
@@ -78,6 +82,121 @@ void conv3d_direct(const CpuCall& c) {
         float v = acc[o - o0];
         if (p.flags & 1u) v += bias[k];
         out[o] = abi::umw_activate((p.flags >> 8) & 255u, v, p.slope);
+      }
+    }
+  });
+}
+
+}  // namespace umwelt::detail::cpu
+
+// ---- conv3d_tiled: register-tiled direct convolution (conv3d_tiled.hpp) ----
+namespace umwelt::detail::cpu {
+namespace {
+
+// The widest micro-kernel set this CPU runs; UMWELT_CPU_ISA=avx2|generic asks
+// for a narrower one (tests use it to cover every set on one machine).
+const tiled::Isa& tiled_isa() {
+  static const tiled::Isa isa = [] {
+    const char* env = std::getenv("UMWELT_CPU_ISA");
+    const std::string want = env ? env : "";
+#if defined(__x86_64__) || defined(__i386__)
+    if ((want.empty() || want == "avx512") && __builtin_cpu_supports("avx512f")) return tiled::isa_avx512();
+    if ((want.empty() || want == "avx512" || want == "avx2") && __builtin_cpu_supports("avx2") &&
+        __builtin_cpu_supports("fma"))
+      return tiled::isa_avx2();
+#endif
+    return tiled::isa_generic();
+  }();
+  return isa;
+}
+
+}  // namespace
+
+const char* conv3d_tiled_isa() { return tiled_isa().name; }
+
+void conv3d_tiled(const CpuCall& call) {
+  const auto& p = params<abi::Conv3dParams>(call);
+  const tiled::Isa& isa = tiled_isa();
+  const float* in = buffer<const float>(call, 0) + p.in_off;
+  const float* w = buffer<const float>(call, 1) + p.w_off;
+  const float* bias = buffer<const float>(call, 2) + p.b_off;
+  float* out = buffer<float>(call, 3) + p.out_off;
+  const bool has_bias = p.flags & 1u;
+  const std::uint32_t act = (p.flags >> 8) & 255u;
+
+  const std::int64_t K = p.out_channels, OD = p.out_d, OH = p.out_h, OW = p.out_w;
+  const std::int64_t C = p.channels, G = p.groups, Cg = C / G, Kg = K / G;
+  // Items count the devices' work split (ops.cpp); the CPU always gets the whole range.
+  const std::int64_t device_blocks = (Kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
+  const std::int64_t N = p.items / (G * device_blocks * OD * OH * OW);
+  if (call.begin != 0 || call.end != p.items) throw std::logic_error("conv3d_tiled: the CPU runs whole launches");
+  const std::int64_t kD = p.k_d, kH = p.k_h, kW = p.k_w, kvol = kD * kH * kW;
+  const std::int64_t sd = abi::umw_geo_stride(p.geo_d), sh = abi::umw_geo_stride(p.geo_h),
+                     sw = abi::umw_geo_stride(p.geo_w);
+  const std::int64_t pd = abi::umw_geo_pad(p.geo_d), ph = abi::umw_geo_pad(p.geo_h), pw = abi::umw_geo_pad(p.geo_w);
+  const std::int64_t dd = abi::umw_geo_dilation(p.geo_d), dh = abi::umw_geo_dilation(p.geo_h),
+                     dw = abi::umw_geo_dilation(p.geo_w);
+
+  // Padding becomes a zero border of a copy, so the micro-kernels never test bounds.
+  std::int64_t Dp = p.in_d, Hp = p.in_h, Wp = p.in_w;
+  std::vector<float> padded;
+  if (pd || ph || pw) {
+    Dp = std::max<std::int64_t>(p.in_d + pd, (OD - 1) * sd + (kD - 1) * dd + 1);
+    Hp = std::max<std::int64_t>(p.in_h + ph, (OH - 1) * sh + (kH - 1) * dh + 1);
+    Wp = std::max<std::int64_t>(p.in_w + pw, (OW - 1) * sw + (kW - 1) * dw + 1);
+    padded.assign(std::size_t(N * C * Dp * Hp * Wp), 0.f);
+    parallel_range(0, std::uint32_t(N * C * p.in_d), 16, [&](std::uint32_t b, std::uint32_t e) {
+      for (std::uint32_t r = b; r < e; ++r) {
+        const std::int64_t plane = r / p.in_d, d = r % p.in_d;
+        for (std::int64_t h = 0; h < p.in_h; ++h)
+          std::copy_n(in + ((plane * p.in_d + d) * p.in_h + h) * p.in_w, p.in_w,
+                      padded.data() + ((plane * Dp + d + pd) * Hp + h + ph) * Wp + pw);
+      }
+    });
+    in = padded.data();
+  }
+
+  // Output channels in blocks of kv vectors; weights repacked to
+  // [group][block][c][kd][kh][kw][kv * lanes], zeros past the last channel.
+  const int kv = int(std::min<std::int64_t>(isa.max_kv, (Kg + isa.lanes - 1) / isa.lanes));
+  const std::int64_t block = std::int64_t(kv) * isa.lanes, blocks = (Kg + block - 1) / block;
+  const std::int64_t taps = Cg * kvol;
+  std::vector<float> packed(std::size_t(G * blocks * taps * block), 0.f);
+  for (std::int64_t g = 0; g < G; ++g)
+    for (std::int64_t b = 0; b < blocks; ++b)
+      for (std::int64_t j = 0; j < block && b * block + j < Kg; ++j) {
+        const float* src = w + (g * Kg + b * block + j) * taps;
+        float* dst = packed.data() + (g * blocks + b) * taps * block + j;
+        for (std::int64_t t = 0; t < taps; ++t) dst[t * block] = src[t];
+      }
+
+  const tiled::Geometry geo{Cg, kD, kH, kW, Dp * Hp * Wp, dd * Hp * Wp, dh * Wp, dw, sw};
+  // Each output row of OW positions is cut into equal spans of at most max_positions.
+  const std::int64_t pmax = isa.max_positions(kv);
+  const std::int64_t spans = (OW + pmax - 1) / pmax, span = (OW + spans - 1) / spans;
+  const std::int64_t rows = N * G * blocks * OD * OH;
+  parallel_range(0, std::uint32_t(rows), 1, [&](std::uint32_t r0, std::uint32_t r1) {
+    std::vector<float> tmp(std::size_t(span * block));
+    for (std::uint32_t row = r0; row < r1; ++row) {
+      std::int64_t r = row;
+      const std::int64_t oh = r % OH; r /= OH;
+      const std::int64_t od = r % OD; r /= OD;
+      const std::int64_t b = r % blocks; r /= blocks;
+      const std::int64_t g = r % G;
+      const std::int64_t n = r / G;
+      const float* wb = packed.data() + (g * blocks + b) * taps * block;
+      const float* xrow = in + ((n * C + g * Cg) * Dp + od * sd) * Hp * Wp + oh * sh * Wp;
+      const std::int64_t channels = std::min(block, Kg - b * block);
+      for (std::int64_t ow0 = 0; ow0 < OW; ow0 += span) {
+        const std::int64_t count = std::min(span, OW - ow0);
+        isa.tile(kv, int(count))(geo, xrow + ow0 * sw, wb, tmp.data());
+        for (std::int64_t j = 0; j < channels; ++j) {
+          const std::int64_t k = g * Kg + b * block + j;
+          const float add = has_bias ? bias[k] : 0.f;
+          const std::int64_t o0 = (((n * K + k) * OD + od) * OH + oh) * OW + ow0;
+          for (std::int64_t q = 0; q < count; ++q)
+            out[o0 + q] = abi::umw_activate(act, tmp[std::size_t(q * block + j)] + add, p.slope);
+        }
       }
     }
   });

@@ -1,0 +1,81 @@
+// The micro-kernels of conv3d_tiled, written once with GCC vector extensions
+// and compiled per instruction set: conv3d_tiled_<isa>.cpp defines UMW_LANES,
+// UMW_VECTOR_REGISTERS and UMW_ISA_FN, and CMake gives it that ISA's -m flags.
+// No standard-library or TBB code here (see conv3d_tiled.hpp).
+//
+// A tile is KV vectors of L output channels times P neighbouring outputs along
+// w: the P * KV accumulators stay in registers while the kernel walks the
+// C * kD * kH * kW taps, loading KV weight vectors and broadcasting P inputs
+// per tap, so each loaded value feeds several FMAs.
+#include "conv3d_tiled.hpp"
+
+namespace umwelt::detail::cpu::tiled {
+namespace {
+
+constexpr int L = UMW_LANES;
+typedef float vf __attribute__((vector_size(L * sizeof(float))));
+
+constexpr int kMaxKV = 4;
+// Leave registers for the weights and the broadcast; at most 12 positions.
+constexpr int positions_for(int kv) {
+  const int fit = (UMW_VECTOR_REGISTERS - kv - 2) / kv;
+  return fit < 12 ? fit : 12;
+}
+
+template <int KV, int P>
+void tile(const Geometry& g, const float* in, const float* w, float* tmp) {
+  constexpr int block = KV * L;
+  vf acc[P][KV];
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+#pragma GCC unroll 4
+    for (int j = 0; j < KV; ++j) acc[p][j] = vf{};
+  for (std::int64_t c = 0; c < g.cg; ++c)
+    for (std::int64_t kd = 0; kd < g.kd; ++kd)
+      for (std::int64_t kh = 0; kh < g.kh; ++kh) {
+        const float* x = in + c * g.c_step + kd * g.d_step + kh * g.h_step;
+        const float* wr = w + ((c * g.kd + kd) * g.kh + kh) * g.kw * block;
+        for (std::int64_t kw = 0; kw < g.kw; ++kw, x += g.dw, wr += block) {
+          vf wv[KV];
+#pragma GCC unroll 4
+          for (int j = 0; j < KV; ++j) __builtin_memcpy(&wv[j], wr + j * L, sizeof(vf));
+#pragma GCC unroll 16
+          for (int p = 0; p < P; ++p) {
+            const vf xv = vf{} + x[p * g.sw];
+#pragma GCC unroll 4
+            for (int j = 0; j < KV; ++j) acc[p][j] += xv * wv[j];
+          }
+        }
+      }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+#pragma GCC unroll 4
+    for (int j = 0; j < KV; ++j) __builtin_memcpy(tmp + p * block + j * L, &acc[p][j], sizeof(vf));
+}
+
+template <int KV, int... P>
+struct Table {
+  static constexpr TileFn fns[] = {&tile<KV, P>...};
+};
+
+template <int KV, int... I>
+constexpr const TileFn* table(std::integer_sequence<int, I...>) {
+  return Table<KV, (I + 1)...>::fns;
+}
+
+int max_positions(int kv) { return positions_for(kv); }
+
+TileFn tile_for(int kv, int positions) {
+  switch (kv) {
+    case 1: return table<1>(std::make_integer_sequence<int, positions_for(1)>{})[positions - 1];
+    case 2: return table<2>(std::make_integer_sequence<int, positions_for(2)>{})[positions - 1];
+    case 3: return table<3>(std::make_integer_sequence<int, positions_for(3)>{})[positions - 1];
+    default: return table<4>(std::make_integer_sequence<int, positions_for(4)>{})[positions - 1];
+  }
+}
+
+}  // namespace
+
+Isa UMW_ISA_FN() { return {UMW_ISA_NAME, L, kMaxKV, &max_positions, &tile_for}; }
+
+}  // namespace umwelt::detail::cpu::tiled
