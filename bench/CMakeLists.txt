@@ -2,3 +2,8 @@
 find_package(benchmark REQUIRED)
 add_executable(umwelt_bench_kernels kernels_bench.cpp)
 target_link_libraries(umwelt_bench_kernels PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)
+
+# conv3d per layer of VoxNet/LZ1/LZ2 against libtorch (when found) and the FMA peak.
+include(${PROJECT_SOURCE_DIR}/cmake/libtorch.cmake)
+add_executable(umwelt_bench_conv3d conv3d_bench.cpp)
+target_link_libraries(umwelt_bench_conv3d PRIVATE umwelt::umwelt benchmark::benchmark umwelt_libtorch umwelt_warnings)

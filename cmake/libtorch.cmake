@@ -1,0 +1,15 @@
+# libtorch (Debian libtorch-dev) as a reference peer for tests and benchmarks.
+# Defines the interface target umwelt_libtorch: it links libtorch and sets
+# UMWELT_HAVE_LIBTORCH=1 when found, and only sets UMWELT_HAVE_LIBTORCH=0 when not,
+# so its users build either way and say at run time that the peer is missing.
+include_guard(GLOBAL)
+find_package(Torch QUIET)
+add_library(umwelt_libtorch INTERFACE)
+if(Torch_FOUND)
+  target_link_libraries(umwelt_libtorch INTERFACE ${TORCH_LIBRARIES})
+  target_compile_definitions(umwelt_libtorch INTERFACE UMWELT_HAVE_LIBTORCH=1)
+  message(STATUS "umwelt: libtorch ${Torch_VERSION} found: the libtorch peers are built")
+else()
+  target_compile_definitions(umwelt_libtorch INTERFACE UMWELT_HAVE_LIBTORCH=0)
+  message(STATUS "umwelt: libtorch not found (install libtorch-dev): the libtorch peers are skipped")
+endif()
