@@ -3,7 +3,10 @@
 # UMWELT_HAVE_LIBTORCH=1 when found, and only sets UMWELT_HAVE_LIBTORCH=0 when not,
 # so its users build either way and say at run time that the peer is missing.
 include_guard(GLOBAL)
+# Included from tests/ and bench/: the imported targets must be visible in both.
+set(CMAKE_FIND_PACKAGE_TARGETS_GLOBAL ON)
 find_package(Torch QUIET)
+unset(CMAKE_FIND_PACKAGE_TARGETS_GLOBAL)
 add_library(umwelt_libtorch INTERFACE)
 if(Torch_FOUND)
   target_link_libraries(umwelt_libtorch INTERFACE ${TORCH_LIBRARIES})

@@ -63,3 +63,15 @@ else()
   set(why_missing "unavailable: this build of umwelt has no .* support.*auto picks: cpu")
 endif()
 set_tests_properties(cli.devices_without_drivers PROPERTIES PASS_REGULAR_EXPRESSION "${why_missing}")
+
+# conv3d against libtorch (a peer, so its own process: the other suites do not
+# load libtorch). Without libtorch it builds and skips, or fails under
+# UMWELT_REQUIRE_PEERS=1 (CI).
+include(${PROJECT_SOURCE_DIR}/cmake/libtorch.cmake)
+add_executable(umwelt_conformance_libtorch conformance/conv3d_libtorch_test.cpp)
+target_link_libraries(umwelt_conformance_libtorch PRIVATE umwelt_test_support umwelt_libtorch GTest::gtest_main)
+foreach(backend IN LISTS compiled_backends)
+  add_test(NAME conformance_libtorch.${backend} COMMAND umwelt_conformance_libtorch --gtest_filter=*/${backend}_*:*/${backend})
+  set_tests_properties(conformance_libtorch.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600
+                       LABELS "conformance;peer")
+endforeach()
