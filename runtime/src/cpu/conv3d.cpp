@@ -171,9 +171,12 @@ void conv3d_tiled(const CpuCall& call) {
       }
 
   const tiled::Geometry geo{Cg, kD, kH, kW, Dp * Hp * Wp, dd * Hp * Wp, dh * Wp, dw, sw};
-  // Each output row of OW positions is cut into equal spans of at most max_positions.
+  // Each output row of OW positions is cut into spans of at most max_positions
+  // whose lengths differ by at most one (26 -> 6+5+5+5+5, not 6+6+6+6+2), so
+  // every tile keeps nearly as many accumulators busy as the widest.
   const std::int64_t pmax = isa.max_positions(kv);
-  const std::int64_t spans = (OW + pmax - 1) / pmax, span = (OW + spans - 1) / spans;
+  const std::int64_t spans = (OW + pmax - 1) / pmax, span = (OW + spans - 1) / spans;  // the longest
+  const std::int64_t short_span = OW / spans, long_spans = OW % spans;
   const std::int64_t rows = N * G * blocks * OD * OH;
   parallel_range(0, std::uint32_t(rows), 1, [&](std::uint32_t r0, std::uint32_t r1) {
     std::vector<float> tmp(std::size_t(span * block));
@@ -187,8 +190,9 @@ void conv3d_tiled(const CpuCall& call) {
       const float* wb = packed.data() + (g * blocks + b) * taps * block;
       const float* xrow = in + ((n * C + g * Cg) * Dp + od * sd) * Hp * Wp + oh * sh * Wp;
       const std::int64_t channels = std::min(block, Kg - b * block);
-      for (std::int64_t ow0 = 0; ow0 < OW; ow0 += span) {
-        const std::int64_t count = std::min(span, OW - ow0);
+      for (std::int64_t s = 0; s < spans; ++s) {
+        const std::int64_t ow0 = s * short_span + std::min(s, long_spans);
+        const std::int64_t count = short_span + (s < long_spans ? 1 : 0);
         isa.tile(kv, int(count))(geo, xrow + ow0 * sw, wb, tmp.data());
         for (std::int64_t j = 0; j < channels; ++j) {
           const std::int64_t k = g * Kg + b * block + j;
