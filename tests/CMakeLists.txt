@@ -47,6 +47,12 @@ if(UMWELT_WITH_VULKAN)
   set_tests_properties(conformance.vulkan_staging PROPERTIES ENVIRONMENT "${test_env};UMWELT_VULKAN_STAGING=1"
                        TIMEOUT 1200 LABELS conformance)
 endif()
+# The narrower CPU micro-kernel sets, forced on a CPU that has the wider ones.
+foreach(isa avx2 generic)
+  add_test(NAME conformance.cpu_${isa} COMMAND umwelt_conformance --gtest_filter=*Conv3d*/cpu_*)
+  set_tests_properties(conformance.cpu_${isa} PROPERTIES ENVIRONMENT "${test_env};UMWELT_CPU_ISA=${isa}"
+                       TIMEOUT 600 LABELS conformance)
+endforeach()
 add_test(NAME runtime COMMAND umwelt_runtime_tests)
 set_tests_properties(runtime PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600)
 add_test(NAME cli.devices COMMAND umwelt_cli devices)
@@ -72,4 +78,16 @@ target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx on
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME nn.${backend} COMMAND umwelt_nn_tests --gtest_filter=*/${backend}_*:*/${backend})
   set_tests_properties(nn.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS nn)
+endforeach()
+
+# conv3d against libtorch (a peer, so its own process: the other suites do not
+# load libtorch). Without libtorch it builds and skips, or fails under
+# UMWELT_REQUIRE_PEERS=1 (CI).
+include(${PROJECT_SOURCE_DIR}/cmake/libtorch.cmake)
+add_executable(umwelt_conformance_libtorch conformance/conv3d_libtorch_test.cpp)
+target_link_libraries(umwelt_conformance_libtorch PRIVATE umwelt_test_support umwelt_libtorch GTest::gtest_main)
+foreach(backend IN LISTS compiled_backends)
+  add_test(NAME conformance_libtorch.${backend} COMMAND umwelt_conformance_libtorch --gtest_filter=*/${backend}_*:*/${backend})
+  set_tests_properties(conformance_libtorch.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600
+                       LABELS "conformance;peer")
 endforeach()

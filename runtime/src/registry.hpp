@@ -47,6 +47,8 @@ void conv3d_direct(const CpuCall&);
 void pool3d(const CpuCall&);
 void global_avgpool(const CpuCall&);
 void gemm_tiled(const CpuCall&);
+void conv3d_tiled(const CpuCall&);
+const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or generic
 }  // namespace cpu
 
 }  // namespace umwelt::detail
