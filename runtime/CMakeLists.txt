@@ -4,12 +4,13 @@
 # Kernel families and their entry points. Each entry is one SPIR-V module
 # (shaders/<family>.comp compiled with -DUMW_ENTRY_<entry>) and one kernel
 # function of that name in kernels/<family>.cl.
-set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d pool3d)
+set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d pool3d softmax)
 set(UMWELT_ENTRIES_elementwise fill copy unary binary)
 set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
 set(UMWELT_ENTRIES_scatter_add scatter_add)
 set(UMWELT_ENTRIES_conv3d conv3d_direct)
 set(UMWELT_ENTRIES_pool3d pool3d global_avgpool)
+set(UMWELT_ENTRIES_softmax softmax softmax_wide)
 
 set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)
 file(GLOB shared_headers CONFIGURE_DEPENDS ${shared_dir}/*.h)
@@ -69,6 +70,7 @@ add_library(umwelt SHARED
   src/cpu/scatter_add.cpp
   src/cpu/conv3d.cpp
   src/cpu/pool3d.cpp
+  src/cpu/softmax.cpp
   ${embedded_cpp})
 add_library(umwelt::umwelt ALIAS umwelt)
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

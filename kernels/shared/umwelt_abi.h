@@ -32,6 +32,13 @@ typedef std::uint32_t uint;
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF uintBitsToFloat(0xff800000u)
 #endif
+#if defined(__cplusplus)
+#define UMW_EXP(x) std::exp(x)
+#define UMW_LOG(x) std::log(x)
+#else
+#define UMW_EXP(x) exp(x)
+#define UMW_LOG(x) log(x)
+#endif
 
 /* Conversions spelled so C, C++ and GLSL all accept them (GLSL has no casts). */
 #if defined(__OPENCL_VERSION__) || defined(__cplusplus)
@@ -171,6 +178,13 @@ UMW_FN uint umw_tap_count(int start, uint n, uint dil, int lo, int hi) {
   return e > f ? e - f : 0u;
 }
 
+/* ---- softmax ----------------------------------------------------------- */
+/* The last step of a softmax line with maximum m and s = sum exp(x - m):
+ * exp(x - m) / s, or for log-softmax x - m - log(s). */
+UMW_FN float umw_softmax_value(float x, float m, float s, uint log_out) {
+  return log_out != 0u ? (x - m) - UMW_LOG(s) : UMW_EXP(x - m) / s;
+}
+
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
 /* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
 typedef struct FillParams {
@@ -236,6 +250,14 @@ typedef struct Pool3dParams {
 typedef struct GlobalPoolParams {
   uint base, items, spatial, in_off, out_off;
 } GlobalPoolParams;
+/* softmax along the middle axis of a contiguous [outer, len, inner] tensor;
+ * a line is the len elements of one (outer, inner) pair, inner apart.
+ * softmax: one item per line, folding in index order. softmax_wide: one
+ * work-group per line (lane-strided folds, then a halving tree), for long lines.
+ * items = lines (softmax) or lines * WG (softmax_wide). */
+typedef struct SoftmaxParams {
+  uint base, items, len, inner, in_off, out_off, log_out;
+} SoftmaxParams;
 #endif
 
 #if defined(__cplusplus)

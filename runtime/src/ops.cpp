@@ -494,4 +494,33 @@ Event global_avgpool(Context& ctx, const Tensor& input_view, const Tensor& out) 
   return ev;
 }
 
+Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log) {
+  const std::string name = log ? "log_softmax" : "softmax";
+  check_owner(ctx, in, name, "in");
+  check_owner(ctx, out, name, "out");
+  check_dtype(in, {DType::f32}, name, "in");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!in.is_contiguous()) fail(name, "in " + in.describe() + " must be contiguous");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  if (out.shape() != in.shape()) fail(name, "out " + out.describe() + " must have in's shape " + to_string(in.shape()));
+  if (axis >= in.rank()) fail(name, "axis " + std::to_string(axis) + " is outside " + in.describe());
+  if (in.numel() == 0) return {};
+  std::size_t outer = 1, inner = 1;
+  for (std::size_t i = 0; i < axis; ++i) outer *= in.shape()[i];
+  for (std::size_t i = axis + 1; i < in.rank(); ++i) inner *= in.shape()[i];
+  abi::SoftmaxParams p{};
+  p.len = u32(in.shape()[axis], name, "axis length");
+  p.inner = u32(inner, name, "inner size");
+  u32(in.numel(), name, "element count");
+  p.in_off = u32(in.offset(), name, "offset");
+  p.out_off = u32(out.offset(), name, "offset");
+  p.log_out = log ? 1u : 0u;
+  const std::uint64_t lines = std::uint64_t(outer) * inner, wg = ctx.work_group_size();
+  // Long lines (a flattened tensor, len up to ~1e6) get a work-group each;
+  // short ones (class scores) an item each. docs/KERNELS.md states the rule.
+  if (p.len > 2 * wg)
+    return launch(ctx, "softmax_wide", {&in.buffer(), &out.buffer()}, p, u32(lines * wg, name, "lines * work-group size"));
+  return launch(ctx, "softmax", {&in.buffer(), &out.buffer()}, p, u32(lines, name, "line count"));
+}
+
 }  // namespace umwelt::ops

@@ -30,12 +30,17 @@ constexpr KernelEntry pool3d[] = {
     {"pool3d", "pool3d", 2, sizeof(abi::Pool3dParams), cpu::pool3d},
     {"pool3d", "global_avgpool", 2, sizeof(abi::GlobalPoolParams), cpu::global_avgpool},
 };
+constexpr KernelEntry softmax[] = {
+    {"softmax", "softmax", 2, sizeof(abi::SoftmaxParams), cpu::softmax},
+    {"softmax", "softmax_wide", 2, sizeof(abi::SoftmaxParams), cpu::softmax_wide},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
     {"scatter_add", scatter_add},
     {"conv3d", conv3d},
     {"pool3d", pool3d},
+    {"softmax", softmax},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

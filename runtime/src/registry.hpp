@@ -46,6 +46,8 @@ void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
 void pool3d(const CpuCall&);
 void global_avgpool(const CpuCall&);
+void softmax(const CpuCall&);
+void softmax_wide(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

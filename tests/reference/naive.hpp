@@ -268,4 +268,42 @@ inline PoolRef pool3d(const std::vector<float>& x, const Dims& xs, const Dims& k
   return r;
 }
 
+struct SoftmaxRef {
+  std::vector<double> out;
+  std::vector<double> t;        // x - max of the line, per element
+  std::vector<double> log_sum;  // log(sum exp(x - max)) of each element's line
+};
+
+// Softmax (or log-softmax) of each line along the middle axis of a contiguous
+// [outer, len, inner] tensor, in double. A NaN in a line makes the whole line
+// NaN (as does a +inf, whose x - max is inf - inf).
+inline SoftmaxRef softmax(const std::vector<float>& x, std::size_t outer, std::size_t len, std::size_t inner,
+                          bool log_out) {
+  SoftmaxRef r;
+  r.out.resize(x.size());
+  r.t.resize(x.size());
+  r.log_sum.resize(x.size());
+  for (std::size_t o = 0; o < outer; ++o)
+    for (std::size_t i = 0; i < inner; ++i) {
+      auto at = [&](std::size_t j) { return (o * len + j) * inner + i; };
+      double m = -std::numeric_limits<double>::infinity();
+      bool nan = false;
+      for (std::size_t j = 0; j < len; ++j) {
+        nan = nan || std::isnan(x[at(j)]);
+        m = std::max(m, double(x[at(j)]));
+      }
+      double s = 0;
+      for (std::size_t j = 0; j < len; ++j) s += std::exp(double(x[at(j)]) - m);
+      for (std::size_t j = 0; j < len; ++j) {
+        const double t = double(x[at(j)]) - m;
+        double v = log_out ? t - std::log(s) : std::exp(t) / s;
+        if (nan || std::isnan(t)) v = std::numeric_limits<double>::quiet_NaN();
+        r.out[at(j)] = v;
+        r.t[at(j)] = t;
+        r.log_sum[at(j)] = std::log(s);
+      }
+    }
+  return r;
+}
+
 }  // namespace umwelt::naive
