@@ -34,6 +34,10 @@ constexpr KernelEntry pool3d[] = {
 constexpr KernelEntry gemm[] = {
     {"gemm", "gemm_tiled", 4, sizeof(abi::GemmParams), cpu::gemm_tiled},
 };
+constexpr KernelEntry softmax[] = {
+    {"softmax", "softmax", 2, sizeof(abi::SoftmaxParams), cpu::softmax},
+    {"softmax", "softmax_wide", 2, sizeof(abi::SoftmaxParams), cpu::softmax_wide},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -41,6 +45,7 @@ constexpr KernelFamily families[] = {
     {"conv3d", conv3d},
     {"pool3d", pool3d},
     {"gemm", gemm},
+    {"softmax", softmax},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

@@ -49,6 +49,8 @@ void global_avgpool(const CpuCall&);
 void gemm_tiled(const CpuCall&);
 void conv3d_tiled(const CpuCall&);
 const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or generic
+void softmax(const CpuCall&);
+void softmax_wide(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail
