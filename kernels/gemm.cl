@@ -63,3 +63,19 @@ void gemm_tiled(__global const float* a, __global const float* b, __global const
     }
   }
 }
+
+/* Thin products (few rows or columns), where a tile would be mostly padding:
+ * one item per output element, its K products summed in k order. */
+__kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
+void gemm_small(__global const float* a, __global const float* b, __global const float* c, __global float* out,
+                GemmParams p) {
+  const uint o = p.base + (uint)get_global_id(0);
+  if (o >= p.items) return;
+  const uint col = o % p.n, r = (o / p.n) % p.m, batch = o / p.n / p.m;
+  const uint a0 = p.a_off + batch * p.a_sb + r * p.a_sm, b0 = p.b_off + batch * p.b_sb + col * p.b_sn;
+  float acc = 0.0f;
+  for (uint k = 0; k < p.k; ++k) acc += a[a0 + k * p.a_sk] * b[b0 + k * p.b_sk];
+  float v = p.alpha * acc;
+  if (p.has_c) v += p.beta * c[p.c_off + batch * p.c_sb + r * p.c_sm + col * p.c_sn];
+  out[p.out_off + o] = umw_activate(p.act, v, p.slope);
+}

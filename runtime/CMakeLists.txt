@@ -9,7 +9,7 @@ set(UMWELT_ENTRIES_elementwise fill copy unary binary)
 set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
 set(UMWELT_ENTRIES_scatter_add scatter_add)
 set(UMWELT_ENTRIES_conv3d conv3d_direct)
-set(UMWELT_ENTRIES_gemm gemm_tiled)
+set(UMWELT_ENTRIES_gemm gemm_tiled gemm_small)
 
 set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)
 file(GLOB shared_headers CONFIGURE_DEPENDS ${shared_dir}/*.h)

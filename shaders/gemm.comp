@@ -79,3 +79,30 @@ void main() {
   }
 }
 #endif
+
+#if defined(UMW_ENTRY_gemm_small)
+// Thin products: one item per output element, as gemm_small in kernels/gemm.cl.
+layout(push_constant) uniform Params {
+  uvec2 a_addr, b_addr, c_addr, out_addr;
+  uint base, items;
+  uint m, n, k;
+  uint a_off, a_sb, a_sm, a_sk;
+  uint b_off, b_sb, b_sk, b_sn;
+  uint c_off, c_sb, c_sm, c_sn;
+  uint out_off, has_c, act;
+  float alpha, beta, slope;
+} p;
+void main() {
+  const uint o = umw_item(p.base);
+  if (o >= p.items) return;
+  Floats a = Floats(p.a_addr);
+  Floats b = Floats(p.b_addr);
+  const uint col = o % p.n, r = (o / p.n) % p.m, batch = o / p.n / p.m;
+  const uint a0 = p.a_off + batch * p.a_sb + r * p.a_sm, b0 = p.b_off + batch * p.b_sb + col * p.b_sn;
+  float acc = 0.0;
+  for (uint k = 0; k < p.k; ++k) acc += a.v[a0 + k * p.a_sk] * b.v[b0 + k * p.b_sk];
+  float v = p.alpha * acc;
+  if (p.has_c != 0u) v += p.beta * Floats(p.c_addr).v[p.c_off + batch * p.c_sb + r * p.c_sm + col * p.c_sn];
+  Floats(p.out_addr).v[p.out_off + o] = umw_activate(p.act, v, p.slope);
+}
+#endif

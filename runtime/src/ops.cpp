@@ -479,10 +479,15 @@ Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, cons
   p.alpha = o.alpha;
   p.beta = o.beta;
   p.slope = o.slope;
-  // One work-group per output tile per batch (tile geometry: umwelt_abi.h).
-  const std::uint64_t wg = ctx.work_group_size(), tm = UMW_GEMM_TILE_M, tn = UMW_GEMM_TILE_N(wg);
-  const std::uint64_t groups = std::uint64_t(batch) * ((M + tm - 1) / tm) * ((N + tn - 1) / tn);
   const Buffer& cbuf = has_c ? cb.buffer() : out.buffer();
+  // Thin products (fewer rows or columns than a quarter tile) would leave most
+  // of a tile idle: one item per output instead. Else one work-group per
+  // output tile per batch (tile geometry: umwelt_abi.h).
+  const std::uint64_t wg = ctx.work_group_size(), tm = UMW_GEMM_TILE_M, tn = UMW_GEMM_TILE_N(wg);
+  if (M * 4 < tm || N * 4 < tn)
+    return launch(ctx, "gemm_small", {&a.buffer(), &b.buffer(), &cbuf, &out.buffer()}, p,
+                  u32(out.numel(), name, "output count"));
+  const std::uint64_t groups = std::uint64_t(batch) * ((M + tm - 1) / tm) * ((N + tn - 1) / tn);
   return launch(ctx, "gemm_tiled", {&a.buffer(), &b.buffer(), &cbuf, &out.buffer()}, p,
                 u32(groups * wg, name, "work-item count"));
 }

@@ -28,6 +28,7 @@ constexpr KernelEntry conv3d[] = {
 };
 constexpr KernelEntry gemm[] = {
     {"gemm", "gemm_tiled", 4, sizeof(abi::GemmParams), cpu::gemm_tiled},
+    {"gemm", "gemm_small", 4, sizeof(abi::GemmParams), cpu::gemm_small},
 };
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},

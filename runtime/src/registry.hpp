@@ -45,6 +45,7 @@ void reduce_axis(const CpuCall&);
 void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
 void gemm_tiled(const CpuCall&);
+void gemm_small(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -329,13 +329,15 @@ void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptr
   gemm_packed(*current_micro().load(), M, N, K, A, a_rs, a_cs, B, b_rs, b_cs, C, ldc, e);
 }
 
-// ---- the gemm family's CPU entry ------------------------------------------------------
-void gemm_tiled(const CpuCall& c) {
+// ---- the gemm family's CPU entries -----------------------------------------------------
+namespace {
+// Both entries run the whole launch as `batches` calls of sgemm (whose
+// blocking is the CPU's own); they differ only in how items count a batch.
+void run_batches(const CpuCall& c, std::uint64_t items_per_batch) {
   const auto& p = params<abi::GemmParams>(c);
-  const std::uint32_t per_batch = UMW_GEMM_TILES(p.m, p.n, c.work_group_size) * c.work_group_size;
-  if (c.begin != 0 || c.end != p.items || per_batch == 0)
-    throw std::runtime_error("gemm_tiled expects its whole launch in one dispatch");
-  const std::uint32_t batches = p.items / per_batch;
+  if (c.begin != 0 || c.end != p.items || items_per_batch == 0)
+    throw std::runtime_error("gemm expects its whole launch in one dispatch");
+  const std::uint32_t batches = std::uint32_t(p.items / items_per_batch);
   const float* a = buffer<const float>(c, 0) + p.a_off;
   const float* b = buffer<const float>(c, 1) + p.b_off;
   const float* bias = buffer<const float>(c, 2) + p.c_off;
@@ -353,6 +355,17 @@ void gemm_tiled(const CpuCall& c) {
     });
   else
     for (std::uint32_t i = 0; i < batches; ++i) one(i);
+}
+}  // namespace
+
+void gemm_tiled(const CpuCall& c) {
+  const auto& p = params<abi::GemmParams>(c);
+  run_batches(c, std::uint64_t(UMW_GEMM_TILES(p.m, p.n, c.work_group_size)) * c.work_group_size);
+}
+
+void gemm_small(const CpuCall& c) {
+  const auto& p = params<abi::GemmParams>(c);
+  run_batches(c, std::uint64_t(p.m) * p.n);
 }
 
 }  // namespace umwelt::detail::cpu
