@@ -110,7 +110,8 @@ struct GemmOptions {
 // Matrix product, optionally batched: a [M, K] or [B, M, K], b [K, N] or [B, K, N],
 // out [M, N] or [B, M, N] contiguous. a and b may be any strided views (a transpose
 // is a permuted view; a batch stride of 0 broadcasts). c broadcasts to out's shape
-// (e.g. a bias [N]) or is an empty Tensor. f32.
+// (e.g. a bias [N], [M, 1], a scalar [1]) or is an empty Tensor. f32. K = 0 gives
+// act(beta * c). out must not overlap the inputs. Contract: docs/KERNELS.md.
 Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out,
            const GemmOptions& options = {});
 // Fully connected layer: out [M, N] = act(x [M, K] @ weight [N, K]^T + bias [N]).
