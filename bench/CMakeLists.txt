@@ -2,3 +2,10 @@
 find_package(benchmark REQUIRED)
 add_executable(umwelt_bench_kernels kernels_bench.cpp)
 target_link_libraries(umwelt_bench_kernels PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)
+# GEMM peers: OpenBLAS is loaded at run time (dlopen); Eigen, when found, runs one thread.
+find_package(Eigen3 3.3 NO_MODULE QUIET)
+target_link_libraries(umwelt_bench_kernels PRIVATE ${CMAKE_DL_LIBS})
+if(TARGET Eigen3::Eigen)
+  target_link_libraries(umwelt_bench_kernels PRIVATE Eigen3::Eigen)
+  target_compile_definitions(umwelt_bench_kernels PRIVATE UMWELT_BENCH_EIGEN=1)
+endif()

@@ -22,11 +22,14 @@ add_executable(umwelt_runtime_tests
   runtime/tensor_test.cpp
   runtime/fallback_test.cpp
   runtime/cache_test.cpp
-  runtime/required_backends_test.cpp)
+  runtime/required_backends_test.cpp
+  runtime/sgemm_test.cpp)
 target_link_libraries(umwelt_runtime_tests PRIVATE umwelt_test_support GTest::gtest_main)
 # The cache tests read the on-disk format directly.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_sources(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/cache.cpp)
+# The sgemm test calls the CPU GEMM (exported by the library) and reads the ABI header.
+target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/kernels/shared)
 
 set(test_env "UMWELT_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache;UMWELT_LOG=quiet")
 set(compiled_backends cpu)
