@@ -10,7 +10,7 @@ set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
 set(UMWELT_ENTRIES_scatter_add scatter_add)
 set(UMWELT_ENTRIES_conv3d conv3d_direct conv3d_tiled)
 set(UMWELT_ENTRIES_pool3d pool3d global_avgpool)
-set(UMWELT_ENTRIES_gemm gemm_tiled)
+set(UMWELT_ENTRIES_gemm gemm_tiled gemm_small)
 set(UMWELT_ENTRIES_softmax softmax softmax_wide)
 
 set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)

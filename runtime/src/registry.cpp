@@ -33,6 +33,7 @@ constexpr KernelEntry pool3d[] = {
 };
 constexpr KernelEntry gemm[] = {
     {"gemm", "gemm_tiled", 4, sizeof(abi::GemmParams), cpu::gemm_tiled},
+    {"gemm", "gemm_small", 4, sizeof(abi::GemmParams), cpu::gemm_small},
 };
 constexpr KernelEntry softmax[] = {
     {"softmax", "softmax", 2, sizeof(abi::SoftmaxParams), cpu::softmax},

@@ -51,6 +51,7 @@ void conv3d_tiled(const CpuCall&);
 const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or generic
 void softmax(const CpuCall&);
 void softmax_wide(const CpuCall&);
+void gemm_small(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail
