@@ -75,3 +75,26 @@ foreach(backend IN LISTS compiled_backends)
   set_tests_properties(conformance_libtorch.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600
                        LABELS "conformance;peer")
 endforeach()
+
+# VoxNet, VoxNet-LZ1 and VoxNet-LZ2 as ONNX (opsets 13 and 9) with reference inputs and
+# PyTorch outputs, generated into the build tree by tools/voxnet.py (layout: tools/README.md).
+# Tests that read them use FIXTURES_REQUIRED voxnet_models.
+set(UMWELT_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with Debian's python3-torch and python3-onnx")
+set(UMWELT_VOXNET_DIR ${CMAKE_BINARY_DIR}/voxnet)
+execute_process(COMMAND ${UMWELT_PYTHON} -c "import torch, onnx, numpy" RESULT_VARIABLE _py_torch_rc
+                OUTPUT_QUIET ERROR_QUIET)
+if(_py_torch_rc EQUAL 0)
+  add_custom_command(OUTPUT ${UMWELT_VOXNET_DIR}/manifest.json
+    COMMAND ${UMWELT_PYTHON} ${PROJECT_SOURCE_DIR}/tools/voxnet.py generate --out ${UMWELT_VOXNET_DIR}
+    DEPENDS ${PROJECT_SOURCE_DIR}/tools/voxnet.py
+    COMMENT "tools/voxnet.py: VoxNet/LZ1/LZ2 ONNX models and PyTorch references into ${UMWELT_VOXNET_DIR}")
+  add_custom_target(umwelt_voxnet_models ALL DEPENDS ${UMWELT_VOXNET_DIR}/manifest.json)
+  # onnx.checker on every model, and the ONNX graph (run by NumPy) against eager PyTorch.
+  add_test(NAME voxnet.models COMMAND ${UMWELT_PYTHON} ${PROJECT_SOURCE_DIR}/tools/voxnet.py check --out ${UMWELT_VOXNET_DIR})
+  set_tests_properties(voxnet.models PROPERTIES FIXTURES_SETUP voxnet_models TIMEOUT 300 LABELS peer)
+elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
+  message(FATAL_ERROR "UMWELT_REQUIRE_PEERS=1 but ${UMWELT_PYTHON} cannot import torch, onnx and numpy "
+                      "(install python3-torch python3-onnx python3-numpy)")
+else()
+  message(STATUS "umwelt: ${UMWELT_PYTHON} lacks torch/onnx/numpy: no VoxNet models, their tests are not registered")
+endif()
