@@ -98,3 +98,10 @@ elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
 else()
   message(STATUS "umwelt: ${UMWELT_PYTHON} lacks torch/onnx/numpy: no VoxNet models, their tests are not registered")
 endif()
+if(_py_torch_rc EQUAL 0)
+  # The network peer benchmark runs and speaks its JSON-lines format (no timing is checked).
+  add_test(NAME tools.bench_torch COMMAND ${UMWELT_PYTHON} ${PROJECT_SOURCE_DIR}/tools/bench_torch.py
+           --batches 1 --runs 1 --warmup 1 --threads 1)
+  set_tests_properties(tools.bench_torch PROPERTIES TIMEOUT 300 LABELS peer
+    PASS_REGULAR_EXPRESSION "\"type\": \"best\", \"model\": \"lz2\", \"batch\": 1" FAIL_REGULAR_EXPRESSION "Traceback")
+endif()
