@@ -34,6 +34,12 @@ typedef std::uint32_t uint;
 #endif
 
 /* ---- element-wise ---------------------------------------------------- */
+/* conv3d_tiled on the devices: output channels per work item (registers).
+ * Host and device code both read it; override with -DUMW_CONV3D_TILE_K. */
+#ifndef UMW_CONV3D_TILE_K
+#define UMW_CONV3D_TILE_K 8
+#endif
+
 #define UMW_UNARY_IDENTITY 0u
 #define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */
 #define UMW_UNARY_CLAMP 2u       /* clamp to [alpha, beta]; NaN stays NaN */
@@ -179,7 +185,8 @@ typedef struct Conv3dParams {
   uint out_d, out_h, out_w;
   uint geo_d, geo_h, geo_w;
   uint in_off, w_off, b_off, out_off;
-  uint has_bias, act;
+  uint groups; /* channels and out_channels are totals, each divisible by groups */
+  uint flags;  /* bit 0: has bias; bits 8..15: activation */
   float slope;
 } Conv3dParams;
 #endif
