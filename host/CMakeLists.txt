@@ -1,8 +1,9 @@
 add_subdirectory(onnx)
+add_subdirectory(io)
 
 # The `umwelt` command line.
-add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp)
+add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp commands/infer.cpp)
 set_target_properties(umwelt_cli PROPERTIES OUTPUT_NAME umwelt)
 target_include_directories(umwelt_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(umwelt_cli PRIVATE umwelt::umwelt umwelt_warnings)
+target_link_libraries(umwelt_cli PRIVATE umwelt::umwelt umwelt_onnx umwelt_io umwelt_warnings)
 install(TARGETS umwelt_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -13,6 +13,8 @@ constexpr const char* kUsage = R"(usage: umwelt <command> [options]
 commands:
   devices          list every backend and device, what `auto` picks, and why a backend is missing
   demo [--size N]  run the same kernels on every backend and check that they agree
+  infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
+                   run an ONNX model on a tensor; print the output shape, a summary and the time
 
 options:
   --help           this text
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "devices") return umwelt::cli::devices(args);
     if (cmd == "demo") return umwelt::cli::demo(args);
+    if (cmd == "infer") return umwelt::cli::infer(args);
   } catch (const umwelt::Error& e) {
     std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
     return 1;

@@ -78,12 +78,39 @@ endif()
 set_tests_properties(cli.devices_without_drivers PROPERTIES PASS_REGULAR_EXPRESSION "${why_missing}")
 
 # Network executor and ONNX import (with ONNX's own backend tests), once per backend.
-add_executable(umwelt_nn_tests nn/network_test.cpp nn/onnx_conformance_test.cpp)
-target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx onnx_proto GTest::gtest_main)
+add_executable(umwelt_nn_tests nn/network_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp)
+target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx umwelt_io onnx_proto GTest::gtest_main)
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME nn.${backend} COMMAND umwelt_nn_tests --gtest_filter=*/${backend}_*:*/${backend})
   set_tests_properties(nn.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS nn)
 endforeach()
+add_test(NAME nn.files COMMAND umwelt_nn_tests --gtest_filter=OnnxImport.*:Npy.*)
+# `umwelt infer` on a model of ONNX's test data with an input written by numpy.
+set(infer_model /usr/share/libonnx-testdata/data/pytorch-converted/test_Conv2d/model.onnx)
+set(infer_dir ${CMAKE_CURRENT_BINARY_DIR}/infer)
+add_test(NAME cli.infer_setup COMMAND ${CMAKE_COMMAND} -E make_directory ${infer_dir})
+add_test(NAME cli.infer_input COMMAND /usr/bin/python3 -c
+  "import numpy as np; np.save('${infer_dir}/x.npy', np.random.default_rng(1).random((2, 3, 7, 5), dtype=np.float32))")
+add_test(NAME cli.infer COMMAND umwelt_cli infer ${infer_model} --input ${infer_dir}/x.npy --output ${infer_dir}/y.npy
+                                  --backend cpu)
+add_test(NAME cli.infer_output COMMAND /usr/bin/python3 -c
+  "import numpy as np; y = np.load('${infer_dir}/y.npy'); assert y.shape == (2, 4, 5, 4) and y.dtype == np.float32, y.shape")
+add_test(NAME cli.infer_not_onnx COMMAND umwelt_cli infer ${infer_dir}/x.npy --input ${infer_dir}/x.npy)
+add_test(NAME cli.infer_unsupported COMMAND umwelt_cli infer
+  /usr/share/libonnx-testdata/data/pytorch-converted/test_Sigmoid/model.onnx --input ${infer_dir}/x.npy)
+add_test(NAME cli.infer_wrong_shape COMMAND umwelt_cli infer
+  /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --input ${infer_dir}/x.npy)
+set_tests_properties(cli.infer_setup PROPERTIES FIXTURES_SETUP infer_dir)
+set_tests_properties(cli.infer_input PROPERTIES FIXTURES_SETUP infer_x FIXTURES_REQUIRED infer_dir)
+set_tests_properties(cli.infer PROPERTIES FIXTURES_SETUP infer_y FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
+  PASS_REGULAR_EXPRESSION "output 3 \\[2,4,5,4\\]: min .*time .* ms")
+set_tests_properties(cli.infer_output PROPERTIES FIXTURES_REQUIRED infer_y)
+set_tests_properties(cli.infer_not_onnx PROPERTIES FIXTURES_REQUIRED infer_x
+  PASS_REGULAR_EXPRESSION "x.npy: not a valid ONNX model")
+set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
+  PASS_REGULAR_EXPRESSION "\\(Sigmoid\\): op `Sigmoid` is not supported")
+set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
+  PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[2,3,5,5,5\\]")
 
 # conv3d against libtorch (a peer, so its own process: the other suites do not
 # load libtorch). Without libtorch it builds and skips, or fails under

@@ -6,4 +6,5 @@
 namespace umwelt::cli {
 int devices(const std::vector<std::string>& args);
 int demo(const std::vector<std::string>& args);
+int infer(const std::vector<std::string>& args);
 }  // namespace umwelt::cli

@@ -366,6 +366,33 @@ void build_prelu(Importer& im, const NodeProto&) {
   im.define(0, im.graph.add(l));
 }
 
+// Softmax / LogSoftmax. Before opset 13 the input is coerced to 2-D at `axis`
+// (default 1) and normalised over the flattened trailing dims; from 13 over one
+// axis (default -1).
+void build_softmax(Importer& im, const NodeProto& n) {
+  const ValueId x = im.in(0);
+  const Shape& xs = im.graph.shape(x);
+  if (xs.empty()) im.fail("input must have rank >= 1");
+  Layer l = im.layer(LayerKind::softmax);
+  l.log = n.op_type() == "LogSoftmax";
+  if (im.opset >= 13) {
+    l.axis = im.axis(im.attr_int("axis", -1), xs.size(), "axis", true);
+    l.inputs = {x};
+    im.define(0, im.graph.add(l));
+    return;
+  }
+  const std::int64_t a = im.attr_int("axis", 1);
+  if (a < -std::int64_t(xs.size()) || a > std::int64_t(xs.size()))
+    im.fail("attribute `axis` = " + std::to_string(a) + " is out of range for rank " + std::to_string(xs.size()));
+  const std::size_t at = static_cast<std::size_t>(a < 0 ? a + std::int64_t(xs.size()) : a);
+  std::size_t outer = 1, inner = 1;
+  for (std::size_t i = 0; i < xs.size(); ++i) (i < at ? outer : inner) *= xs[i];
+  const Shape original = xs;
+  l.inputs = {im.graph.reshape(x, {outer, inner})};
+  l.axis = 1;
+  im.define(0, im.graph.reshape(im.graph.add(l), original));
+}
+
 // Relu / LeakyRelu: fused into the conv or gemm that feeds them when nothing else reads it.
 void build_activation(Importer& im, const NodeProto& n) {
   const ValueId x = im.in(0);
@@ -520,7 +547,7 @@ void build_batchnorm(Importer& im, const NodeProto&) {
   const Shape& xs = im.graph.shape(x);
   if (xs.size() < 2) im.fail("input must be [N, C, ...]");
   const std::size_t c = xs[1];
-  std::vector<const nn::HostTensor*> p;
+  std::vector<std::vector<float>> p;  // copies: adding constants may move the graph's storage
   const char* names[] = {"scale", "B", "mean", "var"};
   for (int i = 1; i <= 4; ++i) {
     const ValueId v = im.in(i);
@@ -529,14 +556,14 @@ void build_batchnorm(Importer& im, const NodeProto&) {
     if (im.graph.shape(v) != Shape{c})
       im.fail(std::string("input `") + names[i - 1] + "` " + to_string(im.graph.shape(v)) + " must be [" +
               std::to_string(c) + "]");
-    p.push_back(&im.graph.constant_data(v));
+    p.push_back(im.graph.constant_data(v).data);
   }
   const float eps = im.attr_float("epsilon", 1e-5f);
   // y = x * scale + shift, per channel.
   std::vector<float> scale(c), shift(c);
   for (std::size_t k = 0; k < c; ++k) {
-    scale[k] = p[0]->data[k] / std::sqrt(p[3]->data[k] + eps);
-    shift[k] = p[1]->data[k] - p[2]->data[k] * scale[k];
+    scale[k] = p[0][k] / std::sqrt(p[3][k] + eps);
+    shift[k] = p[1][k] - p[2][k] * scale[k];
   }
   nn::Layer* conv = im.graph.producer(x);
   if (conv && conv->kind == LayerKind::conv && conv->activation == ops::Activation::none && im.single_use(0) &&
@@ -617,6 +644,9 @@ const std::vector<Row>& rows() {
       {{"GlobalAveragePool", 1, 17, {}, "[N, C, spatial...] -> [N, C, 1...]"}, build_global_avgpool},
       {{"PRelu", 6, 17, {}, "slope broadcasts to the input (NumPy rules; opset 6: a [C] slope is per channel)"},
        build_prelu},
+      {{"Softmax", 6, 17, {"axis"}, "opset < 13: over the dims from `axis` (coerced to 2-D); 13+: over `axis`"},
+       build_softmax},
+      {{"LogSoftmax", 6, 17, {"axis"}, "as Softmax"}, build_softmax},
       {{"Relu", 6, 17, {}, "fused into a preceding Conv/Gemm when it is the only reader"}, build_activation},
       {{"LeakyRelu", 6, 17, {"alpha"}, "fused into a preceding Conv/Gemm when it is the only reader"},
        build_activation},

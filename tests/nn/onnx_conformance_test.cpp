@@ -60,11 +60,8 @@ bool only_listed_f32(const fs::path& model) {
   std::ifstream f(model, std::ios::binary);
   ::onnx::ModelProto m;
   if (!m.ParseFromIstream(&f)) return false;
-  // Until every listed op has its kernel, only the listed ops in the table count.
-  std::set<std::string> table;
-  for (const auto& row : onnx::support_table()) table.insert(row.op);
   for (const auto& n : m.graph().node())
-    if (!kListedOps.count(n.op_type()) || !table.count(n.op_type())) return false;
+    if (!kListedOps.count(n.op_type())) return false;
   auto f32 = [](const ::onnx::ValueInfoProto& v) {
     return v.type().has_tensor_type() && v.type().tensor_type().elem_type() == ::onnx::TensorProto_DataType_FLOAT;
   };
@@ -153,14 +150,10 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
   EXPECT_FALSE(claimed.empty());
   for (const char* must : {"test_conv_with_strides_padding", "test_conv_with_strides_no_padding", "test_gemm_alpha",
                            "test_gemm_transposeA", "test_gemm_default_vector_bias", "test_relu", "test_Conv3d",
-                           "test_Linear", "test_flatten_axis0", "test_concat_3d_axis_1", "test_BatchNorm3d_eval"})
+                           "test_Linear", "test_flatten_axis0", "test_concat_3d_axis_1", "test_BatchNorm3d_eval",
+                           "test_maxpool_2d_default", "test_maxpool_3d_default", "test_MaxPool3d", "test_softmax_axis_0",
+                           "test_logsoftmax_default_axis", "test_PReLU_3d", "test_globalaveragepool", "test_matmul_4d"})
     EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
-  bool has_pool = false;
-  for (const auto& row : onnx::support_table()) has_pool = has_pool || row.op == "MaxPool";
-  if (has_pool) {
-    for (const char* must : {"test_maxpool_2d_default", "test_maxpool_3d_default", "test_MaxPool3d"})
-      EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
-  }
 }
 
 UMWELT_INSTANTIATE_BACKENDS(OnnxConformance);

@@ -57,7 +57,7 @@ class Graph {
 
   const Shape& shape(ValueId v) const { return values_.at(v).shape; }
   bool is_constant(ValueId v) const { return values_.at(v).constant >= 0; }
-  // The data of a constant value (or of a reshape of one).
+  // The data of a constant value (or of a reshape of one); valid until the next constant is added.
   const HostTensor& constant_data(ValueId v) const;
   // The layer that produces `v`, or nullptr for inputs, constants and views of them.
   Layer* producer(ValueId v);

@@ -206,9 +206,10 @@ void Network::dispatch(const Layer& l, std::size_t batch, const MemoryPlan& plan
       ops::global_avgpool(ctx, in(0), out);
       return;
     case LayerKind::softmax:
-      break;
+      ops::softmax(ctx, in(0), out, l.axis, l.log);
+      return;
   }
-  fail("layer `" + l.name + "`", "this layer kind is not available in this build");
+  fail("layer `" + l.name + "`", "unknown layer kind");
 }
 
 std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {

@@ -1,0 +1,200 @@
+// Bad files never crash the importers: malformed or truncated ONNX models,
+// tensors whose data disagree with their dims, absurd dimensions, unsupported
+// ops and attributes, and malformed .npy files all give Error(invalid_argument)
+// naming the input and the cause. Host-only (no device).
+#include <onnx/onnx_pb.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "npy.hpp"
+#include "onnx_import.hpp"
+#include "umwelt/error.hpp"
+
+namespace umwelt::test {
+namespace {
+
+// A model: x [1, 2, 5, 5] -> Conv(w [3, 2, 3, 3], pads 1) -> Relu -> y.
+::onnx::ModelProto conv_model() {
+  ::onnx::ModelProto m;
+  m.set_ir_version(8);
+  m.add_opset_import()->set_version(13);
+  auto* g = m.mutable_graph();
+  auto value = [](::onnx::ValueInfoProto* v, const char* name, std::vector<std::int64_t> dims) {
+    v->set_name(name);
+    auto* t = v->mutable_type()->mutable_tensor_type();
+    t->set_elem_type(::onnx::TensorProto_DataType_FLOAT);
+    for (auto d : dims) t->mutable_shape()->add_dim()->set_dim_value(d);
+  };
+  value(g->add_input(), "x", {1, 2, 5, 5});
+  value(g->add_output(), "y", {1, 3, 5, 5});
+  auto* w = g->add_initializer();
+  w->set_name("w");
+  w->set_data_type(::onnx::TensorProto_DataType_FLOAT);
+  for (auto d : {3, 2, 3, 3}) w->add_dims(d);
+  for (int i = 0; i < 54; ++i) w->add_float_data(0.01f * float(i));
+  auto* conv = g->add_node();
+  conv->set_op_type("Conv");
+  conv->set_name("conv0");
+  conv->add_input("x");
+  conv->add_input("w");
+  conv->add_output("c");
+  auto* pads = conv->add_attribute();
+  pads->set_name("pads");
+  pads->set_type(::onnx::AttributeProto::INTS);
+  for (int i = 0; i < 4; ++i) pads->add_ints(1);
+  auto* relu = g->add_node();
+  relu->set_op_type("Relu");
+  relu->set_name("relu0");
+  relu->add_input("c");
+  relu->add_output("y");
+  return m;
+}
+
+std::string import_error(const ::onnx::ModelProto& m) {
+  const std::string bytes = m.SerializeAsString();
+  try {
+    onnx::parse_model(bytes.data(), bytes.size(), "m.onnx");
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::invalid_argument) << e.what();
+    return e.what();
+  }
+  return "";
+}
+
+TEST(OnnxImport, ValidModelImports) {
+  const std::string bytes = conv_model().SerializeAsString();
+  const onnx::Model m = onnx::parse_model(bytes.data(), bytes.size(), "m.onnx");
+  ASSERT_EQ(m.graph.layers().size(), 1u);  // Relu fused into the conv
+  EXPECT_EQ(m.graph.layers()[0].activation, ops::Activation::relu);
+  EXPECT_EQ(m.graph.shape(m.graph.outputs()[0].first), (Shape{1, 3, 5, 5}));
+}
+
+TEST(OnnxImport, GarbageAndTruncatedFilesAreErrors) {
+  EXPECT_NE(import_error(::onnx::ModelProto{}), "");  // no opset
+  const std::string bytes = conv_model().SerializeAsString();
+  // Every prefix: either a protobuf parse error or an import error, never a crash.
+  for (std::size_t n = 0; n < bytes.size(); ++n) {
+    try {
+      onnx::parse_model(bytes.data(), n, "cut.onnx");
+      ADD_FAILURE() << "a model cut to " << n << " of " << bytes.size() << " bytes imported";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
+      EXPECT_EQ(std::string(e.what()).rfind("cut.onnx: ", 0), 0u) << e.what();
+    }
+  }
+  const std::string junk(300, '\xff');
+  EXPECT_THROW(onnx::parse_model(junk.data(), junk.size(), "junk"), Error);
+}
+
+TEST(OnnxImport, TensorsMustAgreeWithTheirDims) {
+  auto m = conv_model();
+  m.mutable_graph()->mutable_initializer(0)->add_float_data(1.f);  // 55 values for 54
+  EXPECT_NE(import_error(m).find("initializer `w`: holds 55 values"), std::string::npos) << import_error(m);
+  m = conv_model();
+  auto* w = m.mutable_graph()->mutable_initializer(0);
+  w->clear_float_data();
+  w->set_raw_data(std::string(10, '\0'));
+  EXPECT_NE(import_error(m).find("raw_data has 10 bytes"), std::string::npos) << import_error(m);
+  m = conv_model();
+  m.mutable_graph()->mutable_initializer(0)->set_dims(0, std::int64_t(1) << 40);  // absurd
+  EXPECT_NE(import_error(m).find("more than"), std::string::npos) << import_error(m);
+  m = conv_model();
+  m.mutable_graph()->mutable_initializer(0)->set_dims(0, -3);
+  EXPECT_NE(import_error(m).find("negative dimension"), std::string::npos) << import_error(m);
+  m = conv_model();
+  m.mutable_graph()->mutable_input(0)->mutable_type()->mutable_tensor_type()->mutable_shape()->mutable_dim(2)->set_dim_value(
+      std::int64_t(1) << 50);
+  EXPECT_NE(import_error(m).find("dimension"), std::string::npos) << import_error(m);
+}
+
+TEST(OnnxImport, UnsupportedThingsNameNodeOpAndAttribute) {
+  auto m = conv_model();
+  m.mutable_graph()->mutable_node(1)->set_op_type("Sigmoid");
+  EXPECT_NE(import_error(m).find("node `relu0` (Sigmoid): op `Sigmoid` is not supported"), std::string::npos)
+      << import_error(m);
+  m = conv_model();
+  auto* a = m.mutable_graph()->mutable_node(0)->add_attribute();
+  a->set_name("auto_pad");
+  a->set_type(::onnx::AttributeProto::STRING);
+  a->set_s("SOMETIMES");
+  EXPECT_NE(import_error(m).find("node `conv0` (Conv): attribute `auto_pad` = `SOMETIMES` is not supported"),
+            std::string::npos)
+      << import_error(m);
+  m = conv_model();
+  a = m.mutable_graph()->mutable_node(0)->add_attribute();
+  a->set_name("frobnicate");
+  a->set_type(::onnx::AttributeProto::INT);
+  EXPECT_NE(import_error(m).find("attribute `frobnicate` is not supported"), std::string::npos) << import_error(m);
+  m = conv_model();
+  m.mutable_graph()->mutable_input(0)->mutable_type()->mutable_tensor_type()->set_elem_type(
+      ::onnx::TensorProto_DataType_INT64);
+  EXPECT_NE(import_error(m).find("dtype INT64"), std::string::npos) << import_error(m);
+  m = conv_model();
+  m.mutable_opset_import(0)->set_version(18);
+  EXPECT_NE(import_error(m).find("opset 18"), std::string::npos) << import_error(m);
+  m = conv_model();
+  m.mutable_graph()->mutable_output(0)->mutable_type()->mutable_tensor_type()->mutable_shape()->mutable_dim(1)->set_dim_value(4);
+  EXPECT_NE(import_error(m).find("declared [1,4,5,5] but computes [1,3,5,5]"), std::string::npos) << import_error(m);
+}
+
+// ---- .npy -------------------------------------------------------------------
+
+std::string npy_bytes(const std::string& descr, const std::string& shape, std::size_t data_bytes,
+                      const std::string& order = "False") {
+  std::string header = "{'descr': '" + descr + "', 'fortran_order': " + order + ", 'shape': " + shape + ", }\n";
+  std::string out = "\x93NUMPY";
+  out += '\x01';
+  out += '\x00';
+  out += static_cast<char>(header.size() & 255);
+  out += static_cast<char>(header.size() >> 8);
+  return out + header + std::string(data_bytes, '\x01');
+}
+
+TEST(Npy, RoundTripAndDtypes) {
+  const std::string path = (std::filesystem::temp_directory_path() / "umwelt_npy_test.npy").string();
+  io::write_npy(path, {2, 3}, {1, 2, 3, 4, 5, -6.5f});
+  const io::NpyArray a = io::read_npy(path);
+  EXPECT_EQ(a.type, io::NpyType::f32);
+  EXPECT_EQ(a.shape, (Shape{2, 3}));
+  EXPECT_EQ(io::to_f32(a), (std::vector<float>{1, 2, 3, 4, 5, -6.5f}));
+  io::write_npy(path, {5}, {1, 2, 3, 4, 5});
+  EXPECT_EQ(io::read_npy(path).shape, (Shape{5}));
+  std::remove(path.c_str());
+
+  std::string b = npy_bytes("<i8", "(2,)", 16);
+  const io::NpyArray i = io::parse_npy(b.data(), b.size(), "i.npy");
+  EXPECT_EQ(i.type, io::NpyType::i64);
+  EXPECT_EQ(io::to_f32(i)[0], float(0x0101010101010101ll));
+  b = npy_bytes("|b1", "(3, 1)", 3);
+  EXPECT_EQ(io::to_f32(io::parse_npy(b.data(), b.size(), "b.npy")), (std::vector<float>{1, 1, 1}));
+  b = npy_bytes("<f8", "()", 8);
+  EXPECT_EQ(io::parse_npy(b.data(), b.size(), "s.npy").shape, Shape{});
+}
+
+TEST(Npy, BadFilesAreErrors) {
+  auto error = [](const std::string& b) -> std::string {
+    try {
+      io::parse_npy(b.data(), b.size(), "bad.npy");
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error("hello").find("bad magic"), std::string::npos);
+  EXPECT_NE(error(npy_bytes("<f4", "(2, 3)", 23)).find("holds 23 data bytes"), std::string::npos);
+  EXPECT_NE(error(npy_bytes(">f4", "(2,)", 8)).find("dtype '>f4' is not supported"), std::string::npos);
+  EXPECT_NE(error(npy_bytes("<f2", "(2,)", 4)).find("not supported"), std::string::npos);
+  EXPECT_NE(error(npy_bytes("<f4", "(2,)", 8, "True")).find("Fortran"), std::string::npos);
+  EXPECT_NE(error(npy_bytes("<f4", "(99999999999, 99999999999)", 8)).find("too large"), std::string::npos);
+  EXPECT_NE(error(npy_bytes("<f4", "(-2,)", 8)).find("bad dimension"), std::string::npos);
+  EXPECT_NE(error(npy_bytes("<f4", "(2, x)", 8)).find("bad dimension"), std::string::npos);
+  std::string cut = npy_bytes("<f4", "(2,)", 8);
+  for (std::size_t n = 0; n < cut.size(); ++n) EXPECT_NE(error(cut.substr(0, n)), "") << n;
+}
+
+}  // namespace
+}  // namespace umwelt::test
