@@ -12,3 +12,17 @@ add_executable(fuzz_disk_cache disk_cache_fuzz.cpp ${root}/runtime/src/cache.cpp
 target_include_directories(fuzz_disk_cache PRIVATE ${root}/runtime/src)
 target_compile_options(fuzz_disk_cache PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
 target_link_options(fuzz_disk_cache PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The ONNX importer, on a CPU-only build of the library made here with the same
+# compiler (only the importer and graph code are reached; no device is opened).
+set(UMWELT_WITH_OPENCL OFF CACHE BOOL "" FORCE)
+set(UMWELT_WITH_VULKAN OFF CACHE BOOL "" FORCE)
+set(UMWELT_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+set(UMWELT_BUILD_BENCH OFF CACHE BOOL "" FORCE)
+set(UMWELT_SANITIZE "address,undefined" CACHE STRING "" FORCE)
+add_compile_options(-fsanitize=fuzzer-no-link)
+add_subdirectory(${root} umwelt EXCLUDE_FROM_ALL)
+add_executable(fuzz_onnx_import onnx_import_fuzz.cpp)
+target_link_libraries(fuzz_onnx_import PRIVATE umwelt_onnx)
+target_compile_options(fuzz_onnx_import PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+target_link_options(fuzz_onnx_import PRIVATE -fsanitize=fuzzer,address,undefined)
