@@ -100,7 +100,68 @@ std::vector<double> chain_reference(const Graph& g, const std::vector<float>& x,
   return out;
 }
 
+// No two activations alive in the same step share a byte.
+testing::AssertionResult disjoint_when_alive(const nn::MemoryPlan& p) {
+  for (const auto& [a, la] : p.lifetime)
+    for (const auto& [b, lb] : p.lifetime) {
+      if (a >= b || la.first > lb.second || lb.first > la.second) continue;
+      const auto a0 = p.offset.at(a), a1 = a0 + p.bytes.at(a), b0 = p.offset.at(b), b1 = b0 + p.bytes.at(b);
+      if (a0 < b1 && b0 < a1) return testing::AssertionFailure() << "values " << a << " and " << b << " overlap";
+    }
+  return testing::AssertionSuccess();
+}
+
+// x -> c1 -> c2 -> add(c1, c2): c1 must outlive c2.
+Graph residual(std::size_t batch, bool only_c1 = false) {
+  Graph g;
+  const auto x = g.input("x", {batch, 3, 6, 6});
+  Layer c;
+  c.kind = LayerKind::conv;
+  c.conv.padding = {0, 1, 1};
+  c.name = "c1";
+  c.inputs = {x, g.constant("w1", {{3, 3, 3, 3}, random_floats(81, 21, -1, 1)})};
+  const auto y1 = g.add(c);
+  if (only_c1) {
+    g.output(y1, "y1");
+    return g;
+  }
+  c.name = "c2";
+  c.inputs = {y1, g.constant("w2", {{3, 3, 3, 3}, random_floats(81, 22, -1, 1)})};
+  const auto y2 = g.add(c);
+  Layer add;
+  add.kind = LayerKind::binary;
+  add.name = "skip";
+  add.inputs = {y1, y2};
+  g.output(g.add(add), "y");
+  return g;
+}
+
 class NetworkTest : public BackendTest {};
+
+TEST_P(NetworkTest, ResidualBlockKeepsTheSkipAlive) {
+  nn::Network net(ctx(), residual(2));
+  const nn::MemoryPlan p = net.plan(2);
+  EXPECT_TRUE(disjoint_when_alive(p));
+  EXPECT_TRUE(disjoint_when_alive(nn::Network(ctx(), chain(1)).plan(5)));
+  // The same result layer by layer: c1 alone, c2 alone on c1's output, then the sum on the host.
+  HostTensor x{{2, 3, 6, 6}, random_floats(216, 23, -1, 1)};
+  const auto y = net.run({x})[0];
+  nn::Network first(ctx(), residual(2, true));
+  const auto y1 = first.run({x})[0];
+  Graph g2;
+  Layer c;
+  c.kind = LayerKind::conv;
+  c.conv.padding = {0, 1, 1};
+  c.name = "c2";
+  c.inputs = {g2.input("y1", {2, 3, 6, 6}), g2.constant("w2", {{3, 3, 3, 3}, random_floats(81, 22, -1, 1)})};
+  g2.output(g2.add(c), "y2");
+  nn::Network second(ctx(), std::move(g2));
+  const auto y2 = second.run({y1})[0];
+  std::vector<double> want(y.data.size()), bound(y.data.size(), 0.0);
+  for (std::size_t i = 0; i < want.size(); ++i) want[i] = double(y1.data[i]) + double(y2.data[i]);
+  for (std::size_t i = 0; i < want.size(); ++i) bound[i] = 2 * kEps32 * std::abs(want[i]);  // one f32 add
+  EXPECT_TRUE(all_within(y.data, want, bound));
+}
 
 TEST_P(NetworkTest, PlanReusesActivationBuffers) {
   nn::Network net(ctx(), chain(1));

@@ -98,6 +98,10 @@ struct MemoryPlan {
   std::uint64_t peak_bytes = 0;       // arena size: what the plan needs at once
   std::uint64_t activation_bytes = 0; // sum of every activation, as if none were reused
   std::map<ValueId, std::uint64_t> offset;  // byte offset of each root activation
+  std::map<ValueId, std::uint64_t> bytes;   // its (aligned) size
+  // Steps in which it is alive: inputs are written at step 0, layer i's output at
+  // step i + 1; graph outputs live to the last step.
+  std::map<ValueId, std::pair<std::size_t, std::size_t>> lifetime;
 };
 
 // A Graph loaded on one Context. Constants are uploaded here; runs reuse one

@@ -102,6 +102,8 @@ MemoryPlan Network::plan(std::size_t batch) const {
       at = std::max(at, e);
     }
     p.offset[v] = at;
+    p.bytes[v] = size[v];
+    p.lifetime[v] = {birth[v], death[v]};
     p.peak_bytes = std::max(p.peak_bytes, at + size[v]);
     placed.push_back(v);
   }
