@@ -137,13 +137,17 @@ void conv3d_tiled(const CpuCall& call) {
   const std::int64_t dd = abi::umw_geo_dilation(p.geo_d), dh = abi::umw_geo_dilation(p.geo_h),
                      dw = abi::umw_geo_dilation(p.geo_w);
 
-  // Padding becomes a zero border of a copy, so the micro-kernels never test bounds.
+  // Padding becomes a zero border of a copy, so the micro-kernels never test
+  // bounds. The border after the input is what the last output's taps reach
+  // (padding_end only shows in the output size).
+  const std::int64_t reach_d = (OD - 1) * sd + (kD - 1) * dd + 1, reach_h = (OH - 1) * sh + (kH - 1) * dh + 1,
+                     reach_w = (OW - 1) * sw + (kW - 1) * dw + 1;
   std::int64_t Dp = p.in_d, Hp = p.in_h, Wp = p.in_w;
   std::vector<float> padded;
-  if (pd || ph || pw) {
-    Dp = std::max<std::int64_t>(p.in_d + pd, (OD - 1) * sd + (kD - 1) * dd + 1);
-    Hp = std::max<std::int64_t>(p.in_h + ph, (OH - 1) * sh + (kH - 1) * dh + 1);
-    Wp = std::max<std::int64_t>(p.in_w + pw, (OW - 1) * sw + (kW - 1) * dw + 1);
+  if (pd || ph || pw || reach_d > pd + p.in_d || reach_h > ph + p.in_h || reach_w > pw + p.in_w) {
+    Dp = std::max<std::int64_t>(p.in_d + pd, reach_d);
+    Hp = std::max<std::int64_t>(p.in_h + ph, reach_h);
+    Wp = std::max<std::int64_t>(p.in_w + pw, reach_w);
     padded.assign(std::size_t(N * C * Dp * Hp * Wp), 0.f);
     parallel_range(0, std::uint32_t(N * C * p.in_d), 16, [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t r = b; r < e; ++r) {
