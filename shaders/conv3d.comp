@@ -59,8 +59,9 @@ void main() {
 #endif
 
 #if defined(UMW_ENTRY_conv3d_tiled)
-// conv3d_tiled: the same work split as kernels/conv3d.cl (one item per output
-// position and block of UMW_CONV3D_TILE_K output channels).
+// conv3d_tiled: the same work split as kernels/conv3d.cl — an invocation
+// computes UMW_CONV3D_TILE_K channels times UMW_CONV3D_TILE_W (16) outputs
+// along w, as four vec4 accumulators per channel.
 layout(push_constant) uniform Params {
   uvec2 in_addr, w_addr, bias_addr, out_addr;
   uint base, items;
@@ -73,15 +74,16 @@ layout(push_constant) uniform Params {
   float slope;
 } p;
 #define TK UMW_CONV3D_TILE_K
+#define TW UMW_CONV3D_TILE_W
 void main() {
   const uint item = umw_item(p.base);
   if (item >= p.items) return;
   Floats x = Floats(p.in_addr);
   Floats wt = Floats(p.w_addr);
   const uint kg = p.out_channels / p.groups, cg = p.channels / p.groups;
-  const uint blocks = (kg + TK - 1) / TK;
+  const uint blocks = (kg + TK - 1) / TK, chunks = (p.out_w + TW - 1) / TW;
   uint r = item;
-  const uint ow = r % p.out_w; r /= p.out_w;
+  const uint chunk = r % chunks; r /= chunks;
   const uint oh = r % p.out_h; r /= p.out_h;
   const uint od = r % p.out_d; r /= p.out_d;
   const uint b = r % blocks; r /= blocks;
@@ -90,14 +92,19 @@ void main() {
   const uint k0 = g * kg + b * TK;
   const uint kcount = min(uint(TK), kg - b * TK);
   const uint kvol = p.k_d * p.k_h * p.k_w;
+  const uint ow0 = chunk * TW, lanes = min(uint(TW), p.out_w - ow0);
+  const int sw = int(umw_geo_stride(p.geo_w));
   const int d0 = int(od * umw_geo_stride(p.geo_d)) - int(umw_geo_pad(p.geo_d));
   const int h0 = int(oh * umw_geo_stride(p.geo_h)) - int(umw_geo_pad(p.geo_h));
-  const int w0 = int(ow * umw_geo_stride(p.geo_w)) - int(umw_geo_pad(p.geo_w));
+  const int w0 = int(ow0 * uint(sw)) - int(umw_geo_pad(p.geo_w));
   const int dd = int(umw_geo_dilation(p.geo_d)), dh = int(umw_geo_dilation(p.geo_h)), dw = int(umw_geo_dilation(p.geo_w));
+  // Unchecked loads when every lane of every tap lies inside the row.
+  const bool inside = w0 >= 0 && w0 + (int(p.k_w) - 1) * dw + (TW - 1) * sw < int(p.in_w);
   uint wj[TK];
   for (uint j = 0u; j < TK; ++j) wj[j] = min(j, kcount - 1u) * cg * kvol;
-  float acc[TK];
-  for (uint j = 0u; j < TK; ++j) acc[j] = 0.0;
+  vec4 acc[TK][4];
+  for (uint j = 0u; j < TK; ++j)
+    for (uint q = 0u; q < 4u; ++q) acc[j][q] = vec4(0.0);
   for (uint c = 0u; c < cg; ++c) {
     const uint in_c = p.in_off + (n * p.channels + g * cg + c) * p.in_d * p.in_h * p.in_w;
     const uint w_c = p.w_off + (k0 * cg + c) * kvol;
@@ -107,24 +114,31 @@ void main() {
       for (uint kh = 0u; kh < p.k_h; ++kh) {
         const int ih = h0 + int(kh) * dh;
         if (ih < 0 || ih >= int(p.in_h)) continue;
-        const uint in_row = in_c + (uint(id) * p.in_h + uint(ih)) * p.in_w;
+        const uint row = in_c + (uint(id) * p.in_h + uint(ih)) * p.in_w;
         const uint w_row = w_c + (kd * p.k_h + kh) * p.k_w;
         for (uint kw = 0u; kw < p.k_w; ++kw) {
           const int iw = w0 + int(kw) * dw;
-          if (iw < 0 || iw >= int(p.in_w)) continue;
-          const float xv = x.v[in_row + uint(iw)];
-          for (uint j = 0u; j < TK; ++j) acc[j] += xv * wt.v[w_row + kw + wj[j]];
+          vec4 xv[4];
+          for (uint q = 0u; q < 4u; ++q)
+            for (uint l = 0u; l < 4u; ++l) {
+              const int at = iw + int(q * 4u + l) * sw;
+              xv[q][l] = (inside || (at >= 0 && at < int(p.in_w))) ? x.v[row + uint(at)] : 0.0;
+            }
+          for (uint j = 0u; j < TK; ++j) {
+            const float wv = wt.v[w_row + kw + wj[j]];
+            for (uint q = 0u; q < 4u; ++q) acc[j][q] += xv[q] * wv;
+          }
         }
       }
     }
   }
   const uint plane = p.out_d * p.out_h * p.out_w;
-  const uint o = p.out_off + ((n * p.out_channels + k0) * p.out_d + od) * p.out_h * p.out_w + oh * p.out_w + ow;
+  const uint o = p.out_off + ((n * p.out_channels + k0) * p.out_d + od) * p.out_h * p.out_w + oh * p.out_w + ow0;
   Floats y = Floats(p.out_addr);
   for (uint j = 0u; j < kcount; ++j) {
-    float v = acc[j];
-    if ((p.flags & 1u) != 0u) v += Floats(p.bias_addr).v[p.b_off + k0 + j];
-    y.v[o + j * plane] = umw_activate((p.flags >> 8) & 255u, v, p.slope);
+    const float add = (p.flags & 1u) != 0u ? Floats(p.bias_addr).v[p.b_off + k0 + j] : 0.0;
+    for (uint l = 0u; l < lanes; ++l)
+      y.v[o + j * plane + l] = umw_activate((p.flags >> 8) & 255u, acc[j][l / 4u][l % 4u] + add, p.slope);
   }
 }
 #endif

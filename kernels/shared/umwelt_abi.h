@@ -34,11 +34,13 @@ typedef std::uint32_t uint;
 #endif
 
 /* ---- element-wise ---------------------------------------------------- */
-/* conv3d_tiled on the devices: output channels per work item (registers).
- * Host and device code both read it; override with -DUMW_CONV3D_TILE_K. */
+/* conv3d_tiled on the devices: a work item computes TILE_K output channels
+ * times TILE_W neighbouring outputs along w. Host and device code both read
+ * them (the host sizes the launch). TILE_W is the float16 lane count. */
 #ifndef UMW_CONV3D_TILE_K
 #define UMW_CONV3D_TILE_K 8
 #endif
+#define UMW_CONV3D_TILE_W 16
 
 #define UMW_UNARY_IDENTITY 0u
 #define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */

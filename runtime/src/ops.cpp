@@ -403,10 +403,12 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
   if (o.algorithm == Conv3dAlgorithm::direct)
     return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
                   u32(out.numel(), name, "output count"));
-  // conv3d_tiled: one item per output position and block of UMW_CONV3D_TILE_K channels of a group.
+  // conv3d_tiled: one item per block of UMW_CONV3D_TILE_K channels of a group
+  // times UMW_CONV3D_TILE_W outputs along w.
   const std::size_t kg = expect[1] / o.groups, blocks = (kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
+  const std::size_t chunks = (expect[4] + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
   return launch(ctx, "conv3d_tiled", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
-                u32(out.numel() / expect[1] * o.groups * blocks, name, "output count"));
+                u32(expect[0] * o.groups * blocks * expect[2] * expect[3] * chunks, name, "output count"));
 }
 
 }  // namespace umwelt::ops

@@ -128,7 +128,8 @@ void conv3d_tiled(const CpuCall& call) {
   const std::int64_t C = p.channels, G = p.groups, Cg = C / G, Kg = K / G;
   // Items count the devices' work split (ops.cpp); the CPU always gets the whole range.
   const std::int64_t device_blocks = (Kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
-  const std::int64_t N = p.items / (G * device_blocks * OD * OH * OW);
+  const std::int64_t chunks = (OW + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
+  const std::int64_t N = p.items / (G * device_blocks * OD * OH * chunks);
   if (call.begin != 0 || call.end != p.items) throw std::logic_error("conv3d_tiled: the CPU runs whole launches");
   const std::int64_t kD = p.k_d, kH = p.k_h, kW = p.k_w, kvol = kD * kH * kW;
   const std::int64_t sd = abi::umw_geo_stride(p.geo_d), sh = abi::umw_geo_stride(p.geo_h),
