@@ -44,8 +44,14 @@ void reduce_blocks(const CpuCall&);
 void reduce_axis(const CpuCall&);
 void scatter_add(const CpuCall&);
 void conv3d_direct(const CpuCall&);
+void pool3d(const CpuCall&);
+void global_avgpool(const CpuCall&);
+void gemm_tiled(const CpuCall&);
 void conv3d_tiled(const CpuCall&);
 const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or generic
+void softmax(const CpuCall&);
+void softmax_wide(const CpuCall&);
+void gemm_small(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -59,7 +59,7 @@ inline float min_nan(float a, float b) {
   return a < b ? a : b;
 }
 
-enum class Binary { add, sub, mul, div, max, min };
+enum class Binary { add, sub, mul, div, max, min, prelu };
 inline float binary(Binary op, float a, float b) {
   switch (op) {
     case Binary::add: return a + b;
@@ -68,6 +68,7 @@ inline float binary(Binary op, float a, float b) {
     case Binary::div: return a / b;
     case Binary::max: return max_nan(a, b);
     case Binary::min: return min_nan(a, b);
+    case Binary::prelu: return std::isnan(a) || a >= 0 ? a : a * b;
   }
   return 0;
 }
@@ -82,7 +83,7 @@ inline std::vector<float> broadcast_binary(Binary op, const std::vector<float>& 
   return out;
 }
 
-enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square };
+enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu };
 // Exact value in double (scale_shift is the only op that rounds more than once in f32).
 inline double unary(Unary op, float x, float alpha, float beta) {
   switch (op) {
@@ -93,6 +94,7 @@ inline double unary(Unary op, float x, float alpha, float beta) {
     case Unary::abs: return std::fabs(x);
     case Unary::neg: return -double(x);
     case Unary::square: return float(x * x);
+    case Unary::leaky_relu: return std::isnan(x) || x >= 0 ? x : float(alpha * x);
   }
   return 0;
 }
@@ -202,6 +204,159 @@ inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::
                         const std::vector<float>* bias, const Dims& stride, const Dims& pad, const Dims& dil, int act,
                         float slope) {
   return conv3d(x, xs, w, ws, bias, stride, pad, pad, dil, 1, act, slope);
+}
+
+// Pooling geometry of one axis, PyTorch/ONNX: n = floor or ceil of
+// (in + pad + pad_end - dil (k - 1) - 1) / stride, + 1; in ceil mode the last
+// window must start before in + pad.
+inline std::size_t pool_out(std::size_t in, std::size_t k, std::size_t stride, std::size_t pad, std::size_t pad_end,
+                            std::size_t dil, bool ceil_mode) {
+  const long room = long(in + pad + pad_end) - long(dil * (k - 1) + 1);
+  long n = (ceil_mode ? (room + long(stride) - 1) / long(stride) : room / long(stride)) + 1;
+  if (ceil_mode && (n - 1) * long(stride) >= long(in + pad)) --n;
+  return std::size_t(n);
+}
+
+struct PoolRef {
+  Dims shape;
+  std::vector<double> out;
+  std::vector<double> abs_sum;       // sum |x| over the window's in-bounds taps
+  std::vector<std::size_t> terms;    // in-bounds taps (the terms summed)
+  std::vector<std::size_t> divisor;  // what avg divides by
+};
+
+// Max (avg = false) or mean pooling of NCDHW x. Every tap of every window is
+// visited; a tap outside the input is padding: never the max, counted in the
+// divisor only with include_pad and only if inside [-pad, in + pad_end).
+// A window with no input tap gives -inf (max) or 0 (mean).
+inline PoolRef pool3d(const std::vector<float>& x, const Dims& xs, const Dims& k, const Dims& stride, const Dims& pad,
+                      const Dims& pad_end, const Dims& dil, bool ceil_mode, bool avg, bool include_pad) {
+  PoolRef r;
+  r.shape = {xs[0], xs[1], 0, 0, 0};
+  for (int a = 0; a < 3; ++a) r.shape[2 + a] = pool_out(xs[2 + a], k[a], stride[a], pad[a], pad_end[a], dil[a], ceil_mode);
+  const std::size_t n = count(r.shape);
+  r.out.resize(n);
+  r.abs_sum.resize(n);
+  r.terms.resize(n);
+  r.divisor.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Dims c = unravel(i, r.shape);
+    double m = -std::numeric_limits<double>::infinity(), s = 0, as = 0;
+    bool nan = false;
+    std::size_t terms = 0, padded = 0;
+    for (std::size_t a = 0; a < k[0]; ++a)
+      for (std::size_t b = 0; b < k[1]; ++b)
+        for (std::size_t e = 0; e < k[2]; ++e) {
+          const long pos[3] = {long(c[2] * stride[0] + a * dil[0]) - long(pad[0]),
+                               long(c[3] * stride[1] + b * dil[1]) - long(pad[1]),
+                               long(c[4] * stride[2] + e * dil[2]) - long(pad[2])};
+          bool inside = true, in_padded = true;
+          for (int q = 0; q < 3; ++q) {
+            inside = inside && pos[q] >= 0 && pos[q] < long(xs[2 + q]);
+            in_padded = in_padded && pos[q] >= -long(pad[q]) && pos[q] < long(xs[2 + q] + pad_end[q]);
+          }
+          if (in_padded) ++padded;
+          if (!inside) continue;
+          const float v = x[(((c[0] * xs[1] + c[1]) * xs[2] + std::size_t(pos[0])) * xs[3] + std::size_t(pos[1])) * xs[4] +
+                            std::size_t(pos[2])];
+          ++terms;
+          if (std::isnan(v)) nan = true;
+          if (v > m) m = v;
+          s += v;
+          as += std::fabs(v);
+        }
+    const std::size_t div = include_pad ? padded : terms;
+    if (avg)
+      r.out[i] = div == 0 ? 0.0 : s / double(div);
+    else
+      r.out[i] = nan ? std::numeric_limits<double>::quiet_NaN() : m;
+    r.abs_sum[i] = as;
+    r.terms[i] = terms;
+    r.divisor[i] = div;
+  }
+  return r;
+}
+
+// A strided matrix operand of a (batched) product: element (b, i, j) is
+// data[off + b * s[0] + i * s[1] + j * s[2]]; a stride 0 repeats (broadcasts).
+struct MatView {
+  const std::vector<float>* data;
+  std::size_t off;
+  std::size_t s[3];
+  double at(std::size_t b, std::size_t i, std::size_t j) const { return (*data)[off + b * s[0] + i * s[1] + j * s[2]]; }
+};
+
+struct GemmRef {
+  std::vector<double> out;      // [batch, M, N], double accumulation
+  std::vector<double> abs_sum;  // |alpha| sum |a b| + |beta c| per output, for the error bound
+};
+
+// out[b,i,j] = act(alpha * sum_k a(b,i,k) b(b,k,j) + beta * c(b,i,j)); c may be null.
+// act: 0 none, 1 relu, 2 leaky relu with `slope`.
+inline GemmRef gemm(std::size_t batch, std::size_t M, std::size_t N, std::size_t K, const MatView& a, const MatView& b,
+                    const MatView* c, double alpha, double beta, int act, double slope) {
+  GemmRef r;
+  r.out.resize(batch * M * N);
+  r.abs_sum.resize(batch * M * N);
+  for (std::size_t q = 0; q < batch; ++q)
+    for (std::size_t i = 0; i < M; ++i)
+      for (std::size_t j = 0; j < N; ++j) {
+        double s = 0, abs = 0;
+        for (std::size_t k = 0; k < K; ++k) {
+          const double t = a.at(q, i, k) * b.at(q, k, j);
+          s += t;
+          abs += std::fabs(t);
+        }
+        s *= alpha;
+        abs *= std::fabs(alpha);
+        if (c) {
+          s += beta * c->at(q, i, j);
+          abs += std::fabs(beta * c->at(q, i, j));
+        }
+        if (act == 1 && s < 0) s = 0;
+        if (act == 2 && s < 0) s *= slope;
+        r.out[(q * M + i) * N + j] = s;
+        r.abs_sum[(q * M + i) * N + j] = abs;
+      }
+  return r;
+}
+
+struct SoftmaxRef {
+  std::vector<double> out;
+  std::vector<double> t;        // x - max of the line, per element
+  std::vector<double> log_sum;  // log(sum exp(x - max)) of each element's line
+};
+
+// Softmax (or log-softmax) of each line along the middle axis of a contiguous
+// [outer, len, inner] tensor, in double. A NaN in a line makes the whole line
+// NaN (as does a +inf, whose x - max is inf - inf).
+inline SoftmaxRef softmax(const std::vector<float>& x, std::size_t outer, std::size_t len, std::size_t inner,
+                          bool log_out) {
+  SoftmaxRef r;
+  r.out.resize(x.size());
+  r.t.resize(x.size());
+  r.log_sum.resize(x.size());
+  for (std::size_t o = 0; o < outer; ++o)
+    for (std::size_t i = 0; i < inner; ++i) {
+      auto at = [&](std::size_t j) { return (o * len + j) * inner + i; };
+      double m = -std::numeric_limits<double>::infinity();
+      bool nan = false;
+      for (std::size_t j = 0; j < len; ++j) {
+        nan = nan || std::isnan(x[at(j)]);
+        m = std::max(m, double(x[at(j)]));
+      }
+      double s = 0;
+      for (std::size_t j = 0; j < len; ++j) s += std::exp(double(x[at(j)]) - m);
+      for (std::size_t j = 0; j < len; ++j) {
+        const double t = double(x[at(j)]) - m;
+        double v = log_out ? t - std::log(s) : std::exp(t) / s;
+        if (nan || std::isnan(t)) v = std::numeric_limits<double>::quiet_NaN();
+        r.out[at(j)] = v;
+        r.t[at(j)] = t;
+        r.log_sum[at(j)] = std::log(s);
+      }
+    }
+  return r;
 }
 
 }  // namespace umwelt::naive
