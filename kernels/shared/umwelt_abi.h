@@ -20,6 +20,7 @@
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF (-INFINITY)
 #elif defined(__cplusplus)
+#include <bit>
 #include <cmath>
 #include <cstdint>
 namespace umwelt::abi {
@@ -31,6 +32,13 @@ typedef std::uint32_t uint;
 #define UMW_FN
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF uintBitsToFloat(0xff800000u)
+#endif
+#if defined(__OPENCL_VERSION__)
+#define UMW_AS_FLOAT(x) as_float(x)
+#elif defined(__cplusplus)
+#define UMW_AS_FLOAT(x) std::bit_cast<float>(x)
+#else
+#define UMW_AS_FLOAT(x) uintBitsToFloat(x)
 #endif
 #if defined(__cplusplus)
 #define UMW_EXP(x) std::exp(x)
@@ -185,6 +193,28 @@ UMW_FN float umw_softmax_value(float x, float m, float s, uint log_out) {
   return log_out != 0u ? (x - m) - UMW_LOG(s) : UMW_EXP(x - m) / s;
 }
 
+/* ---- occupancy_input --------------------------------------------------- */
+/* The network input of one voxel (thesis 4.3.1-4.3.2), from grid word a and
+ * pass count b. binary_logodds: a is an f32 log-odds, clamped to [-4, 4].
+ * density: hits h = a, passes p = b; (mu - 0.5) * 2 with mu = (1 + h) / (2 + h + p),
+ * computed as the equal (h - p) / (h + p + 2), which does not cancel near mu = 0.5.
+ * hit: (min(h, 1) - 0.5) * 2, i.e. 1 for a hit, else -1. */
+#define UMW_OCC_BINARY_LOGODDS 0u
+#define UMW_OCC_DENSITY 1u
+#define UMW_OCC_HIT 2u
+
+UMW_FN float umw_occupancy(uint model, uint a, uint b) {
+  if (model == UMW_OCC_BINARY_LOGODDS) {
+    const float l = UMW_AS_FLOAT(a);
+    return l < -4.0f ? -4.0f : (l > 4.0f ? 4.0f : l); /* NaN stays NaN */
+  }
+  if (model == UMW_OCC_DENSITY) {
+    const float h = UMW_FLOAT(a), p = UMW_FLOAT(b);
+    return (h - p) / ((h + p) + 2.0f);
+  }
+  return a > 0u ? 1.0f : -1.0f;
+}
+
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
 /* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
 typedef struct FillParams {
@@ -250,6 +280,8 @@ typedef struct Pool3dParams {
 typedef struct GlobalPoolParams {
   uint base, items, spatial, in_off, out_off;
 } GlobalPoolParams;
+/* occupancy_input uses ElementwiseParams: op = model, out = the input
+ * (f32), a = grid, b = passes (the grid again when there are none). */
 /* softmax along the middle axis of a contiguous [outer, len, inner] tensor;
  * a line is the len elements of one (outer, inner) pair, inner apart.
  * softmax: one item per line, folding in index order. softmax_wide: one

@@ -523,4 +523,37 @@ Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axi
   return launch(ctx, "softmax", {&in.buffer(), &out.buffer()}, p, u32(lines, name, "line count"));
 }
 
+Event occupancy_input(Context& ctx, OccupancyModel model, const Tensor& grid, const Tensor& passes,
+                      const Tensor& out) {
+  const std::string name = "occupancy_input";
+  check_owner(ctx, grid, name, "grid");
+  check_owner(ctx, out, name, "out");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  if (out.shape() != grid.shape())
+    fail(name, "out " + out.describe() + " must have the grid's shape " + to_string(grid.shape()));
+  const bool has_passes = passes.buffer().valid();
+  std::uint32_t code = UMW_OCC_HIT;
+  if (model == OccupancyModel::binary_logodds) {
+    code = UMW_OCC_BINARY_LOGODDS;
+    check_dtype(grid, {DType::f32}, name, "grid (f32 log-odds for binary_logodds)");
+  } else {
+    check_dtype(grid, {DType::u32}, name, "grid (u32 hit counts for density and hit)");
+  }
+  if (model == OccupancyModel::density) {
+    code = UMW_OCC_DENSITY;
+    if (!has_passes) fail(name, "passes must be given (u32 pass counts) for the density model");
+    check_owner(ctx, passes, name, "passes");
+    check_dtype(passes, {DType::u32}, name, "passes");
+    if (passes.shape() != grid.shape())
+      fail(name, "passes " + passes.describe() + " must have the grid's shape " + to_string(grid.shape()));
+  } else if (has_passes) {
+    fail(name, "passes " + passes.describe() + " is used only by the density model; pass an empty Tensor");
+  }
+  // The element-wise launcher coalesces the views; without passes the grid
+  // stands in as the unused third operand.
+  const Tensor& b = has_passes ? passes : grid;
+  return elementwise(ctx, "occupancy_input", code, out, grid, &b, 0.f, 0.f, name);
+}
+
 }  // namespace umwelt::ops

@@ -34,6 +34,9 @@ constexpr KernelEntry softmax[] = {
     {"softmax", "softmax", 2, sizeof(abi::SoftmaxParams), cpu::softmax},
     {"softmax", "softmax_wide", 2, sizeof(abi::SoftmaxParams), cpu::softmax_wide},
 };
+constexpr KernelEntry occupancy_input[] = {
+    {"occupancy_input", "occupancy_input", 3, sizeof(abi::ElementwiseParams), cpu::occupancy_input},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -41,6 +44,7 @@ constexpr KernelFamily families[] = {
     {"conv3d", conv3d},
     {"pool3d", pool3d},
     {"softmax", softmax},
+    {"occupancy_input", occupancy_input},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

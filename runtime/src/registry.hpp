@@ -48,6 +48,7 @@ void pool3d(const CpuCall&);
 void global_avgpool(const CpuCall&);
 void softmax(const CpuCall&);
 void softmax_wide(const CpuCall&);
+void occupancy_input(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

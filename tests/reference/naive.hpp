@@ -3,6 +3,7 @@
 // nothing else. Written from the contract in docs/KERNELS.md, independently of
 // the runtime (no shared headers), in the plainest form: n-d index loops and
 // double accumulation.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -305,5 +306,15 @@ inline SoftmaxRef softmax(const std::vector<float>& x, std::size_t outer, std::s
     }
   return r;
 }
+
+// Network input of one voxel, in double (thesis 4.3.1-4.3.2, as ops.hpp states it):
+// log-odds clamped to [-4, 4]; density (mu - 0.5) * 2 with mu = (1 + h) / (2 + h + p);
+// hit (min(h, 1) - 0.5) * 2.
+inline double occupancy_logodds(float l) { return std::isnan(l) ? l : std::min(4.0, std::max(-4.0, double(l))); }
+inline double occupancy_density(std::uint32_t h, std::uint32_t p) {
+  const double mu = (1.0 + h) / (2.0 + h + p);
+  return (mu - 0.5) * 2;
+}
+inline double occupancy_hit(std::uint32_t h) { return (std::min<double>(h, 1) - 0.5) * 2; }
 
 }  // namespace umwelt::naive

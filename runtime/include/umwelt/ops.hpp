@@ -123,4 +123,18 @@ Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& b
 // in's shape. Numerically stable (the maximum is subtracted first).
 Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log = false);
 
+// ---- occupancy_input family ---------------------------------------------------
+// The network input from an occupancy grid (thesis 4.3.1 models, 4.3.2 input layer).
+enum class OccupancyModel { binary_logodds, density, hit };
+// out (f32, contiguous, same shape as the grid view) =
+//   binary_logodds: clamp(logodds, -4, 4)            (grid: f32 log-odds)
+//   density:        (mu - 0.5) * 2, mu = (1 + h) / (2 + h + p)  (Beta(1,1) posterior mean;
+//                   hits h and passes p: u32 grids of the same shape)
+//   hit:            (min(h, 1) - 0.5) * 2             (h: u32 hit counts)
+// grid and passes may be strided views (a 32^3 patch of a larger grid, with a leading
+// batch dim for stacked patches); `passes` is an empty Tensor except for density.
+// For a network input [B, 1, D, H, W], pass out.reshape({B, D, H, W}).
+Event occupancy_input(Context& ctx, OccupancyModel model, const Tensor& grid, const Tensor& passes,
+                      const Tensor& out);
+
 }  // namespace umwelt::ops
