@@ -6,6 +6,23 @@
 #include "umwelt_abi.h"
 
 namespace umwelt::detail::cpu {
+namespace {
+// One row; the model is fixed per row, so each case is a plain loop that
+// vectorises (the row is usually contiguous: a patch row of the grid).
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void occupancy_row(std::uint32_t model, float* __restrict o, const std::uint32_t* __restrict g,
+                   const std::uint32_t* __restrict q, std::uint32_t n, std::uint32_t so, std::uint32_t sg,
+                   std::uint32_t sq) {
+  namespace abi = umwelt::abi;
+  if (model == UMW_OCC_DENSITY) {
+    for (std::uint32_t k = 0; k < n; ++k) o[std::size_t(k) * so] = abi::umw_occupancy(UMW_OCC_DENSITY, g[std::size_t(k) * sg], q[std::size_t(k) * sq]);
+  } else if (model == UMW_OCC_HIT) {
+    for (std::uint32_t k = 0; k < n; ++k) o[std::size_t(k) * so] = abi::umw_occupancy(UMW_OCC_HIT, g[std::size_t(k) * sg], 0u);
+  } else {
+    for (std::uint32_t k = 0; k < n; ++k) o[std::size_t(k) * so] = abi::umw_occupancy(UMW_OCC_BINARY_LOGODDS, g[std::size_t(k) * sg], 0u);
+  }
+}
+}  // namespace
 
 void occupancy_input(const CpuCall& c) {
   namespace abi = umwelt::abi;
@@ -19,8 +36,7 @@ void occupancy_input(const CpuCall& c) {
       float* o = out + p.out_off + abi::umw_offset4(i, p.d1, p.d2, p.d3, p.out_s0, p.out_s1, p.out_s2, p.out_s3);
       const std::uint32_t* g = grid + p.a_off + abi::umw_offset4(i, p.d1, p.d2, p.d3, p.a_s0, p.a_s1, p.a_s2, p.a_s3);
       const std::uint32_t* q = passes + p.b_off + abi::umw_offset4(i, p.d1, p.d2, p.d3, p.b_s0, p.b_s1, p.b_s2, p.b_s3);
-      for (std::uint32_t k = 0; k < row_end - i; ++k)
-        o[std::size_t(k) * p.out_s3] = abi::umw_occupancy(p.op, g[std::size_t(k) * p.a_s3], q[std::size_t(k) * p.b_s3]);
+      occupancy_row(p.op, o, g, q, row_end - i, p.out_s3, p.a_s3, p.b_s3);
       i = row_end;
     }
   });
