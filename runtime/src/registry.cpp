@@ -39,6 +39,9 @@ constexpr KernelEntry softmax[] = {
     {"softmax", "softmax", 2, sizeof(abi::SoftmaxParams), cpu::softmax},
     {"softmax", "softmax_wide", 2, sizeof(abi::SoftmaxParams), cpu::softmax_wide},
 };
+constexpr KernelEntry occupancy_input[] = {
+    {"occupancy_input", "occupancy_input", 3, sizeof(abi::ElementwiseParams), cpu::occupancy_input},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -47,6 +50,7 @@ constexpr KernelFamily families[] = {
     {"pool3d", pool3d},
     {"gemm", gemm},
     {"softmax", softmax},
+    {"occupancy_input", occupancy_input},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the
