@@ -9,6 +9,9 @@
 #define TILE_N UMW_GEMM_TILE_N(UMW_WG)
 #define TX (UMW_WG / UMW_GEMM_TY)
 #define BK UMW_GEMM_BK
+#if UMW_GEMM_RN != 4u
+#error "gemm_tiled holds a float4 of columns per row"
+#endif
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void gemm_tiled(__global const float* a, __global const float* b, __global const float* c, __global float* out,
@@ -26,9 +29,10 @@ void gemm_tiled(__global const float* a, __global const float* b, __global const
   const uint tx = lid % TX, ty = lid / TX;
   const uint a0 = p.a_off + batch * p.a_sb, b0 = p.b_off + batch * p.b_sb;
 
-  float acc[UMW_GEMM_RM][UMW_GEMM_RN];
-  for (uint i = 0; i < UMW_GEMM_RM; ++i)
-    for (uint j = 0; j < UMW_GEMM_RN; ++j) acc[i][j] = 0.0f;
+  /* Each item owns 4 adjacent columns, one float4 per row: explicit vectors
+   * are what CPU OpenCL devices (PoCL) turn into SIMD. */
+  float4 acc[UMW_GEMM_RM];
+  for (uint i = 0; i < UMW_GEMM_RM; ++i) acc[i] = (float4)(0.0f);
 
   for (uint k0 = 0; k0 < p.k; k0 += BK) {
     for (uint e = lid; e < BK * TILE_M; e += UMW_WG) {
@@ -41,11 +45,8 @@ void gemm_tiled(__global const float* a, __global const float* b, __global const
     }
     barrier(CLK_LOCAL_MEM_FENCE);
     for (uint kk = 0; kk < BK; ++kk) {
-      float ar[UMW_GEMM_RM], br[UMW_GEMM_RN];
-      for (uint i = 0; i < UMW_GEMM_RM; ++i) ar[i] = as[kk * TILE_M + ty + i * UMW_GEMM_TY];
-      for (uint j = 0; j < UMW_GEMM_RN; ++j) br[j] = bs[kk * TILE_N + tx + j * TX];
-      for (uint i = 0; i < UMW_GEMM_RM; ++i)
-        for (uint j = 0; j < UMW_GEMM_RN; ++j) acc[i][j] += ar[i] * br[j];
+      const float4 br = vload4(0, bs + kk * TILE_N + tx * UMW_GEMM_RN);
+      for (uint i = 0; i < UMW_GEMM_RM; ++i) acc[i] += as[kk * TILE_M + ty + i * UMW_GEMM_TY] * br;
     }
     barrier(CLK_LOCAL_MEM_FENCE);
   }
@@ -54,10 +55,11 @@ void gemm_tiled(__global const float* a, __global const float* b, __global const
   for (uint i = 0; i < UMW_GEMM_RM; ++i) {
     const uint r = row0 + ty + i * UMW_GEMM_TY;
     if (r >= p.m) break;
+    const float v4[4] = {acc[i].s0, acc[i].s1, acc[i].s2, acc[i].s3};
     for (uint j = 0; j < UMW_GEMM_RN; ++j) {
-      const uint col = col0 + tx + j * TX;
+      const uint col = col0 + tx * UMW_GEMM_RN + j;
       if (col >= p.n) break;
-      float v = p.alpha * acc[i][j];
+      float v = p.alpha * v4[j];
       if (p.has_c) v += p.beta * c[p.c_off + batch * p.c_sb + r * p.c_sm + col * p.c_sn];
       out[o0 + r * p.n + col] = umw_activate(p.act, v, p.slope);
     }

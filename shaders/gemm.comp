@@ -39,9 +39,9 @@ void main() {
   const uint tx = lid % TX, ty = lid / TX;
   const uint a0 = p.a_off + batch * p.a_sb, b0 = p.b_off + batch * p.b_sb;
 
-  float acc[UMW_GEMM_RM][UMW_GEMM_RN];
-  for (uint i = 0; i < UMW_GEMM_RM; ++i)
-    for (uint j = 0; j < UMW_GEMM_RN; ++j) acc[i][j] = 0.0;
+  // Each item owns 4 adjacent columns, one vec4 per row (as kernels/gemm.cl).
+  vec4 acc[UMW_GEMM_RM];
+  for (uint i = 0; i < UMW_GEMM_RM; ++i) acc[i] = vec4(0.0);
 
   for (uint k0 = 0; k0 < p.k; k0 += BK) {
     for (uint e = lid; e < BK * TILE_M; e += WG) {
@@ -54,11 +54,9 @@ void main() {
     }
     barrier();
     for (uint kk = 0; kk < BK; ++kk) {
-      float ar[UMW_GEMM_RM], br[UMW_GEMM_RN];
-      for (uint i = 0; i < UMW_GEMM_RM; ++i) ar[i] = as[kk * TILE_M + ty + i * UMW_GEMM_TY];
-      for (uint j = 0; j < UMW_GEMM_RN; ++j) br[j] = bs[kk * TILE_N + tx + j * TX];
-      for (uint i = 0; i < UMW_GEMM_RM; ++i)
-        for (uint j = 0; j < UMW_GEMM_RN; ++j) acc[i][j] += ar[i] * br[j];
+      const uint at = kk * TILE_N + tx * 4u;
+      const vec4 br = vec4(bs[at], bs[at + 1u], bs[at + 2u], bs[at + 3u]);
+      for (uint i = 0; i < UMW_GEMM_RM; ++i) acc[i] += as[kk * TILE_M + ty + i * UMW_GEMM_TY] * br;
     }
     barrier();
   }
@@ -69,8 +67,8 @@ void main() {
   for (uint i = 0; i < UMW_GEMM_RM; ++i) {
     const uint r = row0 + ty + i * UMW_GEMM_TY;
     if (r >= p.m) break;
-    for (uint j = 0; j < UMW_GEMM_RN; ++j) {
-      const uint col = col0 + tx + j * TX;
+    for (uint j = 0; j < 4u; ++j) {
+      const uint col = col0 + tx * 4u + j;
       if (col >= p.n) break;
       float v = p.alpha * acc[i][j];
       if (p.has_c != 0u) v += p.beta * c.v[p.c_off + batch * p.c_sb + r * p.c_sm + col * p.c_sn];

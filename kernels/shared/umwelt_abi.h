@@ -139,7 +139,8 @@ UMW_FN uint umw_geo_dilation(uint g) { return g >> 16; }
 /* ---- gemm ---------------------------------------------------------------
  * A work-group of WG items computes a TILE_M x TILE_N block of one output
  * matrix: its items form UMW_GEMM_TY rows of WG / UMW_GEMM_TY, and each item
- * holds RM x RN results in registers, rows ty + i*TY and columns tx + j*TX.
+ * holds RM x RN results in registers: rows ty + i*TY, columns RN*tx + j
+ * (a float4 / vec4 per row, so RN is 4).
  * TILE_N follows the device's work-group size (-DUMW_WG / specialisation
  * constant 0); the launch has one work-group per tile per batch. */
 #define UMW_GEMM_RM 4u
