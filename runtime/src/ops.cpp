@@ -408,6 +408,12 @@ std::uint64_t last_index(const Tensor& t) {
   }
   return at;
 }
+
+// True when two views of one buffer may share elements (their index ranges intersect).
+bool may_overlap(const Tensor& x, const Tensor& y) {
+  if (x.buffer().impl() != y.buffer().impl() || x.numel() == 0 || y.numel() == 0) return false;
+  return x.offset() <= last_index(y) && y.offset() <= last_index(x);
+}
 }  // namespace
 
 Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out, const GemmOptions& o) {
@@ -448,6 +454,11 @@ Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, cons
     cb = c.broadcast_to(expect);
   }
   if (out.numel() == 0) return {};
+  // The CPU keeps partial sums in out, so an input sharing its memory would be
+  // read after it was overwritten.
+  for (const auto& [t, what] : {std::pair<const Tensor*, const char*>{&a, "a"}, {&b, "b"}, {&c, "c"}})
+    if (t->buffer().valid() && may_overlap(out, *t))
+      fail(name, "out " + out.describe() + " overlaps " + what + " " + t->describe());
 
   // Batch strides of 0 repeat a matrix that has no batch dim (or a batch of 1).
   auto batch_stride = [](const Tensor& t) -> std::size_t { return t.rank() == 3 && t.shape()[0] > 1 ? t.strides()[0] : 0; };

@@ -193,6 +193,11 @@ TEST_P(Gemm, BadArgumentsAreRejected) {
   ops::GemmOptions nan_alpha;
   nan_alpha.alpha = std::numeric_limits<float>::quiet_NaN();
   expect_invalid("NaN alpha", [&] { ops::gemm(c, a, b, Tensor(), out, nan_alpha); });
+  Buffer shared = c.alloc(100 * 4);
+  const Tensor out_in_shared(shared, DType::f32, {4, 6}, 10);
+  expect_invalid("out overlaps a", [&] { ops::gemm(c, Tensor(shared, DType::f32, {4, 5}, 0), b, Tensor(), out_in_shared); });
+  expect_invalid("out is c", [&] { ops::gemm(c, a, b, out_in_shared, out_in_shared); });
+  ops::gemm(c, Tensor(shared, DType::f32, {4, 5}, 40), b, Tensor(), out_in_shared).wait();  // same buffer, disjoint: fine
   Tensor w = c.tensor(DType::f32, {6, 5});
   expect_invalid("dense K", [&] { ops::dense(c, a, c.tensor(DType::f32, {6, 4}), Tensor(), out); });
   expect_invalid("dense bias", [&] { ops::dense(c, a, w, c.tensor(DType::f32, {5}), out); });

@@ -3,6 +3,8 @@
 // one), against the naive reference; tolerance as for the gemm family.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include "cpu/gemm.hpp"
 #include "reference/naive.hpp"
 #include "support/compare.hpp"
@@ -73,6 +75,30 @@ TEST(Sgemm, EveryMicroKernelMatchesTheReference) {
   }
   detail::cpu::sgemm_use_kernel("best");
   EXPECT_GE(ran, 1);  // the portable kernel runs everywhere
+}
+
+TEST(Sgemm, CallerPackedBAndRowChunksMatchTheStridedForm) {
+  // B given only through a packing callback (the implicit-GEMM form), and M * K
+  // large enough that A is packed in two row chunks (M = 700, K = 6000).
+  for (const auto [M, N, K] : {std::array<std::size_t, 3>{45, 77, 300}, std::array<std::size_t, 3>{700, 20, 6000}}) {
+    auto a = random_floats(M * K, 5, -1.f, 1.f), b = random_floats(K * N, 6, -1.f, 1.f);
+    auto bias = random_floats(M, 7, -1.f, 1.f);
+    std::vector<float> out(M * N, std::numeric_limits<float>::quiet_NaN());
+    auto pack = [&](std::size_t k0, std::size_t kc, std::size_t j0, std::size_t cols, std::size_t nr, float* dst) {
+      for (std::size_t k = 0; k < kc; ++k)
+        for (std::size_t j = 0; j < cols; ++j) dst[k * nr + j] = b[(k0 + k) * N + j0 + j];
+    };
+    const auto e = GemmEpilogue::row_bias(bias.data(), UMW_ACT_RELU);
+    detail::cpu::sgemm(M, N, K, a.data(), std::ptrdiff_t(K), 1, pack, out.data(), N, e);
+    const naive::MatView na{&a, 0, {0, K, 1}}, nb{&b, 0, {0, N, 1}}, nc{&bias, 0, {0, 1, 0}};
+    const auto ref = naive::gemm(1, M, N, K, na, nb, &nc, 1, 1, 1, 0);
+    std::vector<double> bound(out.size());
+    for (std::size_t i = 0; i < bound.size(); ++i) bound[i] = double(K + 4) * kEps32 * ref.abs_sum[i];
+    EXPECT_TRUE(all_within(out, ref.out, bound)) << M << "x" << N << "x" << K;
+    std::vector<float> strided(M * N);
+    detail::cpu::sgemm(M, N, K, a.data(), K, b.data(), N, strided.data(), N, e);
+    EXPECT_TRUE(all_same(out, strided)) << "the two forms pack the same slivers, so they agree bit for bit";
+  }
 }
 
 }  // namespace

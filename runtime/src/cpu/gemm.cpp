@@ -241,9 +241,10 @@ void gemm_dots(std::size_t M, std::size_t N, std::size_t K, const float* A, std:
 }
 
 // ---- the packed path ----------------------------------------------------------------
+// pack(k0, kc, j0, dst) fills the nr-column sliver of B at column j0 for k in [k0, k0 + kc).
+template <class PackSliver>
 void gemm_packed(const Micro& mk, std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs,
-                 std::ptrdiff_t a_cs, const float* B, std::ptrdiff_t b_rs, std::ptrdiff_t b_cs, float* C,
-                 std::size_t ldc, const GemmEpilogue& e) {
+                 std::ptrdiff_t a_cs, const PackSliver& pack, float* C, std::size_t ldc, const GemmEpilogue& e) {
   const std::size_t mr = mk.mr, nr = mk.nr;
   const std::size_t slivers_m = (M + mr - 1) / mr, mp = slivers_m * mr;
   const std::size_t blocks_k = (K + kKC - 1) / kKC;
@@ -276,7 +277,7 @@ void gemm_packed(const Micro& mk, std::size_t M, std::size_t N, std::size_t K, c
       const std::size_t bsl = (n1 - n0 + nr - 1) / nr;
       for (std::size_t p = 0; p < blocks_k; ++p) {
         const std::size_t k0 = p * kKC, kc = std::min(kKC, K - k0);
-        for (std::size_t q = 0; q < bsl; ++q) pack_b(B, b_rs, b_cs, N, n0 + q * nr, nr, k0, kc, bpk.get() + q * nr * kc);
+        for (std::size_t q = 0; q < bsl; ++q) pack(k0, kc, n0 + q * nr, bpk.get() + q * nr * kc);
         for (std::size_t q = 0; q < bsl; ++q) {
           const std::size_t j0 = n0 + q * nr, cols = std::min(nr, N - j0);
           const float* bq = bpk.get() + q * nr * kc;
@@ -314,19 +315,58 @@ bool sgemm_use_kernel(std::string_view name) {
   return false;
 }
 
+namespace {
+// Products whose packed A would exceed kPackedAMax floats run in row chunks,
+// so the packed copy stays bounded (16 MiB) whatever M is.
+constexpr std::size_t kPackedAMax = std::size_t(1) << 22;
+
+template <class PackSliver>
+void gemm_rows_in_chunks(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs,
+                         std::ptrdiff_t a_cs, const PackSliver& pack, float* C, std::size_t ldc,
+                         const GemmEpilogue& e) {
+  const Micro& mk = *current_micro().load();
+  const std::size_t rows = std::max(mk.mr, kPackedAMax / K / mk.mr * mk.mr);
+  for (std::size_t i0 = 0; i0 < M; i0 += rows) {
+    GemmEpilogue ei = e;
+    if (e.bias) ei.bias = e.bias + std::ptrdiff_t(i0) * e.bias_rs;
+    gemm_packed(mk, std::min(rows, M - i0), N, K, A + std::ptrdiff_t(i0) * a_rs, a_rs, a_cs, pack, C + i0 * ldc, ldc,
+                ei);
+  }
+}
+
+void zero_output(std::size_t M, std::size_t N, float* C, std::size_t ldc, const GemmEpilogue& e) {
+  for (std::size_t i = 0; i < M; ++i)
+    for (std::size_t j = 0; j < N; ++j) C[i * ldc + j] = finish_value(0.f, i, j, e);
+}
+}  // namespace
+
 void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
            const float* B, std::ptrdiff_t b_rs, std::ptrdiff_t b_cs, float* C, std::size_t ldc,
            const GemmEpilogue& e) {
   if (M == 0 || N == 0) return;
-  if (K == 0) {  // an empty sum: act(alpha * 0 + beta * bias)
-    for (std::size_t i = 0; i < M; ++i)
-      for (std::size_t j = 0; j < N; ++j) C[i * ldc + j] = finish_value(0.f, i, j, e);
-    return;
-  }
+  if (K == 0) return zero_output(M, N, C, ldc, e);  // an empty sum: act(alpha * 0 + beta * bias)
   constexpr std::size_t thin = 3;  // below this the packed tiles would mostly hold padding
   if (M <= thin && b_cs == 1) return gemm_few_rows(M, N, K, A, a_rs, a_cs, B, b_rs, C, ldc, e);
   if ((M <= thin || N <= thin) && a_cs == 1 && b_rs == 1) return gemm_dots(M, N, K, A, a_rs, B, b_cs, C, ldc, e);
-  gemm_packed(*current_micro().load(), M, N, K, A, a_rs, a_cs, B, b_rs, b_cs, C, ldc, e);
+  const std::size_t nr = current_micro().load()->nr;
+  auto pack = [&](std::size_t k0, std::size_t kc, std::size_t j0, float* dst) {
+    pack_b(B, b_rs, b_cs, N, j0, nr, k0, kc, dst);
+  };
+  gemm_rows_in_chunks(M, N, K, A, a_rs, a_cs, pack, C, ldc, e);
+}
+
+void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
+           const PackB& pack_b_sliver, float* C, std::size_t ldc, const GemmEpilogue& e) {
+  if (M == 0 || N == 0) return;
+  if (K == 0) return zero_output(M, N, C, ldc, e);
+  const std::size_t nr = current_micro().load()->nr;
+  auto pack = [&](std::size_t k0, std::size_t kc, std::size_t j0, float* dst) {
+    const std::size_t cols = std::min(nr, N - j0);
+    pack_b_sliver(k0, kc, j0, cols, nr, dst);
+    if (cols < nr)
+      for (std::size_t k = 0; k < kc; ++k) std::fill(dst + k * nr + cols, dst + (k + 1) * nr, 0.f);
+  };
+  gemm_rows_in_chunks(M, N, K, A, a_rs, a_cs, pack, C, ldc, e);
 }
 
 // ---- the gemm family's CPU entries -----------------------------------------------------

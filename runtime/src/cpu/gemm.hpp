@@ -16,6 +16,7 @@
 // |C - exact| <= (K + 4) * eps * (|alpha| sum|a b| + |beta bias|) before act.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string_view>
 
 namespace umwelt::detail::cpu {
@@ -40,6 +41,16 @@ struct GemmEpilogue {
 void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
            const float* B, std::ptrdiff_t b_rs, std::ptrdiff_t b_cs, float* C, std::size_t ldc,
            const GemmEpilogue& epilogue = {});
+
+// B supplied by the caller, for products whose B is never stored (implicit-GEMM
+// convolution packs straight from the input volume). pack(k0, kc, j0, cols, nr,
+// dst) writes dst[k * nr + j] = B(k0 + k, j0 + j) for k < kc, j < cols (cols <=
+// nr; the rest of each row is zeroed for it). Called concurrently from several
+// threads, for disjoint dst.
+using PackB = std::function<void(std::size_t k0, std::size_t kc, std::size_t j0, std::size_t cols, std::size_t nr,
+                                 float* dst)>;
+void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
+           const PackB& pack_b, float* C, std::size_t ldc, const GemmEpilogue& epilogue = {});
 
 // Row-major convenience form: A [M, K] with leading dimension lda, B [K, N] with ldb.
 inline void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::size_t lda, const float* B,
