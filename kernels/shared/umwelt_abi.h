@@ -20,6 +20,7 @@
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF (-INFINITY)
 #elif defined(__cplusplus)
+#include <bit>
 #include <cmath>
 #include <cstdint>
 namespace umwelt::abi {
@@ -31,6 +32,13 @@ typedef std::uint32_t uint;
 #define UMW_FN
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF uintBitsToFloat(0xff800000u)
+#endif
+#if defined(__OPENCL_VERSION__)
+#define UMW_AS_FLOAT(x) as_float(x)
+#elif defined(__cplusplus)
+#define UMW_AS_FLOAT(x) std::bit_cast<float>(x)
+#else
+#define UMW_AS_FLOAT(x) uintBitsToFloat(x)
 #endif
 #if defined(__cplusplus)
 #define UMW_EXP(x) std::exp(x)
@@ -52,11 +60,13 @@ typedef std::uint32_t uint;
 #endif
 
 /* ---- element-wise ---------------------------------------------------- */
-/* conv3d_tiled on the devices: output channels per work item (registers).
- * Host and device code both read it; override with -DUMW_CONV3D_TILE_K. */
+/* conv3d_tiled on the devices: a work item computes TILE_K output channels
+ * times TILE_W neighbouring outputs along w. Host and device code both read
+ * them (the host sizes the launch). TILE_W is the float16 lane count. */
 #ifndef UMW_CONV3D_TILE_K
 #define UMW_CONV3D_TILE_K 8
 #endif
+#define UMW_CONV3D_TILE_W 16
 
 #define UMW_UNARY_IDENTITY 0u
 #define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */
@@ -187,7 +197,8 @@ UMW_FN uint umw_tap_count(int start, uint n, uint dil, int lo, int hi) {
 /* ---- gemm ---------------------------------------------------------------
  * A work-group of WG items computes a TILE_M x TILE_N block of one output
  * matrix: its items form UMW_GEMM_TY rows of WG / UMW_GEMM_TY, and each item
- * holds RM x RN results in registers, rows ty + i*TY and columns tx + j*TX.
+ * holds RM x RN results in registers: rows ty + i*TY, columns RN*tx + j
+ * (a float4 / vec4 per row, so RN is 4).
  * TILE_N follows the device's work-group size (-DUMW_WG / specialisation
  * constant 0); the launch has one work-group per tile per batch. */
 #define UMW_GEMM_RM 4u
@@ -204,6 +215,28 @@ UMW_FN uint umw_tap_count(int start, uint n, uint dil, int lo, int hi) {
  * exp(x - m) / s, or for log-softmax x - m - log(s). */
 UMW_FN float umw_softmax_value(float x, float m, float s, uint log_out) {
   return log_out != 0u ? (x - m) - UMW_LOG(s) : UMW_EXP(x - m) / s;
+}
+
+/* ---- occupancy_input --------------------------------------------------- */
+/* The network input of one voxel (thesis 4.3.1-4.3.2), from grid word a and
+ * pass count b. binary_logodds: a is an f32 log-odds, clamped to [-4, 4].
+ * density: hits h = a, passes p = b; (mu - 0.5) * 2 with mu = (1 + h) / (2 + h + p),
+ * computed as the equal (h - p) / (h + p + 2), which does not cancel near mu = 0.5.
+ * hit: (min(h, 1) - 0.5) * 2, i.e. 1 for a hit, else -1. */
+#define UMW_OCC_BINARY_LOGODDS 0u
+#define UMW_OCC_DENSITY 1u
+#define UMW_OCC_HIT 2u
+
+UMW_FN float umw_occupancy(uint model, uint a, uint b) {
+  if (model == UMW_OCC_BINARY_LOGODDS) {
+    const float l = UMW_AS_FLOAT(a);
+    return l < -4.0f ? -4.0f : (l > 4.0f ? 4.0f : l); /* NaN stays NaN */
+  }
+  if (model == UMW_OCC_DENSITY) {
+    const float h = UMW_FLOAT(a), p = UMW_FLOAT(b);
+    return (h - p) / ((h + p) + 2.0f);
+  }
+  return a > 0u ? 1.0f : -1.0f;
 }
 
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
@@ -285,6 +318,8 @@ typedef struct GemmParams {
   float alpha, beta, slope;
 } GemmParams;
 
+/* occupancy_input uses ElementwiseParams: op = model, out = the input
+ * (f32), a = grid, b = passes (the grid again when there are none). */
 /* softmax along the middle axis of a contiguous [outer, len, inner] tensor;
  * a line is the len elements of one (outer, inner) pair, inner apart.
  * softmax: one item per line, folding in index order. softmax_wide: one

@@ -404,10 +404,12 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
   if (o.algorithm == Conv3dAlgorithm::direct)
     return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
                   u32(out.numel(), name, "output count"));
-  // conv3d_tiled: one item per output position and block of UMW_CONV3D_TILE_K channels of a group.
+  // conv3d_tiled: one item per block of UMW_CONV3D_TILE_K channels of a group
+  // times UMW_CONV3D_TILE_W outputs along w.
   const std::size_t kg = expect[1] / o.groups, blocks = (kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
+  const std::size_t chunks = (expect[4] + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
   return launch(ctx, "conv3d_tiled", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
-                u32(out.numel() / expect[1] * o.groups * blocks, name, "output count"));
+                u32(expect[0] * o.groups * blocks * expect[2] * expect[3] * chunks, name, "output count"));
 }
 
 Shape pool3d_output_shape(const Shape& input, const Pool3dOptions& o) {
@@ -517,6 +519,12 @@ std::uint64_t last_index(const Tensor& t) {
   }
   return at;
 }
+
+// True when two views of one buffer may share elements (their index ranges intersect).
+bool may_overlap(const Tensor& x, const Tensor& y) {
+  if (x.buffer().impl() != y.buffer().impl() || x.numel() == 0 || y.numel() == 0) return false;
+  return x.offset() <= last_index(y) && y.offset() <= last_index(x);
+}
 }  // namespace
 
 Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out, const GemmOptions& o) {
@@ -557,6 +565,11 @@ Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, cons
     cb = c.broadcast_to(expect);
   }
   if (out.numel() == 0) return {};
+  // The CPU keeps partial sums in out, so an input sharing its memory would be
+  // read after it was overwritten.
+  for (const auto& [t, what] : {std::pair<const Tensor*, const char*>{&a, "a"}, {&b, "b"}, {&c, "c"}})
+    if (t->buffer().valid() && may_overlap(out, *t))
+      fail(name, "out " + out.describe() + " overlaps " + what + " " + t->describe());
 
   // Batch strides of 0 repeat a matrix that has no batch dim (or a batch of 1).
   auto batch_stride = [](const Tensor& t) -> std::size_t { return t.rank() == 3 && t.shape()[0] > 1 ? t.strides()[0] : 0; };
@@ -646,6 +659,39 @@ Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axi
   if (p.len > 2 * wg)
     return launch(ctx, "softmax_wide", {&in.buffer(), &out.buffer()}, p, u32(lines * wg, name, "lines * work-group size"));
   return launch(ctx, "softmax", {&in.buffer(), &out.buffer()}, p, u32(lines, name, "line count"));
+}
+
+Event occupancy_input(Context& ctx, OccupancyModel model, const Tensor& grid, const Tensor& passes,
+                      const Tensor& out) {
+  const std::string name = "occupancy_input";
+  check_owner(ctx, grid, name, "grid");
+  check_owner(ctx, out, name, "out");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  if (out.shape() != grid.shape())
+    fail(name, "out " + out.describe() + " must have the grid's shape " + to_string(grid.shape()));
+  const bool has_passes = passes.buffer().valid();
+  std::uint32_t code = UMW_OCC_HIT;
+  if (model == OccupancyModel::binary_logodds) {
+    code = UMW_OCC_BINARY_LOGODDS;
+    check_dtype(grid, {DType::f32}, name, "grid (f32 log-odds for binary_logodds)");
+  } else {
+    check_dtype(grid, {DType::u32}, name, "grid (u32 hit counts for density and hit)");
+  }
+  if (model == OccupancyModel::density) {
+    code = UMW_OCC_DENSITY;
+    if (!has_passes) fail(name, "passes must be given (u32 pass counts) for the density model");
+    check_owner(ctx, passes, name, "passes");
+    check_dtype(passes, {DType::u32}, name, "passes");
+    if (passes.shape() != grid.shape())
+      fail(name, "passes " + passes.describe() + " must have the grid's shape " + to_string(grid.shape()));
+  } else if (has_passes) {
+    fail(name, "passes " + passes.describe() + " is used only by the density model; pass an empty Tensor");
+  }
+  // The element-wise launcher coalesces the views; without passes the grid
+  // stands in as the unused third operand.
+  const Tensor& b = has_passes ? passes : grid;
+  return elementwise(ctx, "occupancy_input", code, out, grid, &b, 0.f, 0.f, name);
 }
 
 }  // namespace umwelt::ops

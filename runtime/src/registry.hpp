@@ -52,6 +52,7 @@ const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or
 void softmax(const CpuCall&);
 void softmax_wide(const CpuCall&);
 void gemm_small(const CpuCall&);
+void occupancy_input(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail
