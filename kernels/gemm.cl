@@ -67,7 +67,8 @@ void gemm_tiled(__global const float* a, __global const float* b, __global const
 }
 
 /* Thin products (few rows or columns), where a tile would be mostly padding:
- * one item per output element, its K products summed in k order. */
+ * one item per output element, its K products summed in k order (in 16
+ * interleaved partial sums when both k-strides are 1). */
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void gemm_small(__global const float* a, __global const float* b, __global const float* c, __global float* out,
                 GemmParams p) {
@@ -76,7 +77,15 @@ void gemm_small(__global const float* a, __global const float* b, __global const
   const uint col = o % p.n, r = (o / p.n) % p.m, batch = o / p.n / p.m;
   const uint a0 = p.a_off + batch * p.a_sb + r * p.a_sm, b0 = p.b_off + batch * p.b_sb + col * p.b_sn;
   float acc = 0.0f;
-  for (uint k = 0; k < p.k; ++k) acc += a[a0 + k * p.a_sk] * b[b0 + k * p.b_sk];
+  uint k = 0;
+  if (p.a_sk == 1u && p.b_sk == 1u) { /* a row and b column contiguous (dense layers): 16 partial sums */
+    float16 acc16 = (float16)(0.0f);
+    for (; k + 16u <= p.k; k += 16u) acc16 += vload16(0, a + a0 + k) * vload16(0, b + b0 + k);
+    const float8 h8 = acc16.lo + acc16.hi;
+    const float4 h4 = h8.lo + h8.hi;
+    acc = (h4.s0 + h4.s1) + (h4.s2 + h4.s3);
+  }
+  for (; k < p.k; ++k) acc += a[a0 + k * p.a_sk] * b[b0 + k * p.b_sk];
   float v = p.alpha * acc;
   if (p.has_c) v += p.beta * c[p.c_off + batch * p.c_sb + r * p.c_sm + col * p.c_sn];
   out[p.out_off + o] = umw_activate(p.act, v, p.slope);
