@@ -152,7 +152,8 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
                            "test_gemm_transposeA", "test_gemm_default_vector_bias", "test_relu", "test_Conv3d",
                            "test_Linear", "test_flatten_axis0", "test_concat_3d_axis_1", "test_BatchNorm3d_eval",
                            "test_maxpool_2d_default", "test_maxpool_3d_default", "test_MaxPool3d", "test_softmax_axis_0",
-                           "test_logsoftmax_default_axis", "test_PReLU_3d", "test_globalaveragepool", "test_matmul_4d"})
+                           "test_logsoftmax_default_axis", "test_PReLU_3d", "test_globalaveragepool", "test_matmul_4d",
+                           "test_transpose_default", "test_Linear_no_bias"})
     EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
 }
 

@@ -21,7 +21,7 @@ struct HostTensor {
   std::vector<float> data;
 };
 
-enum class LayerKind { conv, gemm, unary, binary, concat, maxpool, avgpool, global_avgpool, softmax };
+enum class LayerKind { conv, gemm, unary, binary, concat, maxpool, avgpool, global_avgpool, softmax, transpose };
 
 // One layer; which fields matter depends on `kind`.
 struct Layer {
@@ -41,6 +41,7 @@ struct Layer {
   ops::BinaryOp binary = ops::BinaryOp::add;    // binary: NumPy broadcasting
   std::size_t axis = 0;                         // concat, softmax
   bool log = false;                             // softmax -> log_softmax
+  std::vector<std::size_t> perm;                // transpose: output dim i is input dim perm[i]
 };
 
 // A network description. Shapes are full shapes at the declared batch; the

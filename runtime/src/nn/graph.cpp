@@ -163,6 +163,19 @@ Shape Graph::infer(const Layer& l) const {
       need_inputs(1, 1);
       if (l.axis >= in(0).size()) fail(l.name, "softmax axis " + std::to_string(l.axis) + " out of range");
       return in(0);
+    case LayerKind::transpose: {
+      need_inputs(1, 1);
+      const Shape& x = in(0);
+      std::vector<bool> seen(x.size(), false);
+      if (l.perm.size() != x.size()) fail(l.name, "perm must have one entry per input dim");
+      Shape out;
+      for (std::size_t d : l.perm) {
+        if (d >= x.size() || seen[d]) fail(l.name, "perm is not a permutation of the input dims");
+        seen[d] = true;
+        out.push_back(x[d]);
+      }
+      return out;
+    }
     case LayerKind::maxpool:
     case LayerKind::avgpool: {
       need_inputs(1, 1);
@@ -210,6 +223,7 @@ ValueId Graph::add(Layer layer) {
         (layer.trans_a || values_[layer.inputs[1]].batched || values_[layer.inputs[1]].shape.size() > 2))
       ok = false;
     if ((layer.kind == LayerKind::concat || layer.kind == LayerKind::softmax) && layer.axis == 0) ok = false;
+    if (layer.kind == LayerKind::transpose && layer.perm[0] != 0) ok = false;
     if (!ok) separable_ = false;
   }
   const ValueId id = new_value(layer.name, std::move(out));

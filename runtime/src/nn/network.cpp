@@ -210,6 +210,9 @@ void Network::dispatch(const Layer& l, std::size_t batch, const MemoryPlan& plan
     case LayerKind::softmax:
       ops::softmax(ctx, in(0), out, l.axis, l.log);
       return;
+    case LayerKind::transpose:
+      ops::copy(ctx, in(0).permute(l.perm), out);  // a strided read of the permuted view
+      return;
   }
   fail("layer `" + l.name + "`", "unknown layer kind");
 }
