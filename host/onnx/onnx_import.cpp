@@ -289,7 +289,7 @@ Spatial spatial_attrs(Importer& im, std::size_t dims, const Shape& in_shape, con
 
 void build_conv(Importer& im, const NodeProto&) {
   const ValueId x = im.in(0), w = im.in(1);
-  const Shape &xs = im.graph.shape(x), &ws = im.graph.shape(w);
+  const Shape xs = im.graph.shape(x), ws = im.graph.shape(w);
   if (xs.size() < 3 || xs.size() > 5 || ws.size() != xs.size())
     im.fail("input " + to_string(xs) + " / weight " + to_string(ws) + ": only 1-3 spatial dims are supported");
   const std::size_t dims = xs.size() - 2;
@@ -318,7 +318,7 @@ void build_pool(Importer& im, const NodeProto& n) {
   const bool max = n.op_type() == "MaxPool";
   im.no_extra_outputs(1);  // MaxPool's Indices output is not supported
   const ValueId x = im.in(0);
-  const Shape& xs = im.graph.shape(x);
+  const Shape xs = im.graph.shape(x);
   if (xs.size() < 3 || xs.size() > 5) im.fail("input " + to_string(xs) + ": only 1-3 spatial dims are supported");
   const std::size_t dims = xs.size() - 2;
   const auto ks = im.attr_ints("kernel_shape");
@@ -353,7 +353,7 @@ void build_prelu(Importer& im, const NodeProto&) {
   Layer l = im.layer(LayerKind::binary);
   l.binary = ops::BinaryOp::prelu;
   l.inputs = {im.in(0), im.in(1)};
-  const Shape &xs = im.graph.shape(l.inputs[0]), &ss = im.graph.shape(l.inputs[1]);
+  const Shape xs = im.graph.shape(l.inputs[0]), ss = im.graph.shape(l.inputs[1]);
   // Before opset 7 a 1-D slope of size C is per channel (how old PyTorch exports use it).
   if (im.opset < 7 && ss.size() == 1 && xs.size() > 2 && ss[0] == xs[1] && ss[0] != xs.back()) {
     Shape per_channel(xs.size() - 1, 1);
@@ -371,7 +371,7 @@ void build_prelu(Importer& im, const NodeProto&) {
 // axis (default -1).
 void build_softmax(Importer& im, const NodeProto& n) {
   const ValueId x = im.in(0);
-  const Shape& xs = im.graph.shape(x);
+  const Shape xs = im.graph.shape(x);
   if (xs.empty()) im.fail("input must have rank >= 1");
   Layer l = im.layer(LayerKind::softmax);
   l.log = n.op_type() == "LogSoftmax";
@@ -523,7 +523,7 @@ void build_binary(Importer& im, const NodeProto& n) {
 
 void build_flatten(Importer& im, const NodeProto&) {
   const ValueId x = im.in(0);
-  const Shape& s = im.graph.shape(x);
+  const Shape s = im.graph.shape(x);
   const std::int64_t a = im.attr_int("axis", 1);
   const bool neg_ok = im.opset >= 11;
   if ((a < 0 && !neg_ok) || a < -std::int64_t(s.size()) || a > std::int64_t(s.size()))
@@ -536,7 +536,7 @@ void build_flatten(Importer& im, const NodeProto&) {
 
 void build_reshape(Importer& im, const NodeProto&) {
   const ValueId x = im.in(0);
-  const Shape& s = im.graph.shape(x);
+  const Shape s = im.graph.shape(x);
   const auto want = im.int_constant(1);
   const bool allowzero = im.attr_int("allowzero", 0) != 0;
   Shape out;
@@ -584,7 +584,7 @@ void build_batchnorm(Importer& im, const NodeProto&) {
   if (im.attr_int("spatial", 1) != 1) im.fail("attribute `spatial` = 0 is not supported");
   if (im.attr_int("training_mode", 0) != 0) im.fail("attribute `training_mode` = 1 is not supported");
   const ValueId x = im.in(0);
-  const Shape& xs = im.graph.shape(x);
+  const Shape xs = im.graph.shape(x);
   if (xs.size() < 2) im.fail("input must be [N, C, ...]");
   const std::size_t c = xs[1];
   std::vector<std::vector<float>> p;  // copies: adding constants may move the graph's storage

@@ -56,6 +56,7 @@ class Graph {
   ValueId add(Layer layer);  // infers the output shape; returns the output value
   void output(ValueId value, const std::string& name);
 
+  // References into the graph stay valid only until the next value is added.
   const Shape& shape(ValueId v) const { return values_.at(v).shape; }
   bool is_constant(ValueId v) const { return values_.at(v).constant >= 0; }
   // The data of a constant value (or of a reshape of one); valid until the next constant is added.
