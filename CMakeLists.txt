@@ -47,6 +47,7 @@ endif()
 
 include(GNUInstallDirs)
 add_subdirectory(runtime)
+add_subdirectory(pipelines)
 add_subdirectory(host)
 if(UMWELT_BUILD_TESTS)
   enable_testing()

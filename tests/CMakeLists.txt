@@ -140,6 +140,17 @@ if(_py_torch_rc EQUAL 0)
   # onnx.checker on every model, and the ONNX graph (run by NumPy) against eager PyTorch.
   add_test(NAME voxnet.models COMMAND ${UMWELT_PYTHON} ${PROJECT_SOURCE_DIR}/tools/voxnet.py check --out ${UMWELT_VOXNET_DIR})
   set_tests_properties(voxnet.models PROPERTIES FIXTURES_SETUP voxnet_models TIMEOUT 300 LABELS peer)
+  # The three networks end to end on every backend against PyTorch.
+  add_executable(umwelt_voxnet_tests pipelines/voxnet_test.cpp)
+  target_link_libraries(umwelt_voxnet_tests PRIVATE umwelt_test_support umwelt_voxnet umwelt_onnx umwelt_io
+                                                    GTest::gtest_main)
+  target_compile_definitions(umwelt_voxnet_tests PRIVATE UMWELT_VOXNET_DIR="${UMWELT_VOXNET_DIR}")
+  add_dependencies(umwelt_voxnet_tests umwelt_voxnet_models)
+  foreach(backend IN LISTS compiled_backends)
+    add_test(NAME voxnet.${backend} COMMAND umwelt_voxnet_tests --gtest_filter=*/${backend}_*:*/${backend})
+    set_tests_properties(voxnet.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 900
+                         FIXTURES_REQUIRED voxnet_models LABELS "pipelines;peer")
+  endforeach()
 elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
   message(FATAL_ERROR "UMWELT_REQUIRE_PEERS=1 but ${UMWELT_PYTHON} cannot import torch, onnx and numpy "
                       "(install python3-torch python3-onnx python3-numpy)")

@@ -1,0 +1,2 @@
+# The thesis systems, composed from the runtime's public API.
+add_subdirectory(voxnet)
