@@ -17,3 +17,13 @@ if(TARGET Eigen3::Eigen)
 endif()
 add_executable(umwelt_bench_layers layers_bench.cpp)
 target_link_libraries(umwelt_bench_layers PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)
+
+# VoxNet / LZ1 / LZ2 end to end against PyTorch (tools/bench_torch.py, run as a child process).
+if(TARGET umwelt_voxnet_models)
+  add_executable(umwelt_bench_networks networks_bench.cpp)
+  target_link_libraries(umwelt_bench_networks PRIVATE umwelt::umwelt umwelt_voxnet umwelt_onnx benchmark::benchmark
+                                                      umwelt_warnings)
+  target_compile_definitions(umwelt_bench_networks PRIVATE UMWELT_VOXNET_DIR="${CMAKE_BINARY_DIR}/voxnet"
+                             UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(umwelt_bench_networks umwelt_voxnet_models)
+endif()
