@@ -91,6 +91,8 @@ TEST_P(Conv3d, BatchStrideDilationPaddingAndOddSizes) {
        true, Activation::none},
       {"padding after the input only", {2, 1, 6, 2, 7}, {3, 1, 1, 3, 3}, {1, 2, 2}, {0, 0, 0}, {1, 1, 1}, true,
        Activation::leaky_relu, std::array<std::uint32_t, 3>{2, 2, 0}},
+      {"input channels in uneven cache chunks (cpu: 4 + 3)", {2, 7, 7, 8, 9}, {64, 7, 5, 5, 5}, {1, 1, 1}, {0, 1, 0},
+       {1, 1, 1}, true, Activation::relu},
       {"2 groups", {2, 4, 5, 6, 7}, {6, 2, 3, 3, 3}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, true, Activation::relu, {}, 2},
       {"depthwise (groups = channels), strided", {1, 5, 9, 8, 7}, {10, 1, 3, 3, 3}, {2, 1, 2}, {1, 1, 1}, {1, 2, 1}, false,
        Activation::none, {}, 5},

@@ -128,8 +128,8 @@ void conv3d_tiled(const CpuCall& call) {
   const std::int64_t C = p.channels, G = p.groups, Cg = C / G, Kg = K / G;
   // Items count the devices' work split (ops.cpp); the CPU always gets the whole range.
   const std::int64_t device_blocks = (Kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
-  const std::int64_t chunks = (OW + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
-  const std::int64_t N = p.items / (G * device_blocks * OD * OH * chunks);
+  const std::int64_t device_chunks = (OW + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
+  const std::int64_t N = p.items / (G * device_blocks * OD * OH * device_chunks);
   if (call.begin != 0 || call.end != p.items) throw std::logic_error("conv3d_tiled: the CPU runs whole launches");
   const std::int64_t kD = p.k_d, kH = p.k_h, kW = p.k_w, kvol = kD * kH * kW;
   const std::int64_t sd = abi::umw_geo_stride(p.geo_d), sh = abi::umw_geo_stride(p.geo_h),
@@ -175,38 +175,56 @@ void conv3d_tiled(const CpuCall& call) {
         for (std::int64_t t = 0; t < taps; ++t) dst[t * block] = src[t];
       }
 
-  const tiled::Geometry geo{Cg, kD, kH, kW, Dp * Hp * Wp, dd * Hp * Wp, dh * Wp, dw, sw};
+  // Input channels in chunks whose packed weights stay in cache (~128 KiB)
+  // while a group of rows reuses them; small layers are one chunk.
+  constexpr std::int64_t kChunkBytes = 128 << 10;
+  const std::int64_t chunk_channels =
+      std::clamp<std::int64_t>(kChunkBytes / (kvol * block * std::int64_t(sizeof(float))), 1, Cg);
+  const std::int64_t chunks = (Cg + chunk_channels - 1) / chunk_channels;
+  const std::int64_t group_rows = chunks > 1 ? std::min<std::int64_t>(OH, 4) : 1;
+  const std::int64_t row_groups = (OH + group_rows - 1) / group_rows;
+
   // Each output row of OW positions is cut into spans of at most max_positions
   // whose lengths differ by at most one (26 -> 6+5+5+5+5, not 6+6+6+6+2), so
   // every tile keeps nearly as many accumulators busy as the widest.
   const std::int64_t pmax = isa.max_positions(kv);
-  const std::int64_t spans = (OW + pmax - 1) / pmax, span = (OW + spans - 1) / spans;  // the longest
+  const std::int64_t spans = (OW + pmax - 1) / pmax;
   const std::int64_t short_span = OW / spans, long_spans = OW % spans;
-  const std::int64_t rows = N * G * blocks * OD * OH;
-  parallel_range(0, std::uint32_t(rows), 1, [&](std::uint32_t r0, std::uint32_t r1) {
-    std::vector<float> tmp(std::size_t(span * block));
-    for (std::uint32_t row = r0; row < r1; ++row) {
-      std::int64_t r = row;
-      const std::int64_t oh = r % OH; r /= OH;
+  const std::int64_t groups = N * G * blocks * OD * row_groups;
+  parallel_range(0, std::uint32_t(groups), 1, [&](std::uint32_t r0, std::uint32_t r1) {
+    std::vector<float> tmp(std::size_t(group_rows * OW * block));  // [row][ow][channel]
+    for (std::uint32_t group = r0; group < r1; ++group) {
+      std::int64_t r = group;
+      const std::int64_t oh0 = r % row_groups * group_rows; r /= row_groups;
       const std::int64_t od = r % OD; r /= OD;
       const std::int64_t b = r % blocks; r /= blocks;
       const std::int64_t g = r % G;
       const std::int64_t n = r / G;
+      const std::int64_t nrows = std::min(group_rows, OH - oh0);
       const float* wb = packed.data() + (g * blocks + b) * taps * block;
-      const float* xrow = in + ((n * C + g * Cg) * Dp + od * sd) * Hp * Wp + oh * sh * Wp;
+      const float* xplane = in + ((n * C + g * Cg) * Dp + od * sd) * Hp * Wp;
+      for (std::int64_t c0 = 0; c0 < Cg; c0 += chunk_channels) {
+        const tiled::Geometry geo{std::min(chunk_channels, Cg - c0), kD, kH, kW, Dp * Hp * Wp, dd * Hp * Wp, dh * Wp,
+                                  dw, sw};
+        for (std::int64_t ri = 0; ri < nrows; ++ri) {
+          const float* xrow = xplane + c0 * Dp * Hp * Wp + (oh0 + ri) * sh * Wp;
+          for (std::int64_t s = 0; s < spans; ++s) {
+            const std::int64_t ow0 = s * short_span + std::min(s, long_spans);
+            const std::int64_t count = short_span + (s < long_spans ? 1 : 0);
+            isa.tile(kv, int(count))(geo, xrow + ow0 * sw, wb + c0 * kvol * block,
+                                     tmp.data() + (ri * OW + ow0) * block, c0 > 0);
+          }
+        }
+      }
       const std::int64_t channels = std::min(block, Kg - b * block);
-      for (std::int64_t s = 0; s < spans; ++s) {
-        const std::int64_t ow0 = s * short_span + std::min(s, long_spans);
-        const std::int64_t count = short_span + (s < long_spans ? 1 : 0);
-        isa.tile(kv, int(count))(geo, xrow + ow0 * sw, wb, tmp.data());
+      for (std::int64_t ri = 0; ri < nrows; ++ri)
         for (std::int64_t j = 0; j < channels; ++j) {
           const std::int64_t k = g * Kg + b * block + j;
           const float add = has_bias ? bias[k] : 0.f;
-          const std::int64_t o0 = (((n * K + k) * OD + od) * OH + oh) * OW + ow0;
-          for (std::int64_t q = 0; q < count; ++q)
-            out[o0 + q] = abi::umw_activate(act, tmp[std::size_t(q * block + j)] + add, p.slope);
+          float* o = out + (((n * K + k) * OD + od) * OH + oh0 + ri) * OW;
+          const float* t = tmp.data() + ri * OW * block + j;
+          for (std::int64_t q = 0; q < OW; ++q) o[q] = abi::umw_activate(act, t[q * block] + add, p.slope);
         }
-      }
     }
   });
 }

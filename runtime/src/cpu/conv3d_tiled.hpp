@@ -15,10 +15,11 @@ struct Geometry {
   std::int64_t dw, sw;                  // w dilation and w stride, in elements
 };
 
-// Sums the taps of `positions` outputs along w times kv * lanes output channels:
-// tmp[p * kv * lanes + channel]. `in` points at the first tap of the first
-// position, `w` at the packed weights [c][kd][kh][kw][kv * lanes].
-using TileFn = void (*)(const Geometry&, const float* in, const float* w, float* tmp);
+// Sums the taps of `positions` outputs along w times kv * lanes output channels
+// into tmp[p * kv * lanes + channel] — added to what tmp holds when `accumulate`
+// (a later chunk of input channels), else from zero. `in` points at the first
+// tap of the first position, `w` at the packed weights [c][kd][kh][kw][kv * lanes].
+using TileFn = void (*)(const Geometry&, const float* in, const float* w, float* tmp, bool accumulate);
 
 struct Isa {
   const char* name;

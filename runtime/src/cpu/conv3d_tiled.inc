@@ -23,13 +23,16 @@ constexpr int positions_for(int kv) {
 }
 
 template <int KV, int P>
-void tile(const Geometry& g, const float* in, const float* w, float* tmp) {
+void tile(const Geometry& g, const float* in, const float* w, float* tmp, bool accumulate) {
   constexpr int block = KV * L;
   vf acc[P][KV];
 #pragma GCC unroll 16
   for (int p = 0; p < P; ++p)
 #pragma GCC unroll 4
-    for (int j = 0; j < KV; ++j) acc[p][j] = vf{};
+    for (int j = 0; j < KV; ++j) {
+      acc[p][j] = vf{};
+      if (accumulate) __builtin_memcpy(&acc[p][j], tmp + p * block + j * L, sizeof(vf));
+    }
   for (std::int64_t c = 0; c < g.cg; ++c)
     for (std::int64_t kd = 0; kd < g.kd; ++kd)
       for (std::int64_t kh = 0; kh < g.kh; ++kh) {
