@@ -2,6 +2,7 @@
 // conv3d family: direct 3-D convolution, the same loop order as
 // kernels/conv3d.cl. Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
 
 #if defined(UMW_ENTRY_conv3d_direct)
@@ -75,6 +76,8 @@ layout(push_constant) uniform Params {
 } p;
 #define TK UMW_CONV3D_TILE_K
 #define TW UMW_CONV3D_TILE_W
+// Loops over the tile are unrolled so the accumulators stay in registers
+// (llvmpipe keeps dynamically indexed arrays in memory).
 void main() {
   const uint item = umw_item(p.base);
   if (item >= p.items) return;
@@ -101,10 +104,10 @@ void main() {
   // Unchecked loads when every lane of every tap lies inside the row.
   const bool inside = w0 >= 0 && w0 + (int(p.k_w) - 1) * dw + (TW - 1) * sw < int(p.in_w);
   uint wj[TK];
-  for (uint j = 0u; j < TK; ++j) wj[j] = min(j, kcount - 1u) * cg * kvol;
+  [[unroll]] for (uint j = 0u; j < TK; ++j) wj[j] = min(j, kcount - 1u) * cg * kvol;
   vec4 acc[TK][4];
-  for (uint j = 0u; j < TK; ++j)
-    for (uint q = 0u; q < 4u; ++q) acc[j][q] = vec4(0.0);
+  [[unroll]] for (uint j = 0u; j < TK; ++j)
+    [[unroll]] for (uint q = 0u; q < 4u; ++q) acc[j][q] = vec4(0.0);
   for (uint c = 0u; c < cg; ++c) {
     const uint in_c = p.in_off + (n * p.channels + g * cg + c) * p.in_d * p.in_h * p.in_w;
     const uint w_c = p.w_off + (k0 * cg + c) * kvol;
@@ -119,14 +122,14 @@ void main() {
         for (uint kw = 0u; kw < p.k_w; ++kw) {
           const int iw = w0 + int(kw) * dw;
           vec4 xv[4];
-          for (uint q = 0u; q < 4u; ++q)
-            for (uint l = 0u; l < 4u; ++l) {
+          [[unroll]] for (uint q = 0u; q < 4u; ++q)
+            [[unroll]] for (uint l = 0u; l < 4u; ++l) {
               const int at = iw + int(q * 4u + l) * sw;
               xv[q][l] = (inside || (at >= 0 && at < int(p.in_w))) ? x.v[row + uint(at)] : 0.0;
             }
-          for (uint j = 0u; j < TK; ++j) {
+          [[unroll]] for (uint j = 0u; j < TK; ++j) {
             const float wv = wt.v[w_row + kw + wj[j]];
-            for (uint q = 0u; q < 4u; ++q) acc[j][q] += xv[q] * wv;
+            [[unroll]] for (uint q = 0u; q < 4u; ++q) acc[j][q] += xv[q] * wv;
           }
         }
       }
