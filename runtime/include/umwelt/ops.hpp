@@ -99,6 +99,7 @@ Event maxpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool
 // Mean over each window (of its in-bounds elements unless count_include_pad).
 Event avgpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
 // Mean over all spatial positions: input [N, C, ...], out [N, C] (or [N, C, 1, ...]).
+// Summed in a fixed order (docs/KERNELS.md), the same on every backend.
 Event global_avgpool(Context& ctx, const Tensor& input, const Tensor& out);
 
 // ---- gemm family ------------------------------------------------------------
@@ -120,7 +121,8 @@ Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& b
 // ---- softmax family ---------------------------------------------------------
 // Softmax (or log-softmax) along dimension `axis` of a contiguous f32 tensor,
 // i.e. over the middle axis of the [outer, shape[axis], inner] view. out has
-// in's shape. Numerically stable (the maximum is subtracted first).
+// in's shape (in == out allowed). Numerically stable (the maximum is subtracted first);
+// log-softmax is x - max - log(sum exp(x - max)). A NaN or +inf in a line gives a NaN line.
 Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log = false);
 
 // ---- occupancy_input family ---------------------------------------------------
