@@ -393,6 +393,34 @@ void build_softmax(Importer& im, const NodeProto& n) {
   im.define(0, im.graph.reshape(im.graph.add(l), original));
 }
 
+// Squeeze / Unsqueeze: views. Axes come from the attribute before opset 13, from a
+// constant input after.
+void build_squeeze(Importer& im, const NodeProto& n) {
+  const bool un = n.op_type() == "Unsqueeze";
+  const ValueId x = im.in(0);
+  const Shape xs = im.graph.shape(x);
+  const std::vector<std::int64_t> axes = im.opset >= 13 ? (im.has_input(1) ? im.int_constant(1) : std::vector<std::int64_t>{})
+                                                        : im.attr_ints("axes");
+  if (un && axes.empty()) im.fail("needs axes");
+  const std::size_t rank = un ? xs.size() + axes.size() : xs.size();
+  std::vector<bool> marked(rank, false);
+  for (std::int64_t a : axes) {
+    const std::size_t at = im.axis(a, rank, "axes", true);
+    if (marked[at]) im.fail("axes repeats " + std::to_string(a));
+    marked[at] = true;
+  }
+  Shape out;
+  if (un) {
+    for (std::size_t d = 0, from = 0; d < rank; ++d) out.push_back(marked[d] ? 1 : xs[from++]);
+  } else {
+    for (std::size_t d = 0; d < xs.size(); ++d) {
+      if (marked[d] && xs[d] != 1) im.fail("axis " + std::to_string(d) + " has size " + std::to_string(xs[d]) + ", not 1");
+      if (!(axes.empty() ? xs[d] == 1 : marked[d])) out.push_back(xs[d]);
+    }
+  }
+  im.define(0, im.graph.reshape(x, out));
+}
+
 // Transpose: folded on the host for a constant (e.g. a weight), else a strided copy.
 void build_transpose(Importer& im, const NodeProto&) {
   const ValueId x = im.in(0);
@@ -707,6 +735,8 @@ const std::vector<Row>& rows() {
         "constant statistics; folded into a preceding Conv, else a per-channel scale and shift; spatial 1"},
        build_batchnorm},
       {{"Concat", 6, 17, {"axis"}, "any axis"}, build_concat},
+      {{"Squeeze", 1, 17, {"axes"}, "a view; axes constant (input from opset 13)"}, build_squeeze},
+      {{"Unsqueeze", 1, 17, {"axes"}, "a view; axes constant (input from opset 13)"}, build_squeeze},
       {{"Transpose", 1, 17, {"perm"}, "folded at load for a constant, else a strided copy"}, build_transpose},
       {{"Constant", 6, 17, {"value", "value_float", "value_floats", "value_int", "value_ints"},
         "FLOAT or integer tensors, used at load"},
