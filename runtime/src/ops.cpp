@@ -462,7 +462,7 @@ Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, cons
 
   // Batch strides of 0 repeat a matrix that has no batch dim (or a batch of 1).
   auto batch_stride = [](const Tensor& t) -> std::size_t { return t.rank() == 3 && t.shape()[0] > 1 ? t.strides()[0] : 0; };
-  for (const Tensor* t : std::initializer_list<const Tensor*>{&a, &b, &cb})
+  for (const Tensor* t : std::initializer_list<const Tensor*>{&a, &b, &cb, &out})
     if (t->buffer().valid() && last_index(*t) > std::numeric_limits<std::uint32_t>::max())
       fail(name, t->describe() + " reaches past the 2^32 elements a kernel indexes");
   abi::GemmParams p{};
