@@ -247,13 +247,14 @@ void gemm_packed(const Micro& mk, std::size_t M, std::size_t N, std::size_t K, c
                  std::ptrdiff_t a_cs, const PackSliver& pack, float* C, std::size_t ldc, const GemmEpilogue& e) {
   const std::size_t mr = mk.mr, nr = mk.nr;
   const std::size_t slivers_m = (M + mr - 1) / mr, mp = slivers_m * mr;
-  const std::size_t blocks_k = (K + kKC - 1) / kKC;
+  // k-blocks of at most kKC, equal in size, so no short block pays the micro-kernel's C traffic for little work.
+  const std::size_t blocks_k = (K + kKC - 1) / kKC, kb = (K + blocks_k - 1) / blocks_k;
 
-  // A packed once, shared by all tasks: k-block p starts at p*kKC*mp, sliver s at s*mr*kc.
+  // A packed once, shared by all tasks: k-block p starts at p*kb*mp, sliver s at s*mr*kc.
   auto apk = std::make_unique_for_overwrite<float[]>(mp * K);
   parallel_range(0, std::uint32_t(blocks_k * slivers_m), 1, [&](std::uint32_t t0, std::uint32_t t1) {
     for (std::size_t t = t0; t < t1; ++t) {
-      const std::size_t p = t / slivers_m, s = t % slivers_m, k0 = p * kKC, kc = std::min(kKC, K - k0);
+      const std::size_t p = t / slivers_m, s = t % slivers_m, k0 = p * kb, kc = std::min(kb, K - k0);
       pack_a(A, a_rs, a_cs, M, s, mr, k0, kc, apk.get() + k0 * mp + s * mr * kc);
     }
   });
@@ -276,7 +277,7 @@ void gemm_packed(const Micro& mk, std::size_t M, std::size_t N, std::size_t K, c
       if (s0 >= s1) continue;
       const std::size_t bsl = (n1 - n0 + nr - 1) / nr;
       for (std::size_t p = 0; p < blocks_k; ++p) {
-        const std::size_t k0 = p * kKC, kc = std::min(kKC, K - k0);
+        const std::size_t k0 = p * kb, kc = std::min(kb, K - k0);
         for (std::size_t q = 0; q < bsl; ++q) pack(k0, kc, n0 + q * nr, bpk.get() + q * nr * kc);
         for (std::size_t q = 0; q < bsl; ++q) {
           const std::size_t j0 = n0 + q * nr, cols = std::min(nr, N - j0);
