@@ -11,7 +11,7 @@ namespace {
 using ops::Activation;
 
 enum class Layout { rows, transposed };  // how a matrix is stored: row-major, or as the transpose of one
-enum class CKind { none, bias_n, column_m1, scalar, full_mn, full_bmn };
+enum class CKind { none, bias_n, column_m1, scalar, scalar_rank0, full_mn, full_bmn };
 
 struct GemmCase {
   const char* label;
@@ -61,6 +61,7 @@ Operand make_c(Context& ctx, const GemmCase& g) {
     case CKind::bias_n: shape = {g.N}, s[2] = 1; break;
     case CKind::column_m1: shape = {g.M, 1}, s[1] = 1; break;
     case CKind::scalar: shape = {1}; break;
+    case CKind::scalar_rank0: shape = {}; break;  // ONNX Gemm's C may be a 0-d tensor
     case CKind::full_mn: shape = {g.M, g.N}, s[1] = g.N, s[2] = 1; break;
     case CKind::full_bmn: shape = {B, g.M, g.N}, s[0] = g.M * g.N, s[1] = g.N, s[2] = 1; break;
   }
@@ -113,6 +114,8 @@ TEST_P(Gemm, ShapesAndLayouts) {
       {"M = 1, b transposed", 0, 1, 300, 77, R, T, false, false, CKind::bias_n, 1.f, 1.f, Activation::relu},
       {"N = 1", 0, 300, 1, 77, R, R, false, false, CKind::scalar},
       {"N = 1, b transposed", 0, 300, 1, 77, R, T, false, false, CKind::none},
+      {"0-d c", 0, 40, 130, 20, R, R, false, false, CKind::scalar_rank0, 1.f, -1.f},
+      {"0-d c, batched", 2, 40, 130, 20, R, R, true, false, CKind::scalar_rank0},
       {"M = 2, a transposed", 0, 2, 65, 40, T, R, false, false, CKind::full_mn},
       {"conv-like 64 x 1000 x 864", 0, 64, 1000, 864, R, R, false, false, CKind::column_m1, 1.f, 1.f,
        Activation::leaky_relu},
