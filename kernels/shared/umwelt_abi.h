@@ -143,7 +143,7 @@ UMW_FN uint umw_geo_dilation(uint g) { return g >> 16; }
  * (a float4 / vec4 per row, so RN is 4).
  * TILE_N follows the device's work-group size (-DUMW_WG / specialisation
  * constant 0); the launch has one work-group per tile per batch. */
-#define UMW_GEMM_RM 4u
+#define UMW_GEMM_RM 8u
 #define UMW_GEMM_RN 4u
 #define UMW_GEMM_TY 8u
 #define UMW_GEMM_BK 16u /* k-values staged in local memory per step */
