@@ -6,9 +6,12 @@
 //
 //   build/bench/umwelt_bench_kernels                 # 16M and 256M elements
 //   UMWELT_BENCH_SMALL=1 build/bench/umwelt_bench_kernels   # 16M only
-//   build/bench/umwelt_bench_kernels --benchmark_filter='gemm|sgemm'   # GEMM only
+//   build/bench/umwelt_bench_kernels --benchmark_filter=gemm   # GEMM only
+//   UMWELT_THREADS=1 UMWELT_BENCH_CPU_TIME=1 build/bench/umwelt_bench_kernels --benchmark_filter=gemm
+//                                    # per CPU-second, one thread: steady on a loaded machine
 #include <benchmark/benchmark.h>
 #include <dlfcn.h>
+#include <sys/resource.h>
 #if UMWELT_BENCH_EIGEN
 #include <Eigen/Core>
 #endif
@@ -152,6 +155,25 @@ std::string shape_key(const GemmShape& s) {
 }
 double gemm_flops(const GemmShape& s) { return 2.0 * double(s.m) * double(s.n) * double(s.k); }
 
+// UMWELT_BENCH_CPU_TIME=1: time the GEMMs in CPU seconds of the whole process
+// (every thread, driver threads included) instead of wall time. On a shared,
+// loaded machine that is the steadier measure; with UMWELT_THREADS=1 (the peer
+// follows it) it compares work per core. Spinning threads count, so keep it
+// to one thread when comparing with OpenBLAS.
+bool gemm_cpu_time() {
+  static const bool on = [] {
+    const char* v = std::getenv("UMWELT_BENCH_CPU_TIME");
+    return v && std::string(v) == "1";
+  }();
+  return on;
+}
+double gemm_clock() {
+  if (!gemm_cpu_time()) return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+  rusage r{};
+  ::getrusage(RUSAGE_SELF, &r);
+  return double(r.ru_utime.tv_sec + r.ru_stime.tv_sec) + 1e-6 * double(r.ru_utime.tv_usec + r.ru_stime.tv_usec);
+}
+
 void gemm_on_device(benchmark::State& state, Device d, GemmShape s) {
   try {
     Context& ctx = context(d);
@@ -164,13 +186,13 @@ void gemm_on_device(benchmark::State& state, Device d, GemmShape s) {
     ops::fill(ctx, out, 0.f);
     ctx.finish();
     for (auto _ : state) {
-      const auto t0 = Clock::now();
+      const double t0 = gemm_clock();
       if (s.dense)
         ops::dense(ctx, a, b, bias, out);
       else
         ops::gemm(ctx, a, b, Tensor(), out);
       ctx.finish();
-      state.SetIterationTime(seconds_since(t0));
+      state.SetIterationTime(gemm_clock() - t0);
     }
     state.counters["flops"] = benchmark::Counter(gemm_flops(s), benchmark::Counter::kIsIterationInvariantRate);
   } catch (const Error& e) {
@@ -219,11 +241,11 @@ void peer_openblas_gemm(benchmark::State& state, GemmShape s) {
   std::vector<float> a(s.m * s.k, 0.5f), b(s.k * s.n, 0.25f), c(s.m * s.n);
   constexpr int row_major = 101, no_trans = 111, trans = 112;
   for (auto _ : state) {
-    const auto t0 = Clock::now();
+    const double t0 = gemm_clock();
     ob.sgemm(row_major, no_trans, s.dense ? trans : no_trans, int(s.m), int(s.n), int(s.k), 1.f, a.data(), int(s.k),
              b.data(), s.dense ? int(s.k) : int(s.n), 0.f, c.data(), int(s.n));
     benchmark::DoNotOptimize(c.data());
-    state.SetIterationTime(seconds_since(t0));
+    state.SetIterationTime(gemm_clock() - t0);
   }
   state.counters["flops"] = benchmark::Counter(gemm_flops(s), benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -236,13 +258,13 @@ void peer_eigen_gemm(benchmark::State& state, GemmShape s) {
   Mat a = Mat::Constant(Eigen::Index(s.m), Eigen::Index(s.k), 0.5f), c(Eigen::Index(s.m), Eigen::Index(s.n));
   Mat b = Mat::Constant(Eigen::Index(s.dense ? s.n : s.k), Eigen::Index(s.dense ? s.k : s.n), 0.25f);
   for (auto _ : state) {
-    const auto t0 = Clock::now();
+    const double t0 = gemm_clock();
     if (s.dense)
       c.noalias() = a * b.transpose();
     else
       c.noalias() = a * b;
     benchmark::DoNotOptimize(c.data());
-    state.SetIterationTime(seconds_since(t0));
+    state.SetIterationTime(gemm_clock() - t0);
   }
   state.counters["flops"] = benchmark::Counter(gemm_flops(s), benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -396,7 +418,7 @@ int main(int argc, char** argv) {
     std::printf("%-30s %14.1f %16.2f %14.2f   %s\n", d.label.c_str(), rt ? rt->seconds * 1e6 : 0.0,
                 q ? q->seconds * 1e6 / kQueued : 0.0, q ? q->share : 0.0, d.name.c_str());
   }
-  std::printf("\n== gemm GFLOP/s (medians of 5); peer: %s ==\n",
+  std::printf("\n== gemm GFLOP/s (medians of 5, per %s second); peer: %s ==\n", gemm_cpu_time() ? "process CPU" : "wall",
               openblas().sgemm ? openblas().config.c_str() : "OpenBLAS not found");
   std::printf("%-22s %-52s %-26s %10s %12s\n", "M x N x K", "shape", "backend", "GFLOP/s", "x OpenBLAS");
   for (const auto& g : kGemmShapes) {
