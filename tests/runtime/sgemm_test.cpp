@@ -56,10 +56,10 @@ TEST(Sgemm, EveryMicroKernelMatchesTheReference) {
   const Case cases[] = {
       {1, 1, 1, false, false, 0, UMW_ACT_NONE},
       {5, 7, 3, false, false, 1, UMW_ACT_RELU},
-      {33, 65, 300, false, false, 2, UMW_ACT_LEAKY_RELU},  // edges of every micro-tile, two k-blocks
+      {33, 65, 500, false, false, 2, UMW_ACT_LEAKY_RELU},  // edges of every micro-tile, two k-blocks
       {64, 1000, 864, false, false, 1, UMW_ACT_LEAKY_RELU}, // conv-shaped: out channels x positions, C * k^3
       {32, 257, 343, true, false, 1, UMW_ACT_NONE},
-      {17, 40, 513, false, true, 2, UMW_ACT_RELU},           // transposed weight, k-block remainder
+      {17, 40, 1001, false, true, 2, UMW_ACT_RELU},          // transposed weight, three k-blocks, the last shorter
       {100, 64, 1000, true, true, 0, UMW_ACT_NONE},
       {2, 300, 50, false, false, 2, UMW_ACT_NONE},  // few rows: axpy path
       {3, 100, 80, false, true, 2, UMW_ACT_RELU},   // few rows, columns contiguous: dot path

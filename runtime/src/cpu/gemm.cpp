@@ -31,8 +31,8 @@ namespace umwelt::detail::cpu {
 namespace {
 namespace abi = umwelt::abi;
 
-constexpr std::size_t kKC = 256;     // k-block: an A sliver (8 x 256) and a B sliver (256 x 32) fit in L1
-constexpr std::size_t kNCMax = 256;  // columns per task at most: the packed B block (256 x 256) fits in L2
+constexpr std::size_t kKC = 384;     // k-block: an A sliver (8 x 384, 12 KiB) stays in L1 while B slivers stream
+constexpr std::size_t kNCMax = 256;  // columns per task at most: the packed B block (384 x 256) fits in L2
 
 // c[MR x NR] (row stride ldc) = (accumulate ? c : 0) + a-sliver x b-sliver over kc.
 using MicroFn = void (*)(std::size_t kc, const float* a, const float* b, float* c, std::size_t ldc, bool accumulate);

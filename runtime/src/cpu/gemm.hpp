@@ -12,7 +12,7 @@
 //
 // Packed micro-kernels for AVX-512 (8x32), AVX2+FMA (6x16) and a portable 4x8
 // version, chosen once at run time (one portable binary). Each output sums its
-// K products in k order within blocks of 256, the block sums in order:
+// K products in k order within equal blocks of at most 384, the block sums in order:
 // |C - exact| <= (K + 4) * eps * (|alpha| sum|a b| + |beta bias|) before act.
 #include <cstddef>
 #include <cstdint>
