@@ -8,6 +8,7 @@
 
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
+#include "support/errors.hpp"
 #include "support/compare.hpp"
 
 namespace umwelt::test {
@@ -114,14 +115,6 @@ TEST_P(Conv3d, OutputShapesAndBadArguments) {
   o.padding = {1, 2, 3};
   o.dilation = {1, 2, 1};
   EXPECT_EQ(ops::conv3d_output_shape({2, 3, 5, 6, 7}, {4, 3, 3, 3, 3}, o), (Shape{2, 4, 5, 6, 11}));
-  auto expect_invalid = [&](auto&& f) {
-    try {
-      f();
-      ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::invalid_argument) << e.what();
-    }
-  };
   expect_invalid([] { ops::conv3d_output_shape({1, 2, 8, 8, 8}, {4, 3, 3, 3, 3}); });           // channels
   expect_invalid([] { ops::conv3d_output_shape({1, 2, 2, 8, 8}, {4, 2, 3, 3, 3}); });           // kernel > input
   expect_invalid([] { ops::conv3d_output_shape({1, 2, 8, 8}, {4, 2, 3, 3, 3}); });              // rank

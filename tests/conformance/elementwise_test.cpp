@@ -7,6 +7,7 @@
 
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
+#include "support/errors.hpp"
 #include "support/compare.hpp"
 
 namespace umwelt::test {
@@ -199,15 +200,6 @@ TEST_P(Elementwise, StridedOutputAndOffsets) {
 TEST_P(Elementwise, RejectsBadViews) {
   Tensor a = ctx().tensor(DType::f32, {3, 4}), b = ctx().tensor(DType::f32, {5}), o = ctx().tensor(DType::f32, {3, 4});
   Tensor i = ctx().tensor(DType::i32, {3, 4});
-  auto expect_invalid = [](auto&& f, const char* needle) {
-    try {
-      f();
-      ADD_FAILURE() << "no error; expected one mentioning `" << needle << "`";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   expect_invalid([&] { ops::add(ctx(), a, b, o); }, "broadcast");
   expect_invalid([&] { ops::add(ctx(), a, i, o); }, "dtype");
   expect_invalid([&] { ops::fill(ctx(), a, std::int32_t(1)); }, "i32");

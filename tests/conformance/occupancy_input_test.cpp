@@ -9,6 +9,7 @@
 
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
+#include "support/errors.hpp"
 #include "support/compare.hpp"
 
 namespace umwelt::test {
@@ -125,15 +126,6 @@ TEST_P(OccupancyInput, SpecialValues) {
 }
 
 TEST_P(OccupancyInput, RejectsBadArguments) {
-  auto expect_invalid = [](auto&& f, const char* needle) {
-    try {
-      f();
-      ADD_FAILURE() << "no error; expected one mentioning `" << needle << "`";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   Tensor f = ctx().tensor(DType::f32, {4, 4}), u = ctx().tensor(DType::u32, {4, 4}), out = ctx().tensor(DType::f32, {4, 4});
   Tensor small = ctx().tensor(DType::u32, {2, 4}), big_out = ctx().tensor(DType::f32, {8, 4});
   expect_invalid([&] { ops::occupancy_input(ctx(), OccupancyModel::binary_logodds, u, Tensor(), out); }, "log-odds");

@@ -9,6 +9,7 @@
 
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
+#include "support/errors.hpp"
 #include "support/compare.hpp"
 
 namespace umwelt::test {
@@ -178,15 +179,6 @@ TEST_P(Pool3d, GlobalAvgPool) {
 }
 
 TEST_P(Pool3d, RejectsBadArguments) {
-  auto expect_invalid = [](auto&& f, const char* needle) {
-    try {
-      f();
-      ADD_FAILURE() << "no error; expected one mentioning `" << needle << "`";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   ops::Pool3dOptions o;
   expect_invalid([&] { ops::pool3d_output_shape({1, 2, 8, 8}, o); }, "[N, C, D, H, W]");
   expect_invalid([&] { ops::pool3d_output_shape({1, 2, 1, 8, 8}, o); }, "window extent 2 along d");

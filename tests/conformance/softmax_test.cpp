@@ -7,6 +7,7 @@
 
 #include "reference/naive.hpp"
 #include "support/backends.hpp"
+#include "support/errors.hpp"
 #include "support/compare.hpp"
 
 namespace umwelt::test {
@@ -137,15 +138,6 @@ TEST_P(Softmax, InPlace) {
 }
 
 TEST_P(Softmax, RejectsBadArguments) {
-  auto expect_invalid = [](auto&& f, const char* needle) {
-    try {
-      f();
-      ADD_FAILURE() << "no error; expected one mentioning `" << needle << "`";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
-  };
   Tensor a = ctx().tensor(DType::f32, {3, 4}), b = ctx().tensor(DType::f32, {4, 3}), i = ctx().tensor(DType::i32, {3, 4});
   expect_invalid([&] { ops::softmax(ctx(), a, b, 1); }, "in's shape");
   expect_invalid([&] { ops::softmax(ctx(), a, a, 2); }, "axis 2");
