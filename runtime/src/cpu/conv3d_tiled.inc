@@ -44,9 +44,11 @@ void tile(const Geometry& g, const float* in, const float* w, float* tmp, bool a
           for (int j = 0; j < KV; ++j) __builtin_memcpy(&wv[j], wr + j * L, sizeof(vf));
 #pragma GCC unroll 16
           for (int p = 0; p < P; ++p) {
-            const vf xv = vf{} + x[p * g.sw];
+            // scalar * vector broadcasts the scalar (one vbroadcastss from memory);
+            // `vf{} + scalar` would add 0.0 first, an extra dependent uop per input.
+            const float xs = x[p * g.sw];
 #pragma GCC unroll 4
-            for (int j = 0; j < KV; ++j) acc[p][j] += xv * wv[j];
+            for (int j = 0; j < KV; ++j) acc[p][j] += xs * wv[j];
           }
         }
       }
