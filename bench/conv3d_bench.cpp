@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "support.hpp"
 #include "umwelt/umwelt.hpp"
 
 #if UMWELT_HAVE_LIBTORCH
@@ -33,21 +34,14 @@
 
 namespace {
 using namespace umwelt;
+using bench::context;
+using bench::Device;
+using bench::median;
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
 
-int bench_threads() {
-  if (const char* e = std::getenv("UMWELT_THREADS"); e && std::atoi(e) > 0) return std::atoi(e);
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
 
 // ---- the physical limit: fp32 FMA peak ------------------------------------------
 // 16 independent FMA chains hide the FMA latency (4 cycles x up to 2 ports x 2);
@@ -179,31 +173,8 @@ double max_seconds_per_call() {
 }
 
 // ---- umwelt -----------------------------------------------------------------
-struct Device {
-  std::string label;  // "cpu_0", "opencl_0"
-  ContextOptions options;
-  DeviceInfo info;
-};
 
-std::vector<Device> devices(int threads) {
-  std::vector<Device> out;
-  for (const auto& r : discover_devices())
-    for (const auto& d : r.devices) {
-      ContextOptions o;
-      o.backend = std::string(to_string(r.backend));
-      o.device_index = d.index;
-      o.threads = threads;
-      out.push_back({o.backend + "_" + std::to_string(d.index), o, d});
-    }
-  return out;
-}
 
-Context& context(const Device& d) {
-  static std::map<std::string, std::unique_ptr<Context>> contexts;
-  auto& slot = contexts[d.label];
-  if (!slot) slot = std::make_unique<Context>(d.options);
-  return *slot;
-}
 
 std::string key(const std::string& who, const Layer& l, std::uint32_t n) {
   return who + "/" + l.name + "/N" + std::to_string(n);
@@ -311,10 +282,10 @@ std::string cpu_name() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int threads = bench_threads();
+  const int threads = bench::threads_from_env();
   std::vector<std::uint32_t> batches = {1};
   if (!std::getenv("UMWELT_BENCH_SMALL")) batches.push_back(100);
-  const auto devs = devices(threads);
+  const auto devs = bench::devices(threads);
 
 #if UMWELT_HAVE_LIBTORCH
   at::set_num_threads(threads);

@@ -26,40 +26,18 @@
 #include <numeric>
 #include <thread>
 
+#include "support.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace {
 using namespace umwelt;
+using bench::context;
+using bench::Device;
 using Clock = std::chrono::steady_clock;
 
-std::map<std::string, std::unique_ptr<Context>>& contexts() {
-  static std::map<std::string, std::unique_ptr<Context>> c;
-  return c;
-}
 
-struct Device {
-  std::string label;  // "opencl_0"
-  ContextOptions options;
-  std::string name;
-};
 
-std::vector<Device> devices() {
-  std::vector<Device> out;
-  for (const auto& r : discover_devices())
-    for (const auto& d : r.devices) {
-      ContextOptions o;
-      o.backend = std::string(to_string(r.backend));
-      o.device_index = d.index;
-      out.push_back({o.backend + "_" + std::to_string(d.index), o, d.name});
-    }
-  return out;
-}
 
-Context& context(const Device& d) {
-  auto& slot = contexts()[d.label];
-  if (!slot) slot = std::make_unique<Context>(d.options);
-  return *slot;
-}
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -350,7 +328,7 @@ int main(int argc, char** argv) {
   const bool small = std::getenv("UMWELT_BENCH_SMALL") != nullptr;
   std::vector<std::int64_t> sizes = {1 << 24};
   if (!small) sizes.push_back(std::int64_t(1) << 28);
-  const auto devs = devices();
+  const auto devs = bench::devices();
   auto configure = [](benchmark::internal::Benchmark* b) {
     b->UseManualTime()->Unit(benchmark::kNanosecond)->Repetitions(5)->ReportAggregatesOnly(true)->MinTime(0.05);
   };
@@ -416,7 +394,7 @@ int main(int argc, char** argv) {
     const auto* rt = get("dispatch_roundtrip/" + d.label);
     const auto* q = get("dispatch_queued/" + d.label);
     std::printf("%-30s %14.1f %16.2f %14.2f   %s\n", d.label.c_str(), rt ? rt->seconds * 1e6 : 0.0,
-                q ? q->seconds * 1e6 / kQueued : 0.0, q ? q->share : 0.0, d.name.c_str());
+                q ? q->seconds * 1e6 / kQueued : 0.0, q ? q->share : 0.0, d.info.name.c_str());
   }
   std::printf("\n== gemm GFLOP/s (medians of 5, per %s second); peer: %s ==\n", gemm_cpu_time() ? "process CPU" : "wall",
               openblas().sgemm ? openblas().config.c_str() : "OpenBLAS not found");

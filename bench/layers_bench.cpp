@@ -15,36 +15,17 @@
 #include <memory>
 #include <thread>
 
+#include "support.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace {
 using namespace umwelt;
+using bench::context;
+using bench::Device;
 using Clock = std::chrono::steady_clock;
 
-struct Device {
-  std::string label;
-  ContextOptions options;
-  std::string name;
-};
 
-std::vector<Device> devices() {
-  std::vector<Device> out;
-  for (const auto& r : discover_devices())
-    for (const auto& d : r.devices) {
-      ContextOptions o;
-      o.backend = std::string(to_string(r.backend));
-      o.device_index = d.index;
-      out.push_back({o.backend + "_" + std::to_string(d.index), o, d.name});
-    }
-  return out;
-}
 
-Context& context(const Device& d) {
-  static std::map<std::string, std::unique_ptr<Context>> contexts;
-  auto& slot = contexts[d.label];
-  if (!slot) slot = std::make_unique<Context>(d.options);
-  return *slot;
-}
 
 // One layer shape: the device call (set up once per device) and the plain loop.
 struct Case {
@@ -207,7 +188,7 @@ class Summary : public benchmark::ConsoleReporter {
 
 int main(int argc, char** argv) {
   static const std::vector<Case> all = cases();
-  const auto devs = devices();
+  const auto devs = bench::devices();
   auto configure = [](benchmark::internal::Benchmark* b) {
     b->UseManualTime()->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true)->MinTime(0.05);
   };
@@ -234,7 +215,7 @@ int main(int argc, char** argv) {
         continue;
       }
       std::printf("%-44s %-10s %12.1f %8.2f %8.2f   %s\n", c.name.c_str(), d.label.c_str(), r->second * 1e6,
-                  c.bytes / r->second / 1e9, peer / r->second, d.name.c_str());
+                  c.bytes / r->second / 1e9, peer / r->second, d.info.name.c_str());
     }
   }
   benchmark::Shutdown();

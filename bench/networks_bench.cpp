@@ -25,27 +25,21 @@
 #include <vector>
 
 #include "onnx_import.hpp"
+#include "support.hpp"
 #include "umwelt/umwelt.hpp"
 #include "voxnet/classifier.hpp"
 
 namespace {
 using namespace umwelt;
+using bench::context;
+using bench::Device;
+using bench::median;
 using Clock = std::chrono::steady_clock;
 
 const char* const kModels[] = {"voxnet", "lz1", "lz2"};
 const std::string kDir = UMWELT_VOXNET_DIR;
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
 
-int bench_threads() {
-  const char* e = std::getenv("UMWELT_THREADS");
-  return e && std::atoi(e) > 0 ? std::atoi(e) : 2;
-}
 
 double max_seconds() {
   const char* e = std::getenv("UMWELT_BENCH_MAX_SECONDS");
@@ -107,31 +101,8 @@ std::map<std::string, PeerResult> run_peer(int threads, const std::vector<std::s
 }
 
 // ---- umwelt -----------------------------------------------------------------------
-struct Device {
-  std::string label;
-  ContextOptions options;
-  DeviceInfo info;
-};
 
-std::vector<Device> devices(int threads) {
-  std::vector<Device> out;
-  for (const auto& r : discover_devices())
-    for (const auto& d : r.devices) {
-      ContextOptions o;
-      o.backend = std::string(to_string(r.backend));
-      o.device_index = d.index;
-      o.threads = threads;
-      out.push_back({o.backend + "_" + std::to_string(d.index), o, d});
-    }
-  return out;
-}
 
-Context& context(const Device& d) {
-  static std::map<std::string, std::unique_ptr<Context>> contexts;
-  auto& slot = contexts[d.label];
-  if (!slot) slot = std::make_unique<Context>(d.options);
-  return *slot;
-}
 
 struct Memory {
   std::uint64_t weights = 0, arena = 0;
@@ -198,7 +169,7 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_TOP_PAD, 1 << 30);
-  const int threads = bench_threads();
+  const int threads = bench::threads_from_env(2);
   std::vector<std::size_t> batches = {1};
   if (!std::getenv("UMWELT_BENCH_SMALL")) batches.push_back(100);
 
@@ -206,7 +177,7 @@ int main(int argc, char** argv) {
   std::map<std::string, PeerResult> peer;
   if (!std::getenv("UMWELT_BENCH_NO_PEER")) peer = run_peer(threads, batches, peer_config);
 
-  const auto devs = devices(threads);
+  const auto devs = bench::devices(threads);
   for (auto n : batches)
     for (const char* m : kModels)
       for (const auto& d : devs) {
