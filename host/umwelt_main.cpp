@@ -15,6 +15,8 @@ commands:
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
                    run an ONNX model on a tensor; print the output shape, a summary and the time
+  bench MODEL.onnx --batch N [--runs R] [--backend B]
+                   latency percentiles of an ONNX model at batch N on every backend (or B)
 
 options:
   --help           this text
@@ -48,6 +50,7 @@ int main(int argc, char** argv) {
     if (cmd == "devices") return umwelt::cli::devices(args);
     if (cmd == "demo") return umwelt::cli::demo(args);
     if (cmd == "infer") return umwelt::cli::infer(args);
+    if (cmd == "bench") return umwelt::cli::bench(args);
   } catch (const umwelt::Error& e) {
     std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
     return 1;

@@ -112,6 +112,15 @@ set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
 set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[2,3,5,5,5\\]")
 
+# `umwelt bench`: percentiles per backend; a batch that is not a count is refused.
+add_test(NAME cli.bench COMMAND umwelt_cli bench
+  /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --batch 3 --runs 4 --backend cpu)
+add_test(NAME cli.bench_bad_batch COMMAND umwelt_cli bench
+  /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --batch 0)
+set_tests_properties(cli.bench PROPERTIES ENVIRONMENT "${test_env}"
+  PASS_REGULAR_EXPRESSION "input \\[3,3,5,5,5\\], 4 runs.*\ncpu_0 [^\n]* [0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+\n")
+set_tests_properties(cli.bench_bad_batch PROPERTIES PASS_REGULAR_EXPRESSION "--batch `0` is not a count")
+
 # conv3d against libtorch (a peer, so its own process: the other suites do not
 # load libtorch). Without libtorch it builds and skips, or fails under
 # UMWELT_REQUIRE_PEERS=1 (CI).
