@@ -164,3 +164,38 @@ if(_py_torch_rc EQUAL 0)
   set_tests_properties(tools.bench_torch PROPERTIES TIMEOUT 300 LABELS peer
     PASS_REGULAR_EXPRESSION "\"type\": \"best\", \"model\": \"lz2\", \"batch\": 1" FAIL_REGULAR_EXPRESSION "Traceback")
 endif()
+
+# Point-cloud readers and writers (host/io): on their own, against Open3D and
+# laspy (child processes, tests/io/peers.py), and against PCL in a process of its
+# own (PCL's headers are slow to compile). A missing peer skips, or fails under
+# UMWELT_REQUIRE_PEERS=1 (CI).
+set(io_scratch ${CMAKE_CURRENT_BINARY_DIR}/io-scratch)
+add_executable(umwelt_io_tests io/point_cloud_test.cpp io/peers_test.cpp)
+target_link_libraries(umwelt_io_tests PRIVATE umwelt_test_support umwelt_io GTest::gtest_main)
+target_compile_definitions(umwelt_io_tests PRIVATE UMWELT_IO_SCRATCH="${io_scratch}/main"
+  UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_IO_PEERS_PY="${CMAKE_CURRENT_SOURCE_DIR}/io/peers.py")
+add_test(NAME io.point_cloud COMMAND umwelt_io_tests --gtest_filter=PointCloudIo.*:Lzf.*)
+add_test(NAME io.peers COMMAND umwelt_io_tests --gtest_filter=Peers*)
+set_tests_properties(io.point_cloud PROPERTIES TIMEOUT 300 LABELS io)
+set_tests_properties(io.peers PROPERTIES TIMEOUT 300 LABELS "io;peer" ENVIRONMENT "${test_env}")
+# PCL's own CMake config drags in VTK, whose Debian config fails without MPI's
+# targets: find the headers and the two libraries directly.
+find_path(UMWELT_PCL_INCLUDE_DIR pcl/io/pcd_io.h PATH_SUFFIXES pcl-1.14 pcl-1.13 pcl-1.12 pcl-1.11)
+find_library(UMWELT_PCL_IO_LIBRARY pcl_io)
+find_library(UMWELT_PCL_COMMON_LIBRARY pcl_common)
+find_package(Eigen3 3.3 NO_MODULE QUIET)
+if(UMWELT_PCL_INCLUDE_DIR AND UMWELT_PCL_IO_LIBRARY AND UMWELT_PCL_COMMON_LIBRARY AND TARGET Eigen3::Eigen)
+  add_executable(umwelt_io_pcl_tests io/pcl_test.cpp)
+  target_include_directories(umwelt_io_pcl_tests SYSTEM PRIVATE ${UMWELT_PCL_INCLUDE_DIR})
+  target_include_directories(umwelt_io_pcl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(umwelt_io_pcl_tests PRIVATE umwelt_io ${UMWELT_PCL_IO_LIBRARY} ${UMWELT_PCL_COMMON_LIBRARY}
+                                                    Eigen3::Eigen GTest::gtest_main umwelt_warnings)
+  target_compile_definitions(umwelt_io_pcl_tests PRIVATE UMWELT_IO_SCRATCH="${io_scratch}/pcl")
+  add_test(NAME io.pcl COMMAND umwelt_io_pcl_tests)
+  set_tests_properties(io.pcl PROPERTIES TIMEOUT 300 LABELS "io;peer")
+elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
+  message(FATAL_ERROR "UMWELT_REQUIRE_PEERS=1 but PCL (pcl/io/pcd_io.h, libpcl_io, libpcl_common) was not found "
+                      "(install libpcl-dev)")
+else()
+  message(STATUS "umwelt: PCL not found: the PCL point-cloud checks are not built")
+endif()

@@ -1,4 +1,4 @@
-# Host-side array files: .npy.
-add_library(umwelt_io STATIC npy.cpp)
+# Host-side files: .npy arrays; point clouds (PLY, PCD, LAS).
+add_library(umwelt_io STATIC npy.cpp point_cloud.cpp ply.cpp pcd.cpp las.cpp)
 target_include_directories(umwelt_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(umwelt_io PUBLIC umwelt::umwelt PRIVATE umwelt_warnings)

@@ -1,0 +1,96 @@
+#pragma once
+// Shared pieces of the point-cloud readers and writers (not installed).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "point_cloud.hpp"
+#include "umwelt/error.hpp"
+
+namespace umwelt::io::detail {
+
+[[noreturn]] inline void fail(const std::string& what, const std::string& why) {
+  throw Error(ErrorCode::invalid_argument, what + ": " + why);
+}
+
+// Scalar types a file may store a field as.
+enum class Scalar { i8, u8, i16, u16, i32, u32, i64, u64, f32, f64 };
+inline std::size_t scalar_size(Scalar s) {
+  switch (s) {
+    case Scalar::i8: case Scalar::u8: return 1;
+    case Scalar::i16: case Scalar::u16: return 2;
+    case Scalar::i32: case Scalar::u32: case Scalar::f32: return 4;
+    default: return 8;
+  }
+}
+
+// One value of type `s` at p (unaligned), byte-swapped when `swap`.
+inline double load(const unsigned char* p, Scalar s, bool swap) {
+  unsigned char b[8];
+  const std::size_t n = scalar_size(s);
+  if (swap) {
+    for (std::size_t i = 0; i < n; ++i) b[i] = p[n - 1 - i];
+  } else {
+    std::memcpy(b, p, n);
+  }
+  switch (s) {
+    case Scalar::i8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
+    case Scalar::u8: return b[0];
+    case Scalar::i16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
+    case Scalar::u16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
+    case Scalar::i32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
+    case Scalar::u32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
+    case Scalar::i64: { std::int64_t v; std::memcpy(&v, b, 8); return double(v); }
+    case Scalar::u64: { std::uint64_t v; std::memcpy(&v, b, 8); return double(v); }
+    case Scalar::f32: { float v; std::memcpy(&v, b, 4); return v; }
+    case Scalar::f64: { double v; std::memcpy(&v, b, 8); return v; }
+  }
+  return 0;
+}
+
+// The columns a file field can land in.
+enum Column : int {
+  c_x, c_y, c_z, c_intensity, c_label, c_ox, c_oy, c_oz, c_range, c_return, c_nreturns, c_time,
+  c_rgb,                 // packed 0x00RRGGBB (PCD "rgb", PLY "rgb")
+  c_red, c_green, c_blue,// separate 8-bit channels (PLY), packed on append
+  c_count, c_none = -1
+};
+
+// The column of a PLY/PCD field name, or c_none (the field is skipped).
+Column column_of(std::string_view name);
+
+// Collects rows into a PointCloud, dropping those with non-finite coordinates.
+class RowSink {
+ public:
+  // `present` lists the columns the file has; x, y and z must be among them.
+  RowSink(PointCloud& cloud, const std::vector<Column>& present, std::size_t reserve, const std::string& what);
+  double v[c_count] = {};
+  void append();  // appends v as one row
+  void finish();  // records the dropped-point warning
+
+ private:
+  PointCloud& c_;
+  bool has_[c_count] = {};
+  std::string what_;
+};
+
+// The whole file (an Error(io) when it cannot be read).
+std::vector<unsigned char> read_file(const std::string& path);
+
+// A field of a record for the writers: name, type, and how to fetch row i.
+struct OutField {
+  std::string name;
+  Scalar type;
+  double (*get)(const PointCloud&, std::size_t);
+};
+// The fields PLY/PCD writers emit for the columns present. `ply` writes rgb as
+// red/green/blue uchar (what PLY readers expect), PCD as one packed "rgb".
+std::vector<OutField> out_fields(const PointCloud& c, bool ply);
+void store(unsigned char* p, Scalar s, double v, bool swap);
+// Shortest text that reads back to the same value of type s.
+std::string format_value(Scalar s, double v);
+
+}  // namespace umwelt::io::detail
