@@ -26,3 +26,13 @@ add_executable(fuzz_onnx_import onnx_import_fuzz.cpp)
 target_link_libraries(fuzz_onnx_import PRIVATE umwelt_onnx)
 target_compile_options(fuzz_onnx_import PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
 target_link_options(fuzz_onnx_import PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# One target per point-cloud reader (host/io), on the same library build.
+foreach(format PLY PCD LAS)
+  string(TOLOWER ${format} name)
+  add_executable(fuzz_${name} point_cloud_fuzz.cpp)
+  target_compile_definitions(fuzz_${name} PRIVATE UMWELT_FUZZ_${format})
+  target_link_libraries(fuzz_${name} PRIVATE umwelt_io)
+  target_compile_options(fuzz_${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()
