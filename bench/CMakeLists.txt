@@ -27,3 +27,7 @@ if(TARGET umwelt_voxnet_models)
                              UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(umwelt_bench_networks umwelt_voxnet_models)
 endif()
+
+# Point-cloud readers (host/io) against a plain fread of the same ~100 MB files.
+add_executable(umwelt_bench_io io_bench.cpp)
+target_link_libraries(umwelt_bench_io PRIVATE umwelt_io benchmark::benchmark umwelt_warnings)

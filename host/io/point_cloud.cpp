@@ -98,15 +98,21 @@ void RowSink::finish() {
 std::vector<unsigned char> read_file(const std::string& path) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
   if (!f) throw Error(ErrorCode::io, path + ": cannot open (" + std::strerror(errno) + ")");
+  // Straight into the buffer, sized from the file's length (and grown if it grew).
   std::vector<unsigned char> bytes;
+  std::size_t have = 0;
   if (std::fseek(f.get(), 0, SEEK_END) == 0) {
     const long n = std::ftell(f.get());
-    if (n > 0) bytes.reserve(static_cast<std::size_t>(n));
+    if (n > 0) bytes.resize(static_cast<std::size_t>(n));
     std::fseek(f.get(), 0, SEEK_SET);
   }
-  unsigned char buf[1 << 16];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, f.get())) > 0) bytes.insert(bytes.end(), buf, buf + got);
+  for (;;) {
+    if (have == bytes.size()) bytes.resize(have + (1 << 16));
+    const std::size_t got = std::fread(bytes.data() + have, 1, bytes.size() - have, f.get());
+    have += got;
+    if (got == 0) break;
+  }
+  bytes.resize(have);
   if (std::ferror(f.get())) throw Error(ErrorCode::io, path + ": read failed");
   return bytes;
 }
