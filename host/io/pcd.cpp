@@ -154,6 +154,8 @@ PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what
   const std::size_t n = points;
   const std::size_t body = size - at;
   PointCloud cloud;
+  for (const Field& f : fields)
+    if (f.name == "x") cloud.coord_type = f.scalar == Scalar::f64 ? CoordType::f64 : CoordType::f32;
 
   if (data_kind == "ascii") {
     std::size_t values = 0;

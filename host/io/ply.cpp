@@ -147,6 +147,8 @@ PointCloud parse_ply(const void* data, std::size_t size, const std::string& what
   }
 
   PointCloud cloud;
+  for (const Property& p : vertex.props)
+    if (p.name == "x") cloud.coord_type = p.type == Scalar::f64 ? CoordType::f64 : CoordType::f32;
   std::size_t pos = hdr.at;  // first body byte
   if (!ascii) {
     // Skip the elements before the vertices (walking their lists).

@@ -82,6 +82,7 @@ TEST(PointCloudIo, RoundTripEveryFormatAndColumnSet) {
         SCOPED_TRACE(std::string(k.name) + (t == io::CoordType::f32 ? " f32" : " f64") + " subset " + std::to_string(subset));
         const PointCloud r = io::read_point_cloud(path);
         expect_same(c, r);
+        EXPECT_EQ(r.coord_type, c.coord_type);
         EXPECT_EQ(r.dropped_nonfinite, 0u);
         EXPECT_TRUE(r.warnings.empty());
       }
