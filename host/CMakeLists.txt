@@ -7,3 +7,5 @@ set_target_properties(umwelt_cli PROPERTIES OUTPUT_NAME umwelt)
 target_include_directories(umwelt_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(umwelt_cli PRIVATE umwelt::umwelt umwelt_onnx umwelt_io umwelt_warnings)
 install(TARGETS umwelt_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# `umwelt info FILE`: point-cloud files (host/io).
+target_sources(umwelt_cli PRIVATE commands/info.cpp)

@@ -15,6 +15,7 @@ commands:
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
                    run an ONNX model on a tensor; print the output shape, a summary and the time
+  info FILE        what a point cloud (PLY, PCD, LAS) holds: points, fields, bounds, labels
 
 options:
   --help           this text
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
     if (cmd == "devices") return umwelt::cli::devices(args);
     if (cmd == "demo") return umwelt::cli::demo(args);
     if (cmd == "infer") return umwelt::cli::infer(args);
+    if (cmd == "info") return umwelt::cli::info(args);
   } catch (const umwelt::Error& e) {
     std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
     return 1;

@@ -199,3 +199,18 @@ elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
 else()
   message(STATUS "umwelt: PCL not found: the PCL point-cloud checks are not built")
 endif()
+# `umwelt info` on point clouds: seeds from the fuzz seed script, and a file that is none.
+set(info_dir ${io_scratch}/info)
+add_test(NAME cli.info_setup COMMAND ${UMWELT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/point_cloud_seeds.py ${info_dir})
+set_tests_properties(cli.info_setup PROPERTIES FIXTURES_SETUP info_clouds)
+add_test(NAME cli.info_ply COMMAND umwelt_cli info ${info_dir}/ply/binary_big_endian.ply)
+add_test(NAME cli.info_las COMMAND umwelt_cli info ${info_dir}/las/fmt7_14.las)
+add_test(NAME cli.info_bad COMMAND umwelt_cli info ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+add_test(NAME cli.info_bad_exit COMMAND umwelt_cli info ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+set_tests_properties(cli.info_ply cli.info_las PROPERTIES FIXTURES_REQUIRED info_clouds)
+set_tests_properties(cli.info_ply PROPERTIES PASS_REGULAR_EXPRESSION
+  "2 points \\(1 with NaN/Inf coordinates dropped\\).*fields: x y z \\(f32\\) intensity label rgb.*labels: 2:1 7:1")
+set_tests_properties(cli.info_las PROPERTIES PASS_REGULAR_EXPRESSION
+  "3 points.*return_number num_returns timestamp rgb.*bounds: x \\[93, 101.5\\]")
+set_tests_properties(cli.info_bad PROPERTIES PASS_REGULAR_EXPRESSION "CMakeLists.txt: not a PLY, PCD or LAS file")
+set_tests_properties(cli.info_bad_exit PROPERTIES WILL_FAIL TRUE)

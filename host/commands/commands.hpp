@@ -7,4 +7,5 @@ namespace umwelt::cli {
 int devices(const std::vector<std::string>& args);
 int demo(const std::vector<std::string>& args);
 int infer(const std::vector<std::string>& args);
+int info(const std::vector<std::string>& args);
 }  // namespace umwelt::cli
