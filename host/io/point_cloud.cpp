@@ -259,8 +259,12 @@ bool lzf_decompress(const unsigned char* in, std::size_t n, unsigned char* out, 
       const std::size_t dist = ((ctrl & 31u) << 8 | in[ip++]) + 1;
       len += 2;
       if (dist > op || len > out_size - op) return false;
-      // Byte by byte: a reference may overlap the bytes it produces (runs).
-      for (std::size_t k = 0; k < len; ++k, ++op) out[op] = out[op - dist];
+      if (dist >= len) {
+        std::memcpy(out + op, out + op - dist, len);
+        op += len;
+      } else {  // the reference overlaps the bytes it produces (a run): byte by byte
+        for (std::size_t k = 0; k < len; ++k, ++op) out[op] = out[op - dist];
+      }
     }
   }
   return op == out_size;
