@@ -153,6 +153,20 @@ PointCloud parse_ply(const void* data, std::size_t size, const std::string& what
   if (!ascii) {
     // Skip the elements before the vertices (walking their lists).
     for (std::size_t e = 0; e < vi; ++e) {
+      // Fixed-size items in one step (an item of no properties would otherwise loop for its count).
+      std::size_t item = 0;
+      bool lists = false;
+      for (const Property& p : elements[e].props) {
+        item += scalar_size(p.type);
+        lists |= p.list;
+      }
+      if (!lists) {
+        if (item && elements[e].count > (size - pos) / item)
+          fail(what, "truncated in element " + elements[e].name + ": " + std::to_string(elements[e].count) +
+                         " items of " + std::to_string(item) + " bytes from byte " + std::to_string(pos));
+        pos += item * elements[e].count;
+        continue;
+      }
       for (std::size_t i = 0; i < elements[e].count; ++i) {
         for (const Property& p : elements[e].props) {
           const std::size_t cs = scalar_size(p.list ? p.count_type : p.type);

@@ -265,6 +265,13 @@ TEST(PointCloudIo, PlyElementsBeforeTheVerticesAreSkipped) {
   EXPECT_EQ(c.z[0], 1e10);
   ASSERT_EQ(c.rgb.size(), 1u);
   EXPECT_EQ(c.rgb[0], 0x102030u);
+  // An element of no properties and an absurd count is skipped at once; a fixed one is checked.
+  std::string empty = b;
+  empty.insert(empty.find("element face"), "element nothing 18446744073709551615\n");
+  EXPECT_EQ(io::parse_ply(empty.data(), empty.size(), "empty.ply").size(), 1u);
+  std::string fixed = b;
+  fixed.insert(fixed.find("element face"), "element pad 1000000000\nproperty int pad\n");
+  EXPECT_NE(parse_error(io::parse_ply, fixed).find("truncated in element pad"), std::string::npos);
   // A list that claims more than the file holds.
   std::string bad = b;
   bad[bad.find("end_header\n") + 11] = '\x7f';
