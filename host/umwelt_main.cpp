@@ -11,11 +11,11 @@ namespace {
 constexpr const char* kUsage = R"(usage: umwelt <command> [options]
 
 commands:
+  info FILE        what a point cloud (PLY, PCD, LAS) holds: points, fields, bounds, labels
   devices          list every backend and device, what `auto` picks, and why a backend is missing
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
                    run an ONNX model on a tensor; print the output shape, a summary and the time
-  info FILE        what a point cloud (PLY, PCD, LAS) holds: points, fields, bounds, labels
 
 options:
   --help           this text
@@ -46,10 +46,10 @@ int main(int argc, char** argv) {
   const std::string cmd = args[0];
   args.erase(args.begin());
   try {
+    if (cmd == "info") return umwelt::cli::info(args);
     if (cmd == "devices") return umwelt::cli::devices(args);
     if (cmd == "demo") return umwelt::cli::demo(args);
     if (cmd == "infer") return umwelt::cli::infer(args);
-    if (cmd == "info") return umwelt::cli::info(args);
   } catch (const umwelt::Error& e) {
     std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
     return 1;

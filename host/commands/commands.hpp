@@ -4,8 +4,8 @@
 #include <vector>
 
 namespace umwelt::cli {
+int info(const std::vector<std::string>& args);
 int devices(const std::vector<std::string>& args);
 int demo(const std::vector<std::string>& args);
 int infer(const std::vector<std::string>& args);
-int info(const std::vector<std::string>& args);
 }  // namespace umwelt::cli
