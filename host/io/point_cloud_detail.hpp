@@ -5,6 +5,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "point_cloud.hpp"
@@ -27,26 +28,42 @@ inline std::size_t scalar_size(Scalar s) {
   }
 }
 
+// A T stored at p (unaligned), byte-swapped when `swap`. Fixed-size copies
+// compile to plain loads (a memcpy of a run-time size would be a call per value).
+template <class T>
+inline T load_as(const unsigned char* p, bool swap) {
+  if constexpr (sizeof(T) == 1) {
+    T v;
+    std::memcpy(&v, p, 1);
+    return v;
+  } else {
+    using U = std::conditional_t<sizeof(T) == 2, std::uint16_t, std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>;
+    U u;
+    std::memcpy(&u, p, sizeof u);
+    if (swap) {
+      if constexpr (sizeof(T) == 2) u = __builtin_bswap16(u);
+      else if constexpr (sizeof(T) == 4) u = __builtin_bswap32(u);
+      else u = __builtin_bswap64(u);
+    }
+    T v;
+    std::memcpy(&v, &u, sizeof v);
+    return v;
+  }
+}
+
 // One value of type `s` at p (unaligned), byte-swapped when `swap`.
 inline double load(const unsigned char* p, Scalar s, bool swap) {
-  unsigned char b[8];
-  const std::size_t n = scalar_size(s);
-  if (swap) {
-    for (std::size_t i = 0; i < n; ++i) b[i] = p[n - 1 - i];
-  } else {
-    std::memcpy(b, p, n);
-  }
   switch (s) {
-    case Scalar::i8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
-    case Scalar::u8: return b[0];
-    case Scalar::i16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-    case Scalar::u16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-    case Scalar::i32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-    case Scalar::u32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-    case Scalar::i64: { std::int64_t v; std::memcpy(&v, b, 8); return double(v); }
-    case Scalar::u64: { std::uint64_t v; std::memcpy(&v, b, 8); return double(v); }
-    case Scalar::f32: { float v; std::memcpy(&v, b, 4); return v; }
-    case Scalar::f64: { double v; std::memcpy(&v, b, 8); return v; }
+    case Scalar::i8: return load_as<std::int8_t>(p, swap);
+    case Scalar::u8: return load_as<std::uint8_t>(p, swap);
+    case Scalar::i16: return load_as<std::int16_t>(p, swap);
+    case Scalar::u16: return load_as<std::uint16_t>(p, swap);
+    case Scalar::i32: return load_as<std::int32_t>(p, swap);
+    case Scalar::u32: return load_as<std::uint32_t>(p, swap);
+    case Scalar::i64: return double(load_as<std::int64_t>(p, swap));
+    case Scalar::u64: return double(load_as<std::uint64_t>(p, swap));
+    case Scalar::f32: return load_as<float>(p, swap);
+    case Scalar::f64: return load_as<double>(p, swap);
   }
   return 0;
 }
