@@ -4,6 +4,7 @@
 #include <vector>
 
 namespace umwelt::cli {
+int info(const std::vector<std::string>& args);
 int devices(const std::vector<std::string>& args);
 int demo(const std::vector<std::string>& args);
 int infer(const std::vector<std::string>& args);
