@@ -3,6 +3,7 @@
 // together, so the innermost loop runs over contiguous outputs and vectorises
 // for unit stride. This is the correct baseline, not the fast path.
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -112,6 +113,17 @@ const tiled::Isa& tiled_isa() {
 
 }  // namespace
 
+// A float buffer whose data starts on a 64-byte boundary, so the micro-kernels'
+// vector loads and stores never straddle two cache lines.
+struct AlignedFloats {
+  explicit AlignedFloats(std::size_t n) : storage(n + 16, 0.f) {
+    const auto misaligned = reinterpret_cast<std::uintptr_t>(storage.data()) / sizeof(float) % 16;
+    data = storage.data() + (16 - misaligned) % 16;
+  }
+  std::vector<float> storage;
+  float* data;
+};
+
 const char* conv3d_tiled_isa() { return tiled_isa().name; }
 
 void conv3d_tiled(const CpuCall& call) {
@@ -166,22 +178,24 @@ void conv3d_tiled(const CpuCall& call) {
   const int kv = int(std::min<std::int64_t>(isa.max_kv, (Kg + isa.lanes - 1) / isa.lanes));
   const std::int64_t block = std::int64_t(kv) * isa.lanes, blocks = (Kg + block - 1) / block;
   const std::int64_t taps = Cg * kvol;
-  std::vector<float> packed(std::size_t(G * blocks * taps * block), 0.f);
+  AlignedFloats packed(std::size_t(G * blocks * taps * block));
   for (std::int64_t g = 0; g < G; ++g)
     for (std::int64_t b = 0; b < blocks; ++b)
       for (std::int64_t j = 0; j < block && b * block + j < Kg; ++j) {
         const float* src = w + (g * Kg + b * block + j) * taps;
-        float* dst = packed.data() + (g * blocks + b) * taps * block + j;
+        float* dst = packed.data + (g * blocks + b) * taps * block + j;
         for (std::int64_t t = 0; t < taps; ++t) dst[t * block] = src[t];
       }
 
-  // Input channels in chunks whose packed weights stay in cache (~128 KiB)
-  // while a group of rows reuses them; small layers are one chunk.
-  constexpr std::int64_t kChunkBytes = 128 << 10;
-  const std::int64_t chunk_channels =
-      std::clamp<std::int64_t>(kChunkBytes / (kvol * block * std::int64_t(sizeof(float))), 1, Cg);
-  const std::int64_t chunks = (Cg + chunk_channels - 1) / chunk_channels;
-  const std::int64_t group_rows = chunks > 1 ? std::min<std::int64_t>(OH, 4) : 1;
+  // The taps in chunks of whole (c, kd) planes whose packed weights fit in L1
+  // (~32 KiB) while a group of output rows reuses them; tiles of later chunks
+  // add to the group's buffer. Small layers are one chunk, one row per group.
+  constexpr std::int64_t kChunkBytes = 32 << 10;
+  const std::int64_t planes = Cg * kD, plane_bytes = kH * kW * block * std::int64_t(sizeof(float));
+  const std::int64_t chunk_planes = std::clamp<std::int64_t>(kChunkBytes / plane_bytes, 1, planes);
+  // Up to 8 rows per group, evened out (9 rows: 5 + 4, not 8 + 1).
+  const std::int64_t most_rows = chunk_planes < planes ? 8 : 1;
+  const std::int64_t group_rows = (OH + (OH + most_rows - 1) / most_rows - 1) / ((OH + most_rows - 1) / most_rows);
   const std::int64_t row_groups = (OH + group_rows - 1) / group_rows;
 
   // Each output row of OW positions is cut into spans of at most max_positions
@@ -192,7 +206,7 @@ void conv3d_tiled(const CpuCall& call) {
   const std::int64_t short_span = OW / spans, long_spans = OW % spans;
   const std::int64_t groups = N * G * blocks * OD * row_groups;
   parallel_range(0, std::uint32_t(groups), 1, [&](std::uint32_t r0, std::uint32_t r1) {
-    std::vector<float> tmp(std::size_t(group_rows * OW * block));  // [row][ow][channel]
+    AlignedFloats tmp(std::size_t(group_rows * OW * block));  // [row][ow][channel]
     for (std::uint32_t group = r0; group < r1; ++group) {
       std::int64_t r = group;
       const std::int64_t oh0 = r % row_groups * group_rows; r /= row_groups;
@@ -201,18 +215,17 @@ void conv3d_tiled(const CpuCall& call) {
       const std::int64_t g = r % G;
       const std::int64_t n = r / G;
       const std::int64_t nrows = std::min(group_rows, OH - oh0);
-      const float* wb = packed.data() + (g * blocks + b) * taps * block;
+      const float* wb = packed.data + (g * blocks + b) * taps * block;
       const float* xplane = in + ((n * C + g * Cg) * Dp + od * sd) * Hp * Wp;
-      for (std::int64_t c0 = 0; c0 < Cg; c0 += chunk_channels) {
-        const tiled::Geometry geo{std::min(chunk_channels, Cg - c0), kD, kH, kW, Dp * Hp * Wp, dd * Hp * Wp, dh * Wp,
-                                  dw, sw};
+      for (std::int64_t q0 = 0; q0 < planes; q0 += chunk_planes) {
+        const tiled::Geometry geo{q0, std::min(planes, q0 + chunk_planes), kD, kH, kW, Dp * Hp * Wp, dd * Hp * Wp,
+                                  dh * Wp, dw, sw};
         for (std::int64_t ri = 0; ri < nrows; ++ri) {
-          const float* xrow = xplane + c0 * Dp * Hp * Wp + (oh0 + ri) * sh * Wp;
+          const float* xrow = xplane + (oh0 + ri) * sh * Wp;
           for (std::int64_t s = 0; s < spans; ++s) {
             const std::int64_t ow0 = s * short_span + std::min(s, long_spans);
             const std::int64_t count = short_span + (s < long_spans ? 1 : 0);
-            isa.tile(kv, int(count))(geo, xrow + ow0 * sw, wb + c0 * kvol * block,
-                                     tmp.data() + (ri * OW + ow0) * block, c0 > 0);
+            isa.tile(kv, int(count), int(sw))(geo, xrow + ow0 * sw, wb, tmp.data + (ri * OW + ow0) * block, q0 > 0);
           }
         }
       }
@@ -222,7 +235,7 @@ void conv3d_tiled(const CpuCall& call) {
           const std::int64_t k = g * Kg + b * block + j;
           const float add = has_bias ? bias[k] : 0.f;
           float* o = out + (((n * K + k) * OD + od) * OH + oh0 + ri) * OW;
-          const float* t = tmp.data() + ri * OW * block + j;
+          const float* t = tmp.data + ri * OW * block + j;
           for (std::int64_t q = 0; q < OW; ++q) o[q] = abi::umw_activate(act, t[q * block] + add, p.slope);
         }
     }

@@ -9,16 +9,21 @@
 
 namespace umwelt::detail::cpu::tiled {
 
+// The taps are walked as planes (c, kd), each kh x kw taps; a tile call sums
+// planes [first_plane, end_plane), so callers can cut the taps into chunks
+// whose weights stay in L1 while several tiles reuse them.
 struct Geometry {
-  std::int64_t cg, kd, kh, kw;          // taps: input channels of a group, kernel extent
-  std::int64_t c_step, d_step, h_step;  // padded input strides of a channel, a depth step, a row
+  std::int64_t first_plane, end_plane;  // planes c * kd_extent + kd to sum
+  std::int64_t kd, kh, kw;              // kernel extent
+  std::int64_t c_step, d_step, h_step;  // padded input strides of a channel, a depth tap and a kh tap
   std::int64_t dw, sw;                  // w dilation and w stride, in elements
 };
 
 // Sums the taps of `positions` outputs along w times kv * lanes output channels
 // into tmp[p * kv * lanes + channel] — added to what tmp holds when `accumulate`
-// (a later chunk of input channels), else from zero. `in` points at the first
-// tap of the first position, `w` at the packed weights [c][kd][kh][kw][kv * lanes].
+// (a later chunk of planes), else from zero. `in` points at the first tap
+// (c = 0, kd = 0) of the first position, `w` at the packed weights
+// [c][kd][kh][kw][kv * lanes] of the channel block.
 using TileFn = void (*)(const Geometry&, const float* in, const float* w, float* tmp, bool accumulate);
 
 struct Isa {
@@ -26,7 +31,7 @@ struct Isa {
   int lanes;                                  // floats per vector
   int max_kv;                                 // channel vectors per tile, 1..max_kv
   int (*max_positions)(int kv);               // positions per tile for kv vectors
-  TileFn (*tile)(int kv, int positions);      // 1 <= positions <= max_positions(kv)
+  TileFn (*tile)(int kv, int positions, int stride);  // 1 <= positions <= max_positions(kv); stride along w
 };
 
 Isa isa_avx512();

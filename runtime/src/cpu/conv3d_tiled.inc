@@ -22,9 +22,13 @@ constexpr int positions_for(int kv) {
   return fit < 12 ? fit : 12;
 }
 
-template <int KV, int P>
+// SW: the w stride when it is 1 or 2 (the common cases: the P input offsets
+// become constant displacements, leaving registers for the accumulators), 0
+// when it is read from g.sw.
+template <int KV, int P, int SW>
 void tile(const Geometry& g, const float* in, const float* w, float* tmp, bool accumulate) {
   constexpr int block = KV * L;
+  const std::int64_t sw = SW ? SW : g.sw;
   vf acc[P][KV];
 #pragma GCC unroll 16
   for (int p = 0; p < P; ++p)
@@ -33,11 +37,11 @@ void tile(const Geometry& g, const float* in, const float* w, float* tmp, bool a
       acc[p][j] = vf{};
       if (accumulate) __builtin_memcpy(&acc[p][j], tmp + p * block + j * L, sizeof(vf));
     }
-  for (std::int64_t c = 0; c < g.cg; ++c)
-    for (std::int64_t kd = 0; kd < g.kd; ++kd)
-      for (std::int64_t kh = 0; kh < g.kh; ++kh) {
+  for (std::int64_t plane = g.first_plane; plane < g.end_plane; ++plane) {
+    const std::int64_t c = plane / g.kd, kd = plane - c * g.kd;
+    for (std::int64_t kh = 0; kh < g.kh; ++kh) {
         const float* x = in + c * g.c_step + kd * g.d_step + kh * g.h_step;
-        const float* wr = w + ((c * g.kd + kd) * g.kh + kh) * g.kw * block;
+        const float* wr = w + (plane * g.kh + kh) * g.kw * block;
         for (std::int64_t kw = 0; kw < g.kw; ++kw, x += g.dw, wr += block) {
           vf wv[KV];
 #pragma GCC unroll 4
@@ -46,36 +50,45 @@ void tile(const Geometry& g, const float* in, const float* w, float* tmp, bool a
           for (int p = 0; p < P; ++p) {
             // scalar * vector broadcasts the scalar (one vbroadcastss from memory);
             // `vf{} + scalar` would add 0.0 first, an extra dependent uop per input.
-            const float xs = x[p * g.sw];
+            const float xs = x[p * sw];
 #pragma GCC unroll 4
             for (int j = 0; j < KV; ++j) acc[p][j] += xs * wv[j];
           }
         }
       }
+  }
 #pragma GCC unroll 16
   for (int p = 0; p < P; ++p)
 #pragma GCC unroll 4
     for (int j = 0; j < KV; ++j) __builtin_memcpy(tmp + p * block + j * L, &acc[p][j], sizeof(vf));
 }
 
-template <int KV, int... P>
+template <int KV, int SW, int... P>
 struct Table {
-  static constexpr TileFn fns[] = {&tile<KV, P>...};
+  static constexpr TileFn fns[] = {&tile<KV, P, SW>...};
 };
 
-template <int KV, int... I>
+template <int KV, int SW, int... I>
 constexpr const TileFn* table(std::integer_sequence<int, I...>) {
-  return Table<KV, (I + 1)...>::fns;
+  return Table<KV, SW, (I + 1)...>::fns;
+}
+
+template <int KV>
+TileFn tile_for_kv(int positions, int stride) {
+  constexpr auto seq = std::make_integer_sequence<int, positions_for(KV)>{};
+  if (stride == 1) return table<KV, 1>(seq)[positions - 1];
+  if (stride == 2) return table<KV, 2>(seq)[positions - 1];
+  return table<KV, 0>(seq)[positions - 1];
 }
 
 int max_positions(int kv) { return positions_for(kv); }
 
-TileFn tile_for(int kv, int positions) {
+TileFn tile_for(int kv, int positions, int stride) {
   switch (kv) {
-    case 1: return table<1>(std::make_integer_sequence<int, positions_for(1)>{})[positions - 1];
-    case 2: return table<2>(std::make_integer_sequence<int, positions_for(2)>{})[positions - 1];
-    case 3: return table<3>(std::make_integer_sequence<int, positions_for(3)>{})[positions - 1];
-    default: return table<4>(std::make_integer_sequence<int, positions_for(4)>{})[positions - 1];
+    case 1: return tile_for_kv<1>(positions, stride);
+    case 2: return tile_for_kv<2>(positions, stride);
+    case 3: return tile_for_kv<3>(positions, stride);
+    default: return tile_for_kv<4>(positions, stride);
   }
 }
 
