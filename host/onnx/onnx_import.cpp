@@ -615,18 +615,42 @@ void build_batchnorm(Importer& im, const NodeProto&) {
   const Shape xs = im.graph.shape(x);
   if (xs.size() < 2) im.fail("input must be [N, C, ...]");
   const std::size_t c = xs[1];
-  std::vector<std::vector<float>> p;  // copies: adding constants may move the graph's storage
   const char* names[] = {"scale", "B", "mean", "var"};
+  bool all_constant = true;
   for (int i = 1; i <= 4; ++i) {
     const ValueId v = im.in(i);
-    if (!im.graph.is_constant(v))
-      im.fail(std::string("input `") + names[i - 1] + "` must be a constant (initializer): statistics are folded at load");
+    all_constant = all_constant && im.graph.is_constant(v);
     if (im.graph.shape(v) != Shape{c})
       im.fail(std::string("input `") + names[i - 1] + "` " + to_string(im.graph.shape(v)) + " must be [" +
               std::to_string(c) + "]");
-    p.push_back(im.graph.constant_data(v).data);
   }
   const float eps = im.attr_float("epsilon", 1e-5f);
+  Shape cs(xs.size() - 1, 1);  // [C, 1, ...]: a per-channel operand broadcast over N and space
+  cs[0] = c;
+  if (!all_constant) {
+    // Statistics known only at run time: y = (x - mean) * (scale / sqrt(var + eps)) + B.
+    auto unary = [&](ops::UnaryOp op, ValueId v, float alpha, float beta) {
+      Layer l = im.layer(LayerKind::unary);
+      l.unary = op;
+      l.alpha = alpha;
+      l.beta = beta;
+      l.inputs = {v};
+      return im.graph.add(l);
+    };
+    auto binary = [&](ops::BinaryOp op, ValueId a, ValueId b) {
+      Layer l = im.layer(LayerKind::binary);
+      l.binary = op;
+      l.inputs = {a, b};
+      return im.graph.add(l);
+    };
+    const ValueId inv_std = unary(ops::UnaryOp::rsqrt, unary(ops::UnaryOp::scale_shift, im.in(4), 1.f, eps), 1.f, 0.f);
+    const ValueId gain = im.graph.reshape(binary(ops::BinaryOp::mul, im.in(1), inv_std), cs);
+    const ValueId centred = binary(ops::BinaryOp::sub, x, im.graph.reshape(im.in(3), cs));
+    im.define(0, binary(ops::BinaryOp::add, binary(ops::BinaryOp::mul, centred, gain), im.graph.reshape(im.in(2), cs)));
+    return;
+  }
+  std::vector<std::vector<float>> p;  // copies: adding constants may move the graph's storage
+  for (int i = 1; i <= 4; ++i) p.push_back(im.graph.constant_data(im.in(i)).data);
   // y = x * scale + shift, per channel.
   std::vector<float> scale(c), shift(c);
   for (std::size_t k = 0; k < c; ++k) {
@@ -650,8 +674,6 @@ void build_batchnorm(Importer& im, const NodeProto&) {
     im.define(0, x);
     return;
   }
-  Shape cs(xs.size() - 1, 1);
-  cs[0] = c;
   const ValueId sv = im.graph.constant(im.layer(LayerKind::binary).name + ".scale", {cs, scale});
   const ValueId tv = im.graph.constant(im.layer(LayerKind::binary).name + ".shift", {cs, shift});
   Layer mul = im.layer(LayerKind::binary);
@@ -732,7 +754,8 @@ const std::vector<Row>& rows() {
       {{"Dropout", 6, 17, {"is_test", "ratio", "seed"}, "inference: identity; no mask output; training_mode false"},
        build_identity},
       {{"BatchNormalization", 6, 17, {"epsilon", "momentum", "is_test", "spatial", "training_mode"},
-        "constant statistics; folded into a preceding Conv, else a per-channel scale and shift; spatial 1"},
+        "constant statistics: folded into a preceding Conv, else a per-channel scale and shift; run-time "
+        "statistics: (x - mean) * scale / sqrt(var + eps) + B as element-wise layers; spatial 1"},
        build_batchnorm},
       {{"Concat", 6, 17, {"axis"}, "any axis"}, build_concat},
       {{"Squeeze", 1, 17, {"axes"}, "a view; axes constant (input from opset 13)"}, build_squeeze},

@@ -19,6 +19,7 @@
 #define UMW_FN
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF (-INFINITY)
+#define UMW_SQRT(x) sqrt(x)
 #elif defined(__cplusplus)
 #include <bit>
 #include <cmath>
@@ -28,10 +29,12 @@ typedef std::uint32_t uint;
 #define UMW_FN inline
 #define UMW_ISNAN(x) std::isnan(x)
 #define UMW_NEG_INF (-INFINITY)
+#define UMW_SQRT(x) std::sqrt(x)
 #else /* GLSL */
 #define UMW_FN
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF uintBitsToFloat(0xff800000u)
+#define UMW_SQRT(x) sqrt(x)
 #endif
 #if defined(__OPENCL_VERSION__)
 #define UMW_AS_FLOAT(x) as_float(x)
@@ -76,7 +79,8 @@ typedef std::uint32_t uint;
 #define UMW_UNARY_NEG 5u
 #define UMW_UNARY_SQUARE 6u
 #define UMW_UNARY_LEAKY_RELU 7u /* x >= 0 ? x : alpha * x; NaN stays NaN */
-#define UMW_UNARY_COUNT 8u
+#define UMW_UNARY_RSQRT 8u      /* 1 / sqrt(x), x >= 0 (batch normalisation with run-time statistics) */
+#define UMW_UNARY_COUNT 9u
 
 #define UMW_BINARY_ADD 0u
 #define UMW_BINARY_SUB 1u
@@ -116,6 +120,7 @@ UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {
   if (op == UMW_UNARY_NEG) return -x;
   if (op == UMW_UNARY_SQUARE) return x * x;
   if (op == UMW_UNARY_LEAKY_RELU) return x >= 0.0f ? x : alpha * x;
+  if (op == UMW_UNARY_RSQRT) return 1.0f / UMW_SQRT(x);
   return x;
 }
 

@@ -59,7 +59,7 @@ TEST_P(Elementwise, CopyContiguousAndStrided) {
 }
 
 const char* unary_name(UnaryOp op) {
-  const char* names[] = {"identity", "scale_shift", "clamp", "relu", "abs", "neg", "square", "leaky_relu"};
+  const char* names[] = {"identity", "scale_shift", "clamp", "relu", "abs", "neg", "square", "leaky_relu", "rsqrt"};
   return names[static_cast<int>(op)];
 }
 
@@ -73,7 +73,7 @@ TEST_P(Elementwise, UnaryOpsMatchReference) {
   Tensor in = ctx().tensor(DType::f32, {x.size()});
   Tensor out = ctx().tensor(DType::f32, {x.size()});
   in.upload(x);
-  for (int o = 0; o <= static_cast<int>(UnaryOp::leaky_relu); ++o) {
+  for (int o = 0; o <= static_cast<int>(UnaryOp::rsqrt); ++o) {
     const auto op = static_cast<UnaryOp>(o);
     float a = op == UnaryOp::clamp ? -2.f : alpha, b = op == UnaryOp::clamp ? 2.5f : beta;
     if (op == UnaryOp::leaky_relu) a = 0.1f;  // a slope that rounds: alpha * x is not exact
@@ -84,7 +84,18 @@ TEST_P(Elementwise, UnaryOpsMatchReference) {
       bound[i] = op == UnaryOp::scale_shift ? 2 * kEps32 * (std::fabs(double(a) * x[i]) + std::fabs(b)) : 0.0;
       if (op != UnaryOp::scale_shift) want[i] = static_cast<float>(want[i]);  // the exact f32 result
     }
-    EXPECT_TRUE(all_within(out.download<float>(), want, bound)) << unary_name(op);
+    auto got = out.download<float>();
+    if (op == UnaryOp::rsqrt) {
+      // sqrt (3 ulp in OpenCL, 1 / inversesqrt in GLSL) and a division: 8 eps relative.
+      // Only x >= 0 is specified; +0 gives +inf and +inf gives 0 on every backend.
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        bound[i] = std::isfinite(want[i]) ? 8 * kEps32 * std::fabs(want[i]) : 0.0;
+        if (!(x[i] >= 0.f) || std::signbit(x[i])) got[i] = float(want[i]);  // unspecified
+      }
+      EXPECT_EQ(got[0], std::numeric_limits<float>::infinity()) << "rsqrt(+0)";
+      EXPECT_EQ(got[2], 0.f) << "rsqrt(+inf)";
+    }
+    EXPECT_TRUE(all_within(got, want, bound)) << unary_name(op);
   }
 }
 

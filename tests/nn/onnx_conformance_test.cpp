@@ -30,8 +30,6 @@ const std::set<std::string> kListedOps = {
 // Cases that use only listed ops with f32 data but need something the table
 // does not claim, and why. Each must still be rejected with a clear error.
 const std::map<std::string, std::string> kKnownUnclaimed = {
-    {"test_batchnorm_epsilon", "statistics are graph inputs, not constants (folded at load)"},
-    {"test_batchnorm_example", "statistics are graph inputs, not constants (folded at load)"},
     {"test_batchnorm_epsilon_training_mode", "training mode"},
     {"test_batchnorm_example_training_mode", "training mode"},
     {"test_dropout_default_mask", "mask output"},

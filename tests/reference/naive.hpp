@@ -84,7 +84,7 @@ inline std::vector<float> broadcast_binary(Binary op, const std::vector<float>& 
   return out;
 }
 
-enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu };
+enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu, rsqrt };
 // Exact value in double (scale_shift is the only op that rounds more than once in f32).
 inline double unary(Unary op, float x, float alpha, float beta) {
   switch (op) {
@@ -96,6 +96,7 @@ inline double unary(Unary op, float x, float alpha, float beta) {
     case Unary::neg: return -double(x);
     case Unary::square: return float(x * x);
     case Unary::leaky_relu: return std::isnan(x) || x >= 0 ? x : float(alpha * x);
+    case Unary::rsqrt: return 1.0 / std::sqrt(double(x));
   }
   return 0;
 }

@@ -11,8 +11,9 @@
 
 namespace umwelt::ops {
 
-// leaky_relu: x >= 0 ? x : alpha * x.
-enum class UnaryOp { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu };
+// leaky_relu: x >= 0 ? x : alpha * x. rsqrt: 1 / sqrt(x) for x >= 0 (the
+// result for x < 0 is unspecified: GLSL leaves sqrt of a negative undefined).
+enum class UnaryOp { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu, rsqrt };
 // prelu: a >= 0 ? a : a * b (b: the slope, broadcast like any operand).
 enum class BinaryOp { add, sub, mul, div, max, min, prelu };
 enum class ReduceOp { sum, max, argmax };

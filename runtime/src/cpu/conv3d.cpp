@@ -124,6 +124,27 @@ struct AlignedFloats {
   float* data;
 };
 
+// One output row of one channel from the tile buffer, whose channels are
+// `block` apart: out[q] = act(t[q * block] + add). The activation is chosen
+// outside the loop and written without branches: outputs are negative about
+// half the time, so `v < 0 ? slope * v : v` as a branch mispredicted on every
+// other element (it took 45% of LZ1 at batch 100).
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void store_row(const float* __restrict t, std::int64_t block, std::int64_t count, float* __restrict out, float add,
+               std::uint32_t act, float slope) {
+  if (act == UMW_ACT_RELU) {
+    for (std::int64_t q = 0; q < count; ++q) out[q] = std::max(t[q * block] + add, 0.f);
+  } else if (act == UMW_ACT_LEAKY_RELU) {
+    // max(v, 0) + slope * min(v, 0): the same value for every v, NaN and -0 included.
+    for (std::int64_t q = 0; q < count; ++q) {
+      const float v = t[q * block] + add;
+      out[q] = std::max(v, 0.f) + slope * std::min(v, 0.f);
+    }
+  } else {
+    for (std::int64_t q = 0; q < count; ++q) out[q] = t[q * block] + add;
+  }
+}
+
 const char* conv3d_tiled_isa() { return tiled_isa().name; }
 
 void conv3d_tiled(const CpuCall& call) {
@@ -234,9 +255,8 @@ void conv3d_tiled(const CpuCall& call) {
         for (std::int64_t j = 0; j < channels; ++j) {
           const std::int64_t k = g * Kg + b * block + j;
           const float add = has_bias ? bias[k] : 0.f;
-          float* o = out + (((n * K + k) * OD + od) * OH + oh0 + ri) * OW;
-          const float* t = tmp.data + ri * OW * block + j;
-          for (std::int64_t q = 0; q < OW; ++q) o[q] = abi::umw_activate(act, t[q * block] + add, p.slope);
+          store_row(tmp.data + ri * OW * block + j, block, OW, out + (((n * K + k) * OD + od) * OH + oh0 + ri) * OW, add,
+                    act, p.slope);
         }
     }
   });

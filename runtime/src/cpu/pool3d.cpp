@@ -41,7 +41,13 @@ void tap_outputs(int first, int s, int limit, int count, int& lo, int& hi) {
 
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void max_row(float* __restrict acc, const float* __restrict line, int lo, int hi, int s, int first) {
-  for (int ow = lo; ow < hi; ++ow) acc[ow] = abi::umw_max_nan(acc[ow], line[ow * s + first]);
+  // umw_max_nan written as selects, not `||`: on random data a branch here
+  // mispredicts half the time.
+  for (int ow = lo; ow < hi; ++ow) {
+    const float a = acc[ow], b = line[ow * s + first];
+    const float m = a > b ? a : b;  // b when either is NaN
+    acc[ow] = a != a ? a : m;       // a NaN accumulator stays
+  }
 }
 
 __attribute__((target_clones("avx512f", "avx2", "default")))
