@@ -113,6 +113,8 @@ const tiled::Isa& tiled_isa() {
 
 }  // namespace
 
+namespace {
+
 // A float buffer whose data starts on a 64-byte boundary, so the micro-kernels'
 // vector loads and stores never straddle two cache lines.
 struct AlignedFloats {
@@ -129,6 +131,9 @@ struct AlignedFloats {
 // outside the loop and written without branches: outputs are negative about
 // half the time, so `v < 0 ? slope * v : v` as a branch mispredicted on every
 // other element (it took 45% of LZ1 at batch 100).
+// In the anonymous namespace: an exported target_clones function gets an ifunc
+// that the dynamic loader resolves before a sanitizer runtime is up (the
+// clang fuzz build crashed at load).
 __attribute__((target_clones("avx512f", "avx2", "default")))
 void store_row(const float* __restrict t, std::int64_t block, std::int64_t count, float* __restrict out, float add,
                std::uint32_t act, float slope) {
@@ -144,6 +149,8 @@ void store_row(const float* __restrict t, std::int64_t block, std::int64_t count
     for (std::int64_t q = 0; q < count; ++q) out[q] = t[q * block] + add;
   }
 }
+
+}  // namespace
 
 const char* conv3d_tiled_isa() { return tiled_isa().name; }
 
