@@ -54,14 +54,6 @@ bool scalar_of(char type, std::size_t size, Scalar& s) {
   return true;
 }
 
-bool parse_number(std::string_view t, double& v) {
-  const char* b = t.data();
-  const char* e = b + t.size();
-  if (b != e && *b == '+') ++b;
-  auto r = std::from_chars(b, e, v);
-  return r.ec == std::errc() && r.ptr == e;
-}
-
 }  // namespace
 
 PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what) {

@@ -63,14 +63,6 @@ struct Lines {
   }
 };
 
-bool parse_number(std::string_view t, double& v) {
-  const char* b = t.data();
-  const char* e = b + t.size();
-  if (b != e && *b == '+') ++b;
-  auto r = std::from_chars(b, e, v);
-  return r.ec == std::errc() && r.ptr == e;
-}
-
 }  // namespace
 
 PointCloud parse_ply(const void* data, std::size_t size, const std::string& what) {

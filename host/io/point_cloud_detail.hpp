@@ -1,6 +1,7 @@
 #pragma once
 // Shared pieces of the point-cloud readers and writers (not installed).
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -12,6 +13,15 @@
 #include "umwelt/error.hpp"
 
 namespace umwelt::io::detail {
+
+// A whole ascii token as a number (a leading '+' allowed, as PLY and PCD writers emit).
+inline bool parse_number(std::string_view t, double& v) {
+  const char* b = t.data();
+  const char* e = b + t.size();
+  if (b != e && *b == '+') ++b;
+  auto r = std::from_chars(b, e, v);
+  return r.ec == std::errc() && r.ptr == e;
+}
 
 [[noreturn]] inline void fail(const std::string& what, const std::string& why) {
   throw Error(ErrorCode::invalid_argument, what + ": " + why);
