@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -86,31 +87,49 @@ __attribute__((target("avx2,fma"))) double fma_chains_avx2(long iterations) {
 }
 
 struct Peak {
-  double gflops = 0;
+  double gflops = 0;  // flops per second of thread CPU time, times the threads: the limit
+  double wall = 0;    // flops per wall-clock second: what the machine gave us just now
   const char* isa = "none";
 };
 
-// Median of 5 runs of the chains on `threads` threads at once.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// 5 runs of the chains on `threads` threads at once, medians. The machine is shared:
+// the limit counts each thread's own CPU time (a descheduled thread does not lower it),
+// the wall-clock rate says how much of it other processes left us.
 Peak measure_fma_peak(int threads) {
   Peak p;
   const bool avx512 = __builtin_cpu_supports("avx512f");
   if (!avx512 && !(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))) return p;
   p.isa = avx512 ? "AVX-512 (16 chains of 512-bit FMA per thread)" : "AVX2 (16 chains of 256-bit FMA per thread)";
   const long iters = avx512 ? kPeakIterations : 2 * kPeakIterations;
-  std::vector<double> rates;
+  std::vector<double> limit, wall;
   for (int rep = 0; rep < 5; ++rep) {
-    std::vector<double> flops(threads);
+    std::vector<double> flops(threads), cpu(threads);
     std::vector<std::thread> pool;
     const auto t0 = Clock::now();
     for (int t = 0; t < threads; ++t)
-      pool.emplace_back([&, t] { flops[t] = avx512 ? fma_chains_avx512(iters) : fma_chains_avx2(iters); });
+      pool.emplace_back([&, t] {
+        const double c0 = thread_cpu_seconds();
+        flops[t] = avx512 ? fma_chains_avx512(iters) : fma_chains_avx2(iters);
+        cpu[t] = thread_cpu_seconds() - c0;
+      });
     for (auto& th : pool) th.join();
     const double s = seconds_since(t0);
-    double total = 0;
-    for (double f : flops) total += f;
-    rates.push_back(total / s / 1e9);
+    double total = 0, per_cpu_second = 0;
+    for (int t = 0; t < threads; ++t) {
+      total += flops[t];
+      per_cpu_second += flops[t] / cpu[t];
+    }
+    wall.push_back(total / s / 1e9);
+    limit.push_back(per_cpu_second / 1e9);
   }
-  p.gflops = median(rates);
+  p.gflops = median(limit);
+  p.wall = median(wall);
   return p;
 }
 
@@ -302,6 +321,13 @@ std::string loaded_blas() {
 }
 #endif
 
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  std::string one;
+  f >> one;
+  return one.empty() ? "?" : one;
+}
+
 std::string cpu_name() {
   for (const auto& r : discover_devices())
     if (r.backend == Backend::cpu && !r.devices.empty()) return r.devices[0].name;
@@ -321,13 +347,14 @@ int main(int argc, char** argv) {
 #endif
   const Peak peak = measure_fma_peak(threads);
 
-  // Batch 1: 5 repetitions of >= 50 ms. Batch 100 takes up to seconds per call:
-  // 3 single calls on cpu and libtorch, one on the software devices (PoCL, lavapipe).
+  // Batch 1 on cpu and libtorch: 5 repetitions of >= 50 ms. Calls that take up to
+  // seconds: 3 single calls (batch 100 on cpu and libtorch, batch 1 on the software
+  // devices PoCL and lavapipe), or one (batch 100 on the software devices).
   auto configure = [](benchmark::internal::Benchmark* b, std::uint32_t n, bool software) {
     b->UseManualTime()->Unit(benchmark::kMillisecond);
-    if (n == 1)
+    if (n == 1 && !software)
       b->MinTime(0.05)->Repetitions(5)->ReportAggregatesOnly(true);
-    else if (!software)
+    else if (n == 1 || !software)
       b->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
     else
       b->Iterations(1)->Repetitions(1);
@@ -347,7 +374,8 @@ int main(int argc, char** argv) {
   std::printf("\n== conv3d layers of VoxNet / VoxNet-LZ1 / VoxNet-LZ2 (thesis 4.4.1, 4.4.3), input 32^3, NCDHW f32 ==\n");
   std::printf("machine: %s, %u hardware threads; %d threads for umwelt cpu and libtorch (UMWELT_THREADS)\n",
               cpu_name().c_str(), std::thread::hardware_concurrency(), threads);
-  std::printf("fp32 FMA peak: %.1f GFLOP/s on %d threads, %s\n", peak.gflops, threads, peak.isa);
+  std::printf("fp32 FMA peak: %.1f GFLOP/s on %d threads (per thread CPU second; %.1f per wall second now, load %s), %s\n",
+              peak.gflops, threads, peak.wall, load_average().c_str(), peak.isa);
 #if UMWELT_HAVE_LIBTORCH
   std::printf("peer: libtorch %s torch::conv3d (no autograd), %d threads, BLAS: %s; OPENBLAS_CORETYPE=%s\n",
               TORCH_VERSION, at::get_num_threads(), loaded_blas().c_str(),
@@ -358,7 +386,8 @@ int main(int argc, char** argv) {
   std::printf("peer: libtorch was not found at configure time; no libtorch column\n");
 #endif
   for (const auto& d : devs) std::printf("backend %s: %s (%s)\n", d.label.c_str(), d.info.name.c_str(), d.info.driver.c_str());
-  std::printf("times: medians of every timed call (batch 1: 5 runs of >= 50 ms; batch 100: 3 calls, 1 on PoCL/lavapipe)\n\n");
+  std::printf("times: medians of every timed call (batch 1: 5 runs of >= 50 ms, 3 calls on PoCL/lavapipe; batch 100: 3 calls, "
+              "1 on PoCL/lavapipe)\n\n");
   std::printf("%-24s %5s %-10s %10s %9s %7s %14s\n", "layer", "batch", "backend", "ms", "GFLOP/s", "%peak", "umwelt/libtorch");
   auto med = [](const std::string& k) {
     auto it = times().find(k);
