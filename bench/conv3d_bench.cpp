@@ -380,8 +380,10 @@ int main(int argc, char** argv) {
   std::printf("peer: libtorch %s torch::conv3d (no autograd), %d threads, BLAS: %s; OPENBLAS_CORETYPE=%s\n",
               TORCH_VERSION, at::get_num_threads(), loaded_blas().c_str(),
               std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
-  std::printf("      mkldnn %s; the peer allocates its output every call, umwelt writes into a preallocated tensor\n",
-              at::globalContext().userEnabledMkldnn() ? "enabled" : "disabled");
+  std::printf("      mkldnn %s; the peer allocates its output every call, umwelt writes into a preallocated tensor;"
+              " MALLOC_MMAP_THRESHOLD_=%s\n",
+              at::globalContext().userEnabledMkldnn() ? "enabled" : "disabled",
+              std::getenv("MALLOC_MMAP_THRESHOLD_") ? std::getenv("MALLOC_MMAP_THRESHOLD_") : "(unset: glibc default)");
 #else
   std::printf("peer: libtorch was not found at configure time; no libtorch column\n");
 #endif
