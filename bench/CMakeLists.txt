@@ -7,3 +7,13 @@ target_link_libraries(umwelt_bench_kernels PRIVATE umwelt::umwelt benchmark::ben
 include(${PROJECT_SOURCE_DIR}/cmake/libtorch.cmake)
 add_executable(umwelt_bench_conv3d conv3d_bench.cpp)
 target_link_libraries(umwelt_bench_conv3d PRIVATE umwelt::umwelt benchmark::benchmark umwelt_libtorch umwelt_warnings)
+
+# GEMM peers: OpenBLAS is loaded at run time (dlopen); Eigen, when found, runs one thread.
+find_package(Eigen3 3.3 NO_MODULE QUIET)
+target_link_libraries(umwelt_bench_kernels PRIVATE ${CMAKE_DL_LIBS})
+if(TARGET Eigen3::Eigen)
+  target_link_libraries(umwelt_bench_kernels PRIVATE Eigen3::Eigen)
+  target_compile_definitions(umwelt_bench_kernels PRIVATE UMWELT_BENCH_EIGEN=1)
+endif()
+add_executable(umwelt_bench_layers layers_bench.cpp)
+target_link_libraries(umwelt_bench_layers PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)

@@ -20,6 +20,7 @@
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF (-INFINITY)
 #elif defined(__cplusplus)
+#include <bit>
 #include <cmath>
 #include <cstdint>
 namespace umwelt::abi {
@@ -32,13 +33,40 @@ typedef std::uint32_t uint;
 #define UMW_ISNAN(x) isnan(x)
 #define UMW_NEG_INF uintBitsToFloat(0xff800000u)
 #endif
+#if defined(__OPENCL_VERSION__)
+#define UMW_AS_FLOAT(x) as_float(x)
+#elif defined(__cplusplus)
+#define UMW_AS_FLOAT(x) std::bit_cast<float>(x)
+#else
+#define UMW_AS_FLOAT(x) uintBitsToFloat(x)
+#endif
+#if defined(__cplusplus)
+#define UMW_EXP(x) std::exp(x)
+#define UMW_LOG(x) std::log(x)
+#else
+#define UMW_EXP(x) exp(x)
+#define UMW_LOG(x) log(x)
+#endif
+
+/* Conversions spelled so C, C++ and GLSL all accept them (GLSL has no casts). */
+#if defined(__OPENCL_VERSION__) || defined(__cplusplus)
+#define UMW_INT(x) ((int)(x))
+#define UMW_UINT(x) ((uint)(x))
+#define UMW_FLOAT(x) ((float)(x))
+#else
+#define UMW_INT(x) int(x)
+#define UMW_UINT(x) uint(x)
+#define UMW_FLOAT(x) float(x)
+#endif
 
 /* ---- element-wise ---------------------------------------------------- */
-/* conv3d_tiled on the devices: output channels per work item (registers).
- * Host and device code both read it; override with -DUMW_CONV3D_TILE_K. */
+/* conv3d_tiled on the devices: a work item computes TILE_K output channels
+ * times TILE_W neighbouring outputs along w. Host and device code both read
+ * them (the host sizes the launch). TILE_W is the float16 lane count. */
 #ifndef UMW_CONV3D_TILE_K
 #define UMW_CONV3D_TILE_K 8
 #endif
+#define UMW_CONV3D_TILE_W 16
 
 #define UMW_UNARY_IDENTITY 0u
 #define UMW_UNARY_SCALE_SHIFT 1u /* alpha * x + beta */
@@ -47,7 +75,8 @@ typedef std::uint32_t uint;
 #define UMW_UNARY_ABS 4u
 #define UMW_UNARY_NEG 5u
 #define UMW_UNARY_SQUARE 6u
-#define UMW_UNARY_COUNT 7u
+#define UMW_UNARY_LEAKY_RELU 7u /* x >= 0 ? x : alpha * x; NaN stays NaN */
+#define UMW_UNARY_COUNT 8u
 
 #define UMW_BINARY_ADD 0u
 #define UMW_BINARY_SUB 1u
@@ -55,7 +84,8 @@ typedef std::uint32_t uint;
 #define UMW_BINARY_DIV 3u
 #define UMW_BINARY_MAX 4u /* NaN in either operand gives NaN */
 #define UMW_BINARY_MIN 5u
-#define UMW_BINARY_COUNT 6u
+#define UMW_BINARY_PRELU 6u /* a >= 0 ? a : a * b (b: the slope); NaN stays NaN */
+#define UMW_BINARY_COUNT 7u
 
 /* Element-wise kernels see every operand as a 4-D strided view of the output
  * shape [d0, d1, d2, d3]; a broadcast dimension has stride 0. */
@@ -85,6 +115,7 @@ UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {
   if (op == UMW_UNARY_ABS) return x < 0.0f ? -x : x;
   if (op == UMW_UNARY_NEG) return -x;
   if (op == UMW_UNARY_SQUARE) return x * x;
+  if (op == UMW_UNARY_LEAKY_RELU) return x >= 0.0f ? x : alpha * x;
   return x;
 }
 
@@ -97,6 +128,7 @@ UMW_FN float umw_binary(uint op, float a, float b) {
   if (op == UMW_BINARY_MUL) return a * b;
   if (op == UMW_BINARY_DIV) return a / b;
   if (op == UMW_BINARY_MAX) return umw_max_nan(a, b);
+  if (op == UMW_BINARY_PRELU) return a >= 0.0f ? a : a * b;
   return umw_min_nan(a, b);
 }
 
@@ -141,6 +173,71 @@ UMW_FN float umw_activate(uint act, float x, float slope) {
 UMW_FN uint umw_geo_stride(uint g) { return g & 255u; }
 UMW_FN uint umw_geo_pad(uint g) { return (g >> 8) & 255u; }
 UMW_FN uint umw_geo_dilation(uint g) { return g >> 16; }
+
+/* ---- pool3d ------------------------------------------------------------ */
+#define UMW_POOL_MAX 0u
+#define UMW_POOL_AVG 1u             /* divide by the in-bounds taps */
+#define UMW_POOL_AVG_INCLUDE_PAD 2u /* divide by the taps inside the padded input */
+
+/* A window axis has n taps at start + k * dil (start may be negative, in the
+ * leading padding). The taps inside [lo, hi) are k in [umw_tap_first, umw_tap_end). */
+UMW_FN uint umw_tap_first(int start, uint dil, int lo) {
+  return start >= lo ? 0u : UMW_UINT((lo - start + UMW_INT(dil) - 1) / UMW_INT(dil));
+}
+UMW_FN uint umw_tap_end(int start, uint n, uint dil, int hi) {
+  if (start >= hi) return 0u;
+  const uint e = UMW_UINT((hi - 1 - start) / UMW_INT(dil)) + 1u;
+  return e < n ? e : n;
+}
+UMW_FN uint umw_tap_count(int start, uint n, uint dil, int lo, int hi) {
+  const uint f = umw_tap_first(start, dil, lo), e = umw_tap_end(start, n, dil, hi);
+  return e > f ? e - f : 0u;
+}
+
+/* ---- gemm ---------------------------------------------------------------
+ * A work-group of WG items computes a TILE_M x TILE_N block of one output
+ * matrix: its items form UMW_GEMM_TY rows of WG / UMW_GEMM_TY, and each item
+ * holds RM x RN results in registers: rows ty + i*TY, columns RN*tx + j
+ * (a float4 / vec4 per row, so RN is 4).
+ * TILE_N follows the device's work-group size (-DUMW_WG / specialisation
+ * constant 0); the launch has one work-group per tile per batch. */
+#define UMW_GEMM_RM 4u
+#define UMW_GEMM_RN 4u
+#define UMW_GEMM_TY 8u
+#define UMW_GEMM_BK 16u /* k-values staged in local memory per step */
+#define UMW_GEMM_TILE_M (UMW_GEMM_TY * UMW_GEMM_RM)
+#define UMW_GEMM_TILE_N(wg) ((wg) / UMW_GEMM_TY * UMW_GEMM_RN)
+#define UMW_GEMM_TILES(m, n, wg) \
+  ((((m) + UMW_GEMM_TILE_M - 1u) / UMW_GEMM_TILE_M) * (((n) + UMW_GEMM_TILE_N(wg) - 1u) / UMW_GEMM_TILE_N(wg)))
+
+/* ---- softmax ----------------------------------------------------------- */
+/* The last step of a softmax line with maximum m and s = sum exp(x - m):
+ * exp(x - m) / s, or for log-softmax x - m - log(s). */
+UMW_FN float umw_softmax_value(float x, float m, float s, uint log_out) {
+  return log_out != 0u ? (x - m) - UMW_LOG(s) : UMW_EXP(x - m) / s;
+}
+
+/* ---- occupancy_input --------------------------------------------------- */
+/* The network input of one voxel (thesis 4.3.1-4.3.2), from grid word a and
+ * pass count b. binary_logodds: a is an f32 log-odds, clamped to [-4, 4].
+ * density: hits h = a, passes p = b; (mu - 0.5) * 2 with mu = (1 + h) / (2 + h + p),
+ * computed as the equal (h - p) / (h + p + 2), which does not cancel near mu = 0.5.
+ * hit: (min(h, 1) - 0.5) * 2, i.e. 1 for a hit, else -1. */
+#define UMW_OCC_BINARY_LOGODDS 0u
+#define UMW_OCC_DENSITY 1u
+#define UMW_OCC_HIT 2u
+
+UMW_FN float umw_occupancy(uint model, uint a, uint b) {
+  if (model == UMW_OCC_BINARY_LOGODDS) {
+    const float l = UMW_AS_FLOAT(a);
+    return l < -4.0f ? -4.0f : (l > 4.0f ? 4.0f : l); /* NaN stays NaN */
+  }
+  if (model == UMW_OCC_DENSITY) {
+    const float h = UMW_FLOAT(a), p = UMW_FLOAT(b);
+    return (h - p) / ((h + p) + 2.0f);
+  }
+  return a > 0u ? 1.0f : -1.0f;
+}
 
 #if defined(__cplusplus) || defined(__OPENCL_VERSION__)
 /* ---- parameter layouts (C++ and OpenCL C; the GLSL shaders mirror them) - */
@@ -189,6 +286,48 @@ typedef struct Conv3dParams {
   uint flags;  /* bit 0: has bias; bits 8..15: activation */
   float slope;
 } Conv3dParams;
+/* pool3d: out[nc, od, oh, ow] = max or mean over the window taps of
+ * in[nc, id, ih, iw], id = od*stride - pad + kd*dilation (geo_* packs stride,
+ * pad and dilation as in conv3d; end_* is the padding after the last element).
+ * nc runs over N*C; NCDHW contiguous; one item per output element. */
+typedef struct Pool3dParams {
+  uint base, items, op;
+  uint in_d, in_h, in_w;
+  uint out_d, out_h, out_w;
+  uint k_d, k_h, k_w;
+  uint geo_d, geo_h, geo_w;
+  uint end_d, end_h, end_w;
+  uint in_off, out_off;
+} Pool3dParams;
+/* global_avgpool: out[g] = (sum of in[g*spatial .. (g+1)*spatial)) / spatial.
+ * One work-group per output: item l of the group sums elements l, l+WG, ...
+ * in order, then the group adds its items in a halving tree. items = outputs*WG. */
+typedef struct GlobalPoolParams {
+  uint base, items, spatial, in_off, out_off;
+} GlobalPoolParams;
+/* out[b,i,j] = act(alpha * sum_k a[b,i,k] * b[b,k,j] + beta * c[b,i,j]) with
+ * out contiguous [batch, m, n] at out_off, a, b and c strided (a stride 0
+ * broadcasts; c only if has_c). Items: batch * UMW_GEMM_TILES(m, n, WG) * WG. */
+typedef struct GemmParams {
+  uint base, items;
+  uint m, n, k;
+  uint a_off, a_sb, a_sm, a_sk;
+  uint b_off, b_sb, b_sk, b_sn;
+  uint c_off, c_sb, c_sm, c_sn;
+  uint out_off, has_c, act;
+  float alpha, beta, slope;
+} GemmParams;
+
+/* occupancy_input uses ElementwiseParams: op = model, out = the input
+ * (f32), a = grid, b = passes (the grid again when there are none). */
+/* softmax along the middle axis of a contiguous [outer, len, inner] tensor;
+ * a line is the len elements of one (outer, inner) pair, inner apart.
+ * softmax: one item per line, folding in index order. softmax_wide: one
+ * work-group per line (lane-strided folds, then a halving tree), for long lines.
+ * items = lines (softmax) or lines * WG (softmax_wide). */
+typedef struct SoftmaxParams {
+  uint base, items, len, inner, in_off, out_off, log_out;
+} SoftmaxParams;
 #endif
 
 #if defined(__cplusplus)

@@ -3,6 +3,7 @@
 #include "umwelt/ops.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -403,10 +404,294 @@ Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tens
   if (o.algorithm == Conv3dAlgorithm::direct)
     return launch(ctx, "conv3d_direct", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
                   u32(out.numel(), name, "output count"));
-  // conv3d_tiled: one item per output position and block of UMW_CONV3D_TILE_K channels of a group.
+  // conv3d_tiled: one item per block of UMW_CONV3D_TILE_K channels of a group
+  // times UMW_CONV3D_TILE_W outputs along w.
   const std::size_t kg = expect[1] / o.groups, blocks = (kg + UMW_CONV3D_TILE_K - 1) / UMW_CONV3D_TILE_K;
+  const std::size_t chunks = (expect[4] + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
   return launch(ctx, "conv3d_tiled", {&input.buffer(), &weight.buffer(), &b, &out.buffer()}, p,
-                u32(out.numel() / expect[1] * o.groups * blocks, name, "output count"));
+                u32(expect[0] * o.groups * blocks * expect[2] * expect[3] * chunks, name, "output count"));
+}
+
+Shape pool3d_output_shape(const Shape& input, const Pool3dOptions& o) {
+  const std::string name = "pool3d";
+  if (input.size() != 5) fail(name, "input " + to_string(input) + " is not [N, C, D, H, W]");
+  Shape out = {input[0], input[1], 0, 0, 0};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::string axis = a == 0 ? "d" : a == 1 ? "h" : "w";
+    if (o.kernel[a] < 1 || o.kernel[a] > 255) fail(name, "kernel size of axis " + axis + " must be 1..255");
+    if (o.stride[a] < 1 || o.stride[a] > 255) fail(name, "stride of axis " + axis + " must be 1..255");
+    if (o.dilation[a] < 1 || o.dilation[a] > 255) fail(name, "dilation of axis " + axis + " must be 1..255");
+    if (o.padding[a] > 255 || o.padding_end[a] > 255) fail(name, "padding of axis " + axis + " must be 0..255");
+    const std::int64_t in = std::int64_t(input[2 + a]), stride = o.stride[a];
+    const std::int64_t extent = std::int64_t(o.dilation[a]) * (o.kernel[a] - 1) + 1;
+    const std::int64_t room = in + o.padding[a] + o.padding_end[a] - extent;
+    if (room < 0)
+      fail(name, "window extent " + std::to_string(extent) + " along " + axis + " exceeds the padded input " +
+                     std::to_string(in + o.padding[a] + o.padding_end[a]));
+    std::int64_t n = (room + (o.ceil_mode ? stride - 1 : 0)) / stride + 1;
+    // PyTorch's ceil_mode rule: the last window must start inside the input
+    // or the leading padding, never in the trailing padding alone.
+    if (o.ceil_mode && (n - 1) * stride >= in + o.padding[a]) --n;
+    out[2 + a] = static_cast<std::size_t>(n);
+  }
+  return out;
+}
+
+namespace {
+Event pool3d_call(Context& ctx, const std::string& name, std::uint32_t op, const Tensor& input, const Tensor& out,
+                  const Pool3dOptions& o) {
+  check_owner(ctx, input, name, "input");
+  check_owner(ctx, out, name, "out");
+  check_dtype(input, {DType::f32}, name, "input");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!input.is_contiguous()) fail(name, "input " + input.describe() + " must be contiguous");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  const Shape expect = pool3d_output_shape(input.shape(), o);
+  if (out.shape() != expect) fail(name, "out " + out.describe() + " must be " + to_string(expect));
+  abi::Pool3dParams p{};
+  p.op = op;
+  p.in_d = u32(input.shape()[2], name, "input depth");
+  p.in_h = u32(input.shape()[3], name, "input height");
+  p.in_w = u32(input.shape()[4], name, "input width");
+  p.out_d = u32(expect[2], name, "output depth");
+  p.out_h = u32(expect[3], name, "output height");
+  p.out_w = u32(expect[4], name, "output width");
+  p.k_d = o.kernel[0];
+  p.k_h = o.kernel[1];
+  p.k_w = o.kernel[2];
+  std::uint32_t* geo[3] = {&p.geo_d, &p.geo_h, &p.geo_w};
+  for (std::size_t a = 0; a < 3; ++a) *geo[a] = o.stride[a] | (o.padding[a] << 8) | (o.dilation[a] << 16);
+  p.end_d = o.padding_end[0];
+  p.end_h = o.padding_end[1];
+  p.end_w = o.padding_end[2];
+  u32(input.numel(), name, "input element count");
+  p.in_off = u32(input.offset(), name, "offset");
+  p.out_off = u32(out.offset(), name, "offset");
+  return launch(ctx, "pool3d", {&input.buffer(), &out.buffer()}, p, u32(out.numel(), name, "output count"));
+}
+}  // namespace
+
+Event maxpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options) {
+  return pool3d_call(ctx, "maxpool3d", UMW_POOL_MAX, input, out, options);
+}
+
+Event avgpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options) {
+  return pool3d_call(ctx, "avgpool3d", options.count_include_pad ? UMW_POOL_AVG_INCLUDE_PAD : UMW_POOL_AVG, input,
+                     out, options);
+}
+
+Event global_avgpool(Context& ctx, const Tensor& input_view, const Tensor& out) {
+  const std::string name = "global_avgpool";
+  check_owner(ctx, input_view, name, "input");
+  check_owner(ctx, out, name, "out");
+  check_dtype(input_view, {DType::f32}, name, "input");
+  check_dtype(out, {DType::f32}, name, "out");
+  const Shape& is = input_view.shape();
+  if (is.size() < 2) fail(name, "input " + input_view.describe() + " is not [N, C, ...]");
+  std::size_t spatial = 1;
+  for (std::size_t i = 2; i < is.size(); ++i) spatial *= is[i];
+  bool out_ok = out.rank() >= 2 && out.shape()[0] == is[0] && out.shape()[1] == is[1];
+  for (std::size_t i = 2; out_ok && i < out.rank(); ++i) out_ok = out.shape()[i] == 1;
+  if (!out_ok || !out.is_contiguous())
+    fail(name, "out " + out.describe() + " must be contiguous [" + std::to_string(is[0]) + ", " +
+                   std::to_string(is[1]) + "] or that with trailing 1s");
+  if (out.numel() == 0) return {};
+  if (spatial == 0) fail(name, "input " + input_view.describe() + " has no spatial elements to average");
+  Event ev;
+  const Tensor in = contiguous_f32(ctx, input_view, ev);
+  abi::GlobalPoolParams p{};
+  p.spatial = u32(spatial, name, "spatial size");
+  u32(in.numel(), name, "input element count");
+  p.in_off = u32(in.offset(), name, "offset");
+  p.out_off = u32(out.offset(), name, "offset");
+  const std::uint64_t items = std::uint64_t(out.numel()) * ctx.work_group_size();
+  ev.append(launch(ctx, "global_avgpool", {&in.buffer(), &out.buffer()}, p, u32(items, name, "N*C*work-group size")));
+  return ev;
+}
+
+namespace {
+// Largest element index a strided view reaches (0 for an empty view).
+std::uint64_t last_index(const Tensor& t) {
+  std::uint64_t at = t.offset();
+  for (std::size_t d = 0; d < t.rank(); ++d) {
+    if (t.shape()[d] == 0) return 0;
+    at += std::uint64_t(t.shape()[d] - 1) * t.strides()[d];
+  }
+  return at;
+}
+
+// True when two views of one buffer may share elements (their index ranges intersect).
+bool may_overlap(const Tensor& x, const Tensor& y) {
+  if (x.buffer().impl() != y.buffer().impl() || x.numel() == 0 || y.numel() == 0) return false;
+  return x.offset() <= last_index(y) && y.offset() <= last_index(x);
+}
+}  // namespace
+
+Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out, const GemmOptions& o) {
+  const std::string name = "gemm";
+  check_owner(ctx, a, name, "a");
+  check_owner(ctx, b, name, "b");
+  check_owner(ctx, out, name, "out");
+  check_dtype(a, {DType::f32}, name, "a");
+  check_dtype(b, {DType::f32}, name, "b");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (a.rank() != 2 && a.rank() != 3) fail(name, "a " + a.describe() + " is not [M, K] or [B, M, K]");
+  if (b.rank() != 2 && b.rank() != 3) fail(name, "b " + b.describe() + " is not [K, N] or [B, K, N]");
+  const std::size_t M = a.shape()[a.rank() - 2], K = a.shape()[a.rank() - 1];
+  const std::size_t N = b.shape()[b.rank() - 1];
+  if (b.shape()[b.rank() - 2] != K)
+    fail(name, "a " + a.describe() + " has K = " + std::to_string(K) + " columns but b " + b.describe() + " has " +
+                   std::to_string(b.shape()[b.rank() - 2]) + " rows");
+  const std::size_t ba = a.rank() == 3 ? a.shape()[0] : 1, bb = b.rank() == 3 ? b.shape()[0] : 1;
+  if (ba != bb && ba != 1 && bb != 1)
+    fail(name, "batch sizes of a " + a.describe() + " and b " + b.describe() + " differ and neither is 1");
+  const std::size_t batch = std::max(ba, bb);
+  const Shape expect = (a.rank() == 3 || b.rank() == 3) ? Shape{batch, M, N} : Shape{M, N};
+  if (out.shape() != expect || !out.is_contiguous())
+    fail(name, "out " + out.describe() + " must be contiguous with shape " + to_string(expect));
+  if (!std::isfinite(o.alpha) || !std::isfinite(o.beta) || !std::isfinite(o.slope))
+    fail(name, "alpha, beta and slope must be finite");
+  const bool has_c = c.buffer().valid();
+  Tensor cb;
+  if (has_c) {
+    check_owner(ctx, c, name, "c");
+    check_dtype(c, {DType::f32}, name, "c");
+    bool fits = c.rank() <= expect.size();
+    for (std::size_t i = 0; fits && i < c.rank(); ++i) {
+      const std::size_t want = expect[expect.size() - c.rank() + i];
+      fits = c.shape()[i] == want || c.shape()[i] == 1;
+    }
+    if (!fits) fail(name, "c " + c.describe() + " does not broadcast to out's shape " + to_string(expect));
+    cb = c.broadcast_to(expect);
+  }
+  if (out.numel() == 0) return {};
+  // The CPU keeps partial sums in out, so an input sharing its memory would be
+  // read after it was overwritten.
+  for (const auto& [t, what] : {std::pair<const Tensor*, const char*>{&a, "a"}, {&b, "b"}, {&c, "c"}})
+    if (t->buffer().valid() && may_overlap(out, *t))
+      fail(name, "out " + out.describe() + " overlaps " + what + " " + t->describe());
+
+  // Batch strides of 0 repeat a matrix that has no batch dim (or a batch of 1).
+  auto batch_stride = [](const Tensor& t) -> std::size_t { return t.rank() == 3 && t.shape()[0] > 1 ? t.strides()[0] : 0; };
+  for (const Tensor* t : std::initializer_list<const Tensor*>{&a, &b, &cb})
+    if (t->buffer().valid() && last_index(*t) > std::numeric_limits<std::uint32_t>::max())
+      fail(name, t->describe() + " reaches past the 2^32 elements a kernel indexes");
+  abi::GemmParams p{};
+  p.m = u32(M, name, "M");
+  p.n = u32(N, name, "N");
+  p.k = u32(K, name, "K");
+  p.a_off = u32(a.offset(), name, "offset");
+  p.a_sb = u32(batch_stride(a), name, "stride");
+  p.a_sm = u32(a.strides()[a.rank() - 2], name, "stride");
+  p.a_sk = u32(a.strides()[a.rank() - 1], name, "stride");
+  p.b_off = u32(b.offset(), name, "offset");
+  p.b_sb = u32(batch_stride(b), name, "stride");
+  p.b_sk = u32(b.strides()[b.rank() - 2], name, "stride");
+  p.b_sn = u32(b.strides()[b.rank() - 1], name, "stride");
+  if (has_c) {
+    const std::size_t r = cb.rank();
+    p.c_off = u32(cb.offset(), name, "offset");
+    p.c_sb = r == 3 ? u32(cb.strides()[0], name, "stride") : 0u;
+    p.c_sm = u32(cb.strides()[r - 2], name, "stride");
+    p.c_sn = u32(cb.strides()[r - 1], name, "stride");
+  }
+  p.out_off = u32(out.offset(), name, "offset");
+  p.has_c = has_c ? 1u : 0u;
+  p.act = static_cast<std::uint32_t>(o.activation);
+  p.alpha = o.alpha;
+  p.beta = o.beta;
+  p.slope = o.slope;
+  const Buffer& cbuf = has_c ? cb.buffer() : out.buffer();
+  // Thin products (fewer rows or columns than a quarter tile) would leave most
+  // of a tile idle: one item per output instead. Else one work-group per
+  // output tile per batch (tile geometry: umwelt_abi.h).
+  const std::uint64_t wg = ctx.work_group_size(), tm = UMW_GEMM_TILE_M, tn = UMW_GEMM_TILE_N(wg);
+  if (M * 4 < tm || N * 4 < tn)
+    return launch(ctx, "gemm_small", {&a.buffer(), &b.buffer(), &cbuf, &out.buffer()}, p,
+                  u32(out.numel(), name, "output count"));
+  const std::uint64_t groups = std::uint64_t(batch) * ((M + tm - 1) / tm) * ((N + tn - 1) / tn);
+  return launch(ctx, "gemm_tiled", {&a.buffer(), &b.buffer(), &cbuf, &out.buffer()}, p,
+                u32(groups * wg, name, "work-item count"));
+}
+
+Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& bias, const Tensor& out,
+            Activation activation, float slope) {
+  const std::string name = "dense";
+  check_owner(ctx, x, name, "x");
+  check_owner(ctx, weight, name, "weight");
+  if (x.rank() != 2) fail(name, "x " + x.describe() + " is not [M, K]");
+  if (weight.rank() != 2) fail(name, "weight " + weight.describe() + " is not [N, K]");
+  if (weight.shape()[1] != x.shape()[1])
+    fail(name, "weight " + weight.describe() + " expects K = " + std::to_string(weight.shape()[1]) + " inputs, x " +
+                   x.describe() + " has " + std::to_string(x.shape()[1]));
+  if (bias.buffer().valid() && bias.shape() != Shape{weight.shape()[0]})
+    fail(name, "bias " + bias.describe() + " must be [N] = [" + std::to_string(weight.shape()[0]) + "]");
+  GemmOptions o;
+  o.activation = activation;
+  o.slope = slope;
+  return gemm(ctx, x, weight.permute({1, 0}), bias, out, o);
+}
+
+Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log) {
+  const std::string name = log ? "log_softmax" : "softmax";
+  check_owner(ctx, in, name, "in");
+  check_owner(ctx, out, name, "out");
+  check_dtype(in, {DType::f32}, name, "in");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!in.is_contiguous()) fail(name, "in " + in.describe() + " must be contiguous");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  if (out.shape() != in.shape()) fail(name, "out " + out.describe() + " must have in's shape " + to_string(in.shape()));
+  if (axis >= in.rank()) fail(name, "axis " + std::to_string(axis) + " is outside " + in.describe());
+  if (in.numel() == 0) return {};
+  std::size_t outer = 1, inner = 1;
+  for (std::size_t i = 0; i < axis; ++i) outer *= in.shape()[i];
+  for (std::size_t i = axis + 1; i < in.rank(); ++i) inner *= in.shape()[i];
+  abi::SoftmaxParams p{};
+  p.len = u32(in.shape()[axis], name, "axis length");
+  p.inner = u32(inner, name, "inner size");
+  u32(in.numel(), name, "element count");
+  p.in_off = u32(in.offset(), name, "offset");
+  p.out_off = u32(out.offset(), name, "offset");
+  p.log_out = log ? 1u : 0u;
+  const std::uint64_t lines = std::uint64_t(outer) * inner, wg = ctx.work_group_size();
+  // Long lines (a flattened tensor, len up to ~1e6) get a work-group each;
+  // short ones (class scores) an item each. docs/KERNELS.md states the rule.
+  if (p.len > 2 * wg)
+    return launch(ctx, "softmax_wide", {&in.buffer(), &out.buffer()}, p, u32(lines * wg, name, "lines * work-group size"));
+  return launch(ctx, "softmax", {&in.buffer(), &out.buffer()}, p, u32(lines, name, "line count"));
+}
+
+Event occupancy_input(Context& ctx, OccupancyModel model, const Tensor& grid, const Tensor& passes,
+                      const Tensor& out) {
+  const std::string name = "occupancy_input";
+  check_owner(ctx, grid, name, "grid");
+  check_owner(ctx, out, name, "out");
+  check_dtype(out, {DType::f32}, name, "out");
+  if (!out.is_contiguous()) fail(name, "out " + out.describe() + " must be contiguous");
+  if (out.shape() != grid.shape())
+    fail(name, "out " + out.describe() + " must have the grid's shape " + to_string(grid.shape()));
+  const bool has_passes = passes.buffer().valid();
+  std::uint32_t code = UMW_OCC_HIT;
+  if (model == OccupancyModel::binary_logodds) {
+    code = UMW_OCC_BINARY_LOGODDS;
+    check_dtype(grid, {DType::f32}, name, "grid (f32 log-odds for binary_logodds)");
+  } else {
+    check_dtype(grid, {DType::u32}, name, "grid (u32 hit counts for density and hit)");
+  }
+  if (model == OccupancyModel::density) {
+    code = UMW_OCC_DENSITY;
+    if (!has_passes) fail(name, "passes must be given (u32 pass counts) for the density model");
+    check_owner(ctx, passes, name, "passes");
+    check_dtype(passes, {DType::u32}, name, "passes");
+    if (passes.shape() != grid.shape())
+      fail(name, "passes " + passes.describe() + " must have the grid's shape " + to_string(grid.shape()));
+  } else if (has_passes) {
+    fail(name, "passes " + passes.describe() + " is used only by the density model; pass an empty Tensor");
+  }
+  // The element-wise launcher coalesces the views; without passes the grid
+  // stands in as the unused third operand.
+  const Tensor& b = has_passes ? passes : grid;
+  return elementwise(ctx, "occupancy_input", code, out, grid, &b, 0.f, 0.f, name);
 }
 
 }  // namespace umwelt::ops

@@ -27,11 +27,30 @@ constexpr KernelEntry conv3d[] = {
     {"conv3d", "conv3d_direct", 4, sizeof(abi::Conv3dParams), cpu::conv3d_direct},
     {"conv3d", "conv3d_tiled", 4, sizeof(abi::Conv3dParams), cpu::conv3d_tiled},
 };
+constexpr KernelEntry pool3d[] = {
+    {"pool3d", "pool3d", 2, sizeof(abi::Pool3dParams), cpu::pool3d},
+    {"pool3d", "global_avgpool", 2, sizeof(abi::GlobalPoolParams), cpu::global_avgpool},
+};
+constexpr KernelEntry gemm[] = {
+    {"gemm", "gemm_tiled", 4, sizeof(abi::GemmParams), cpu::gemm_tiled},
+    {"gemm", "gemm_small", 4, sizeof(abi::GemmParams), cpu::gemm_small},
+};
+constexpr KernelEntry softmax[] = {
+    {"softmax", "softmax", 2, sizeof(abi::SoftmaxParams), cpu::softmax},
+    {"softmax", "softmax_wide", 2, sizeof(abi::SoftmaxParams), cpu::softmax_wide},
+};
+constexpr KernelEntry occupancy_input[] = {
+    {"occupancy_input", "occupancy_input", 3, sizeof(abi::ElementwiseParams), cpu::occupancy_input},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
     {"scatter_add", scatter_add},
     {"conv3d", conv3d},
+    {"pool3d", pool3d},
+    {"gemm", gemm},
+    {"softmax", softmax},
+    {"occupancy_input", occupancy_input},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the
