@@ -11,7 +11,6 @@
 // conv3d(|x|, |w|, |b|), computed by libtorch in f64.
 //
 // Without libtorch the tests skip, and fail under UMWELT_REQUIRE_PEERS=1 (CI).
-#include <cstdlib>
 #include <random>
 
 #include "support/backends.hpp"
@@ -208,13 +207,6 @@ TEST_P(Conv3dLibtorch, AsymmetricPaddingRandomShapes) {
   a.padding_end = std::array<std::uint32_t, 3>{2, 0, 0};
   if (ops::conv3d_output_shape({1, 1, 4, 4, 4}, {1, 1, 3, 3, 3}, a)[2] != 4)
     GTEST_SKIP() << "ops::conv3d ignores padding_end yet";
-  // Known bug of the cpu conv3d on main at f63d35f: with padding_end > padding it reads
-  // outside the input (outputs off by up to 1e35, e.g. input [1,1,1,7,7], weight
-  // [1,1,1,3,3], padding_end w = 1). Reported to the conv3d owner; remove this skip when
-  // fixed. UMWELT_TEST_KNOWN_BUGS=1 runs the case anyway.
-  const char* known = std::getenv("UMWELT_TEST_KNOWN_BUGS");
-  if (GetParam().backend == Backend::cpu && !(known && std::string(known) == "1"))
-    GTEST_SKIP() << "known bug: cpu conv3d with padding_end > padding reads out of bounds";
   check_random(37, 16, 1, true);
 }
 
