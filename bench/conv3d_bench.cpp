@@ -388,6 +388,10 @@ int main(int argc, char** argv) {
   std::printf("peer: libtorch was not found at configure time; no libtorch column\n");
 #endif
   for (const auto& d : devs) std::printf("backend %s: %s (%s)\n", d.label.c_str(), d.info.name.c_str(), d.info.driver.c_str());
+  if (std::atof(load_average().c_str()) > std::thread::hardware_concurrency())
+    std::printf("warning: load average %s on %u hardware threads: other processes preempt the threads; the medians and "
+                "ratios are noisy (a barrier of libtorch's OpenMP waits for its slowest thread)\n",
+                load_average().c_str(), std::thread::hardware_concurrency());
   std::printf("times: medians of every timed call (batch 1: 5 runs of >= 50 ms, 3 calls on PoCL/lavapipe; batch 100: 3 calls, "
               "1 on PoCL/lavapipe)\n\n");
   std::printf("%-24s %5s %-10s %10s %9s %7s %14s\n", "layer", "batch", "backend", "ms", "GFLOP/s", "%peak", "umwelt/libtorch");
