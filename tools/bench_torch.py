@@ -109,7 +109,11 @@ def main():
           "blas": loaded_blas(), "blas_choice": args.blas, "mkldnn": torch.backends.mkldnn.enabled and torch.backends.mkldnn.is_available(),
           "malloc_env": {k: os.environ[k] for k in MALLOC_KEEP if k in os.environ},
           "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE"), "machine": cpu_model(),
-          "hardware_threads": os.cpu_count(), "runs": args.runs, "warmup": args.warmup})
+          "hardware_threads": os.cpu_count(), "load_average": os.getloadavg()[0], "runs": args.runs,
+          "warmup": args.warmup})
+    if os.getloadavg()[0] > (os.cpu_count() or 1):
+        print(f"bench_torch: warning: load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} hardware threads; "
+              "multi-threaded timings are noisy (OpenMP barriers wait for preempted threads)", file=sys.stderr)
     rows = []
     for name in args.models.split(","):
         eager = voxnet.build(name)
