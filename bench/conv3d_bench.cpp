@@ -299,12 +299,6 @@ std::string load_average() {
   return one.empty() ? "?" : one;
 }
 
-std::string cpu_name() {
-  for (const auto& r : discover_devices())
-    if (r.backend == Backend::cpu && !r.devices.empty()) return r.devices[0].name;
-  return "?";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -344,7 +338,7 @@ int main(int argc, char** argv) {
 
   std::printf("\n== conv3d layers of VoxNet / VoxNet-LZ1 / VoxNet-LZ2 (thesis 4.4.1, 4.4.3), input 32^3, NCDHW f32 ==\n");
   std::printf("machine: %s, %u hardware threads; %d threads for umwelt cpu and libtorch (UMWELT_THREADS)\n",
-              cpu_name().c_str(), std::thread::hardware_concurrency(), threads);
+              bench::cpu_name().c_str(), std::thread::hardware_concurrency(), threads);
   std::printf("fp32 FMA peak: %.1f GFLOP/s on %d threads (per thread CPU second; %.1f per wall second now, load %s), %s\n",
               peak.gflops, threads, peak.wall, load_average().c_str(), peak.isa);
 #if UMWELT_HAVE_LIBTORCH

@@ -316,12 +316,6 @@ class SummaryReporter : public benchmark::ConsoleReporter {
   std::map<std::string, std::string> errors;
 };
 
-std::string cpu_name() {
-  for (const auto& r : discover_devices())
-    if (r.backend == Backend::cpu && !r.devices.empty()) return r.devices[0].name;
-  return "?";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -360,7 +354,7 @@ int main(int argc, char** argv) {
   SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
 
-  std::printf("\n== umwelt kernel throughput (medians of 5), machine: %s, %u hardware threads ==\n", cpu_name().c_str(),
+  std::printf("\n== umwelt kernel throughput (medians of 5), machine: %s, %u hardware threads ==\n", bench::cpu_name().c_str(),
               std::thread::hardware_concurrency());
   std::printf("peers: std::transform / std::accumulate = plain single-threaded loop; memcpy counts read+write bytes\n");
   auto get = [&](const std::string& k) -> const SummaryReporter::Result* {

@@ -41,6 +41,13 @@ inline Context& context(const Device& d) {
   return *slot;
 }
 
+// The CPU's model name, for the machine line of a report.
+inline std::string cpu_name() {
+  for (const auto& r : discover_devices())
+    if (r.backend == Backend::cpu && !r.devices.empty()) return r.devices[0].name;
+  return "?";
+}
+
 inline double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());

@@ -18,19 +18,6 @@ struct Field {
   bool rgb_bits = false;  // a packed colour: its 4 bytes are a u32, whatever TYPE says
 };
 
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    std::size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
-
 bool to_size(std::string_view t, std::size_t& v) {
   unsigned long long x = 0;
   auto r = std::from_chars(t.data(), t.data() + t.size(), x);

@@ -14,6 +14,20 @@
 
 namespace umwelt::io::detail {
 
+// The whitespace-separated tokens of a header or ascii data line.
+inline std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    std::size_t j = i;
+    while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
+    if (j > i) out.push_back(line.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
 // A whole ascii token as a number (a leading '+' allowed, as PLY and PCD writers emit).
 inline bool parse_number(std::string_view t, double& v) {
   const char* b = t.data();
