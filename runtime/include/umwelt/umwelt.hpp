@@ -4,6 +4,7 @@
 #include "umwelt/context.hpp"
 #include "umwelt/device.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/grid.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/tensor.hpp"
 #include "umwelt/version.hpp"
