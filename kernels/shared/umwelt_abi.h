@@ -333,6 +333,22 @@ typedef struct GemmParams {
 typedef struct SoftmaxParams {
   uint base, items, len, inner, in_off, out_off, log_out;
 } SoftmaxParams;
+/* elevation_rays: one item per ray (points[i], origins[i * org_stride / 3]),
+ * f32 xyz triples; updates the i32 scan aggregates (3 channels of `chan`
+ * cells at scan_off, see umwelt_elevation.h) and the u32 stats counters.
+ * rmin / rmax: ranges in fixed-point voxels (2^-15), 0 = no limit. */
+typedef struct ElevationRaysParams {
+  uint base, items, pts_off, org_off, org_stride, scan_off, chan, stats_off;
+  float roi_x, roi_y, roi_z, inv_res;
+  uint dimx, dimy, ringx, ringy, nbx, nby, rmin, rmax;
+} ElevationRaysParams;
+/* elevation_merge: one item per storage cell; folds the scan aggregates into
+ * the f32 min_z / max_z maps and resets them. Height of fixed-point q:
+ * z0 + float(q) * zscale (zscale = resolution * 2^-15). */
+typedef struct ElevationMergeParams {
+  uint base, items, scan_off, chan, min_off, max_off;
+  float z0, zscale;
+} ElevationMergeParams;
 #endif
 
 #if defined(__cplusplus)

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "backend.hpp"
+#include "ops_support.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt_abi.h"
 
@@ -16,53 +17,7 @@ namespace {
 namespace abi = umwelt::abi;
 using detail::Launch;
 
-[[noreturn]] void fail(const std::string& op, const std::string& why) {
-  throw Error(ErrorCode::invalid_argument, op + ": " + why);
-}
-
-std::uint32_t u32(std::size_t v, const std::string& op, const char* what) {
-  if (v > std::numeric_limits<std::uint32_t>::max())
-    fail(op, std::string(what) + " " + std::to_string(v) + " exceeds the 2^32 elements a kernel indexes");
-  return static_cast<std::uint32_t>(v);
-}
-
-void check_owner(Context& ctx, const Tensor& t, const std::string& op, const char* name) {
-  if (!t.buffer().valid()) fail(op, std::string(name) + " has no buffer");
-  if (t.buffer().impl()->owner.get() != &ctx.impl())
-    fail(op, std::string(name) + " " + t.describe() + " belongs to another context");
-}
-
-void check_dtype(const Tensor& t, std::initializer_list<DType> allowed, const std::string& op, const char* name) {
-  for (DType d : allowed)
-    if (t.dtype() == d) return;
-  fail(op, std::string(name) + " " + t.describe() + " has an unsupported dtype");
-}
-
-// Enqueues `entry` over `items` invocations, split so no dispatch exceeds the
-// device's work-group count limit. P starts with base, items.
-template <class P>
-Event launch(Context& ctx, std::string_view entry_name, std::initializer_list<const Buffer*> buffers, P params,
-             std::uint32_t items) {
-  const detail::KernelEntry& entry = detail::kernel_entry(entry_name);
-  detail::BackendImpl& impl = ctx.impl();
-  params.base = 0;
-  params.items = items;
-  Launch l;
-  l.entry = &entry;
-  for (const Buffer* b : buffers) l.buffers.push_back(b->shared_impl());
-  const std::uint64_t wg = impl.work_group_size();
-  const std::uint64_t per_dispatch = std::max<std::uint64_t>(wg, std::uint64_t(impl.info().max_group_count[0]) * wg);
-  std::vector<std::shared_ptr<detail::DispatchRecord>> records;
-  for (std::uint64_t first = 0; first < items; first += per_dispatch) {
-    params.base = static_cast<std::uint32_t>(first);
-    l.params.resize(sizeof(P));
-    std::memcpy(l.params.data(), &params, sizeof(P));
-    l.first = static_cast<std::uint32_t>(first);
-    l.count = static_cast<std::uint32_t>(std::min<std::uint64_t>(per_dispatch, items - first));
-    records.push_back(impl.dispatch(l));
-  }
-  return ctx.make_event(std::move(records));
-}
+using namespace support;  // fail, u32, check_owner, check_dtype, launch
 
 // A strided view squeezed to at most 4 dims (size-1 dims dropped, mergeable
 // neighbours merged), with one stride list per operand.

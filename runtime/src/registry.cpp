@@ -42,6 +42,10 @@ constexpr KernelEntry softmax[] = {
 constexpr KernelEntry occupancy_input[] = {
     {"occupancy_input", "occupancy_input", 3, sizeof(abi::ElementwiseParams), cpu::occupancy_input},
 };
+constexpr KernelEntry elevation[] = {
+    {"elevation", "elevation_rays", 4, sizeof(abi::ElevationRaysParams), cpu::elevation_rays},
+    {"elevation", "elevation_merge", 3, sizeof(abi::ElevationMergeParams), cpu::elevation_merge},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -51,6 +55,7 @@ constexpr KernelFamily families[] = {
     {"gemm", gemm},
     {"softmax", softmax},
     {"occupancy_input", occupancy_input},
+    {"elevation", elevation},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

@@ -53,6 +53,8 @@ void softmax(const CpuCall&);
 void softmax_wide(const CpuCall&);
 void gemm_small(const CpuCall&);
 void occupancy_input(const CpuCall&);
+void elevation_rays(const CpuCall&);
+void elevation_merge(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

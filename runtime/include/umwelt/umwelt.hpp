@@ -3,6 +3,7 @@
 #include "umwelt/buffer.hpp"
 #include "umwelt/context.hpp"
 #include "umwelt/device.hpp"
+#include "umwelt/elevation.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/ops.hpp"
