@@ -202,6 +202,17 @@ TEST_P(Elevation, RaysFromOutsideTheRoi) {
   r.add(-3.f, 4.25f, 1.f, 3.f, 4.25f, 0.f);  // along y = roi end: outside
   const naive::ElevScan want = check_scan(s, r);
   EXPECT_GT(want.stats[3], 0u);
+  // Entering through y = 0 exactly where x crosses a cell edge: the walk starts
+  // in the cell of the entry point, (5, 0), not in (4, 0), which the ray only
+  // touches at a corner; likewise from +y.
+  Rays corner;
+  corner.add(-0.875f, -1.125f, 1.f, -0.375f, -0.625f, 0.f);
+  corner.add(-0.875f, 4.375f, 1.f, -0.375f, 3.875f, 0.f);
+  const naive::ElevScan wc = check_scan(s, corner);
+  EXPECT_EQ(wc.agg[s.ref.index(4, 0)], naive::kElevNoneLo);
+  EXPECT_EQ(wc.agg[s.ref.index(5, 0)], std::int32_t(0.75f * 4 * 32768));
+  EXPECT_EQ(wc.agg[s.ref.index(4, 20)], naive::kElevNoneLo);
+  EXPECT_NE(wc.agg[s.ref.index(5, 20)], naive::kElevNoneLo);
 }
 
 TEST_P(Elevation, VerticalRaysTouchOnlyTheEndpointCell) {
