@@ -138,7 +138,7 @@ class Elevation : public BackendTest {
 
 TEST_P(Elevation, RandomRaysMatchTheOracle) {
   for (const auto& [s, seed] : {std::pair{grid({-3.1f, 2.7f, -1.3f}, 0.25f, 37, 29, 5, 11), 1u},
-                                std::pair{grid({0.f, 0.f, 0.f}, 0.2f, 8, 16), 2u},
+                                std::pair{grid({0.f, 0.f, 0.37f}, 0.2f, 8, 16), 2u},
                                 std::pair{grid({10.f, -20.f, 3.f}, 0.5f, 1, 13, 0, 7), 3u}}) {
     const Rays r = random_rays(s, 3000, seed);
     const naive::ElevScan want = check_scan(s, r);
@@ -151,6 +151,31 @@ TEST_P(Elevation, RandomRaysMatchTheOracle) {
     some_map(s.geo.storage_size(), seed, min_z, max_z);
     check_merge(s, want, min_z, max_z);
   }
+}
+
+TEST_P(Elevation, MergeOfRandomAggregates) {
+  // Heights over the whole fixed-point range, a resolution and z origin for
+  // which the product and the sum both round (a fused multiply-add would not).
+  const Setup s = grid({1.f, 2.f, 12.345f}, 0.3f, 23, 17, 4, 9);
+  const std::size_t n = s.geo.storage_size();
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<std::int32_t> q(-(1 << 29) + 1, (1 << 29) - 1);
+  naive::ElevScan agg(s.ref);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t a = q(rng), b = q(rng), c = q(rng);
+    if (rng() % 3) agg.agg[i] = a;
+    if (rng() % 3) {
+      agg.agg[n + i] = std::max(b, c);
+      agg.agg[2 * n + i] = std::min(b, c);
+    }
+  }
+  std::vector<float> min_z(n), max_z(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float a = naive::elev_height(s.ref, q(rng)), b = naive::elev_height(s.ref, q(rng));
+    min_z[i] = rng() % 4 ? std::min(a, b) : kInf;
+    max_z[i] = std::isinf(min_z[i]) ? -kInf : std::max(a, b);
+  }
+  check_merge(s, agg, min_z, max_z);
 }
 
 TEST_P(Elevation, AxisAlignedDiagonalAndCornerRays) {
