@@ -7,8 +7,8 @@
 #include "common.glsl"
 #include "umwelt_ray.h"
 
-layout(buffer_reference, std430, buffer_reference_align = 4) buffer Ints { int v[]; };
-#define UMW_ELEV_SCAN Ints
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer ElevInts { int v[]; };
+#define UMW_ELEV_SCAN ElevInts
 #define UMW_ELEV_ATOMIC_MIN(s, i, val) atomicMin((s).v[i], (val))
 #define UMW_ELEV_ATOMIC_MAX(s, i, val) atomicMax((s).v[i], (val))
 #include "umwelt_elevation.h"
@@ -29,7 +29,7 @@ void main() {
   Floats org = Floats(p.org_addr);
   const uint r = umw_elev_ray(org.v[b], org.v[b + 1u], org.v[b + 2u], pts.v[a], pts.v[a + 1u], pts.v[a + 2u], p.roi_x,
                               p.roi_y, p.roi_z, p.inv_res, p.dimx, p.dimy, p.ringx, p.ringy, p.nbx, p.nby, p.rmin,
-                              p.rmax, Ints(p.scan_addr), p.scan_off, p.chan);
+                              p.rmax, ElevInts(p.scan_addr), p.scan_off, p.chan);
   for (uint k = 0u; k < UMW_ELEV_STATS; ++k)
     if (((r >> k) & 1u) != 0u) atomicAdd(Uints(p.stats_addr).v[p.stats_off + k], 1u);
 }
@@ -45,7 +45,7 @@ void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
   const uint s = p.scan_off + i;
-  Ints scan = Ints(p.scan_addr);
+  ElevInts scan = ElevInts(p.scan_addr);
   Floats mn = Floats(p.min_addr);
   Floats mx = Floats(p.max_addr);
   float mm[2];

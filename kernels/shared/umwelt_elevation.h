@@ -3,7 +3,7 @@
  * Include after umwelt_abi.h and umwelt_ray.h, with two things defined by the
  * backend first:
  *   UMW_ELEV_SCAN                 the parameter type of the scan buffer
- *                                 (OpenCL `__global int*`, C++ `int*`, GLSL `Ints`)
+ *                                 (OpenCL `__global int*`, C++ `int*`, GLSL `ElevInts`)
  *   UMW_ELEV_ATOMIC_MIN(s, i, v)  atomic s[i] = min(s[i], v) on int
  *   UMW_ELEV_ATOMIC_MAX(s, i, v)  atomic s[i] = max(s[i], v) on int
  * The rules are the ones docs/ELEVATION.md states; all three backends run these

@@ -131,6 +131,7 @@ Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& origins,
   p.nbx = g.bricks(0);
   p.nby = g.bricks(1);
   p.rmin = elevation_fixed_range(g, o.min_range);
+  if (o.min_range > 0.f && p.rmin == 0) fail(name, "min_range " + std::to_string(o.min_range) + " exceeds any ray");
   p.rmax = elevation_fixed_range(g, o.max_range);
   return launch(ctx, "elevation_rays", {&points.buffer(), &origins.buffer(), &scan.buffer(), &stats.buffer()}, p,
                 u32(n, name, "ray count"));

@@ -399,6 +399,8 @@ TEST_P(Elevation, RejectsBadArguments) {
   EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, ctx().tensor(DType::i32, {3, n + 1}), stats), Error);
   EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, ctx().tensor(DType::u32, {3})), Error);
   EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats, {2.f, 1.f}), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats, {1e9f, 0.f}), Error);  // beyond any ray
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats, {kNaN, 0.f}), Error);
   EXPECT_THROW(ops::elevation_merge(ctx(), s.geo, scan, m, ctx().tensor(DType::f32, {n - 1})), Error);
   EXPECT_THROW(ops::elevation_merge(ctx(), s.geo, scan, ctx().tensor(DType::i32, {n}), m), Error);
 }
