@@ -85,6 +85,34 @@ UMW_FN uint umw_elev_cell(int cx, int cy, uint dimx, uint dimy, uint ringx, uint
                         nby, 0u);
 }
 
+/* umw_ray_inside for the x-y axes, without a loop. */
+UMW_FN int umw_elev_inside(int cx, int cy, int sx, int sy, uint dimx, uint dimy) {
+  int state = 1;
+  if (cx < 0) {
+    if (sx <= 0) return -1;
+    state = 0;
+  } else if (cx >= UMW_INT(dimx)) {
+    if (sx >= 0) return -1;
+    state = 0;
+  }
+  if (cy < 0) {
+    if (sy <= 0) return -1;
+    state = 0;
+  } else if (cy >= UMW_INT(dimy)) {
+    if (sy >= 0) return -1;
+    state = 0;
+  }
+  return state;
+}
+
+/* umw_ray_next for the x-y axes (z never steps), without a loop: the axis
+ * whose crossing comes first, y on a tie, -1 when both are done. */
+UMW_FN int umw_elev_next(umw_i64 num[3], umw_i64 den[3], int left[3]) {
+  int best = left[1] > 0 ? 1 : -1;
+  if (left[0] > 0 && (best < 0 || num[0] * den[1] < num[1] * den[0])) best = 0;
+  return best;
+}
+
 #if defined(UMW_ELEV_SCAN) /* host code without atomics gets the rest */
 /* One ray from origin o to point p (world coordinates): traverse the 2-D grid
  * and update the scan aggregates. rx, ry, rz: the ROI's low corner; inv_res:
@@ -148,30 +176,42 @@ UMW_FN uint umw_elev_ray(float ox, float oy, float oz, float px, float py, float
   }
   umw_i64 za = q0z + umw_floordiv(tn * dz, td); /* z where the walk entered the current cell */
   bool touched = false;
-  for (;;) {
-    const int state = umw_ray_inside(cur[0], cur[1], 0, step[0], step[1], 0, dimx, dimy, 1u);
-    if (state < 0) break;
-    const int axis = umw_ray_next(num, den, left);
-    if (axis < 0 && hit) {
-      if (state == 1) {
+  /* One loop, and no loops inside it (umw_elev_inside / umw_elev_next are
+   * umw_ray_inside / umw_ray_next for two axes, written out): llvmpipe
+   * (lavapipe) ends an invocation's loops after 65535 iterations in all, so a
+   * walk may take at most that many steps there; inside the ROI it takes at
+   * most dims[0] + dims[1] + 1 <= 32769. */
+  bool done = false;
+  while (!done) {
+    const int state = umw_elev_inside(cur[0], cur[1], step[0], step[1], dimx, dimy);
+    const int axis = state < 0 ? -1 : umw_elev_next(num, den, left);
+    if (state < 0) {
+      done = true; /* left the ROI for good */
+    } else if (axis < 0 && hit) {
+      if (state == 1) { /* the endpoint cell */
         const uint c = scan_off + umw_elev_cell(cur[0], cur[1], dimx, dimy, ringx, ringy, nbx, nby);
         UMW_ELEV_ATOMIC_MAX(scan, c + UMW_ELEV_CH_HI * chan, UMW_INT(q1z));
         UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_LO * chan, UMW_INT(q1z));
         touched = true;
       }
-      break;
+      done = true;
+    } else {
+      /* a passed cell: z at the exit (the next crossing, or the cut end) */
+      const umw_i64 zb = axis < 0 ? q1z : q0z + umw_floordiv(num[axis] * dz, den[axis]);
+      if (state == 1) {
+        const uint c = scan_off + umw_elev_cell(cur[0], cur[1], dimx, dimy, ringx, ringy, nbx, nby);
+        UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_PASS * chan, UMW_INT(za > zb ? za : zb));
+        touched = true;
+      }
+      if (axis < 0) {
+        done = true;
+      } else {
+        za = zb;
+        cur[axis] += step[axis];
+        num[axis] += UMW_I64(UMW_RAY_ONE);
+        left[axis] -= 1;
+      }
     }
-    const umw_i64 zb = axis < 0 ? q1z : q0z + umw_floordiv(num[axis] * dz, den[axis]);
-    if (state == 1) {
-      const uint c = scan_off + umw_elev_cell(cur[0], cur[1], dimx, dimy, ringx, ringy, nbx, nby);
-      UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_PASS * chan, UMW_INT(za > zb ? za : zb));
-      touched = true;
-    }
-    if (axis < 0) break;
-    za = zb;
-    cur[axis] += step[axis];
-    num[axis] += UMW_I64(UMW_RAY_ONE);
-    left[axis] -= 1;
   }
   return touched ? flags : flags | UMW_ELEV_MISS;
 }

@@ -328,6 +328,24 @@ TEST_P(Elevation, SameMapWhateverTheRayOrder) {
   EXPECT_TRUE(all_same(a, min_z));
 }
 
+TEST_P(Elevation, ExtremeCoordinates) {
+  // A 16384-cell strip and rays between grid coordinates close to +-2^14 on
+  // every axis: the largest products the fixed-point arithmetic promises to hold.
+  const Setup s = grid({-8192.f, -3.f, 0.f}, 1.f, 16384, 5, 100, 2);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> far(-16383.9f, 16383.9f), y(-16383.9f, 16383.9f), near_y(-4.f, 9.f);
+  Rays r;
+  for (int i = 0; i < 120; ++i) {
+    const float ya = i % 2 ? near_y(rng) : y(rng), yb = near_y(rng);
+    r.add(far(rng) - 8192.f, ya - 3.f, far(rng), far(rng) - 8192.f, yb - 3.f, far(rng));
+  }
+  r.add(-8192.f - 16383.9f, -1.f, -16383.9f, -8192.f + 16383.9f, 0.5f, 16383.9f);  // corner to corner
+  const naive::ElevScan want = check_scan(s, r);
+  check_scan(s, r, {0.f, 20000.f});  // max range cuts long rays
+  std::vector<float> min_z(s.geo.storage_size(), kInf), max_z(s.geo.storage_size(), -kInf);
+  check_merge(s, want, min_z, max_z);
+}
+
 TEST_P(Elevation, BadInputIsCountedAndHarmless) {
   const Setup s = grid({0.f, 0.f, 0.f}, 0.25f, 16, 16, 1, 2);
   const Rays good = random_rays(s, 300, 5);
