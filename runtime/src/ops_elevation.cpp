@@ -103,11 +103,11 @@ Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& origins,
   const std::size_t n = points.shape()[0];
   if (!origins.is_contiguous() || origins.shape().size() != 2 || origins.shape()[1] != 3 ||
       (origins.shape()[0] != n && origins.shape()[0] != 1))
-    fail(name, "origins " + origins.describe() + " must be contiguous f32 [N, 3] or [1, 3] for points " +
-                   points.describe());
+    fail(name,
+         "origins " + origins.describe() + " must be contiguous f32 [N, 3] or [1, 3] for points " + points.describe());
   if (!stats.is_contiguous() || stats.numel() < kElevationStats)
-    fail(name, "stats " + stats.describe() + " must be contiguous u32 with " + std::to_string(kElevationStats) +
-                   " counters");
+    fail(name,
+         "stats " + stats.describe() + " must be contiguous u32 with " + std::to_string(kElevationStats) + " counters");
   if (!(o.min_range >= 0.f) || std::isinf(o.min_range) || !(o.max_range >= 0.f))
     fail(name, "min_range must be finite and >= 0, max_range >= 0");
   if (o.max_range > 0.f && o.min_range >= o.max_range) fail(name, "min_range must be below max_range");

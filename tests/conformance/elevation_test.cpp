@@ -190,9 +190,9 @@ TEST_P(Elevation, AxisAlignedDiagonalAndCornerRays) {
     const int kind = i % 5;
     const float len = float(1 + rng() % 12) * 0.25f, sign = rng() % 2 ? 1.f : -1.f;
     const float pz = float(rng() % 16) * 0.125f - 1.f;
-    if (kind == 0) r.add(ox, oy, oz, ox + sign * len, oy, pz);         // along x
-    if (kind == 1) r.add(ox, oy, oz, ox, oy + sign * len, pz);         // along y
-    if (kind == 2) r.add(ox, oy, oz, ox + sign * len, oy + len, pz);   // 45 degrees: corners
+    if (kind == 0) r.add(ox, oy, oz, ox + sign * len, oy, pz);            // along x
+    if (kind == 1) r.add(ox, oy, oz, ox, oy + sign * len, pz);            // along y
+    if (kind == 2) r.add(ox, oy, oz, ox + sign * len, oy + len, pz);      // 45 degrees: corners
     if (kind == 3) r.add(ox, oy, oz, ox + 2 * sign * len, oy - len, pz);  // slope 1/2
     if (kind == 4) r.add(ox, oy, oz, ox - len, oy + 2 * sign * len, pz);  // slope 2
   }
@@ -213,12 +213,24 @@ TEST_P(Elevation, RaysFromOutsideTheRoi) {
   for (int i = 0; i < 500; ++i) {
     const float px = in_x(rng), py = in_y(rng);
     switch (i % 6) {
-      case 0: r.add(-7.f, py + 0.3f, z(rng), px, py, z(rng)); break;      // from -x
-      case 1: r.add(9.f, py - 0.1f, z(rng), px, py, z(rng)); break;       // from +x
-      case 2: r.add(px, -6.f, z(rng), px + 0.7f, py, z(rng)); break;      // from -y
-      case 3: r.add(px, 11.f, z(rng), px, py, z(rng)); break;             // from +y, parallel to y
-      case 4: r.add(-8.f, -9.f, z(rng), px, py, z(rng)); break;           // from a corner's side
-      default: r.add(-8.f, py, z(rng), 12.f, py + 0.5f, z(rng)); break;  // through and out
+      case 0:
+        r.add(-7.f, py + 0.3f, z(rng), px, py, z(rng));
+        break;  // from -x
+      case 1:
+        r.add(9.f, py - 0.1f, z(rng), px, py, z(rng));
+        break;  // from +x
+      case 2:
+        r.add(px, -6.f, z(rng), px + 0.7f, py, z(rng));
+        break;  // from -y
+      case 3:
+        r.add(px, 11.f, z(rng), px, py, z(rng));
+        break;  // from +y, parallel to y
+      case 4:
+        r.add(-8.f, -9.f, z(rng), px, py, z(rng));
+        break;  // from a corner's side
+      default:
+        r.add(-8.f, py, z(rng), 12.f, py + 0.5f, z(rng));
+        break;  // through and out
     }
   }
   // Entering exactly at the high boundary moving down, and on the boundary line.
@@ -251,8 +263,8 @@ TEST_P(Elevation, VerticalRaysTouchOnlyTheEndpointCell) {
   EXPECT_EQ(want.agg[n + c], std::int32_t(std::floor(0.7f * 4.f * 32768.f)));  // highest endpoint: 0.7 m = 2.8 cells
   EXPECT_EQ(want.agg[2 * n + c], 2 * 32768);
   EXPECT_EQ(want.agg[n + k], 32768);
-  const std::size_t passed =
-      std::count_if(want.agg.begin(), want.agg.begin() + std::ptrdiff_t(n), [](std::int32_t v) { return v != naive::kElevNoneLo; });
+  const std::size_t passed = std::count_if(want.agg.begin(), want.agg.begin() + std::ptrdiff_t(n),
+                                           [](std::int32_t v) { return v != naive::kElevNoneLo; });
   EXPECT_EQ(passed, 0u);
   // Cut at max range, a vertical ray only passes over its cell, down to the cut.
   Rays cut;
@@ -354,9 +366,9 @@ TEST_P(Elevation, BadInputIsCountedAndHarmless) {
   mixed.add(kNaN, 1.f, 1.f, 2.f, 2.f, 0.f);
   mixed.add(1.f, 1.f, 1.f, 2.f, kInf, 0.f);
   mixed.add(1.f, 1.f, -kInf, 2.f, 2.f, 0.f);
-  mixed.add(1.f, 1.f, 1.f, big, 2.f, 0.f);    // |grid coordinate| = 2^14: refused
+  mixed.add(1.f, 1.f, 1.f, big, 2.f, 0.f);  // |grid coordinate| = 2^14: refused
   mixed.add(1.f, 1.f, 1.f, 2.f, 2.f, -big);
-  mixed.add(1.f, 1.f, 1.f, 1.f, 1.f, 1.f);    // zero length
+  mixed.add(1.f, 1.f, 1.f, 1.f, 1.f, 1.f);          // zero length
   mixed.add(1.f, 1.f, 1.f, 1.f + 1e-6f, 1.f, 1.f);  // zero length in fixed point
   const naive::ElevScan want = check_scan(s, mixed);
   EXPECT_EQ(want.stats[0], 7u);
