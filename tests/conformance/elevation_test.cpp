@@ -358,6 +358,30 @@ TEST_P(Elevation, ExtremeCoordinates) {
   check_merge(s, want, min_z, max_z);
 }
 
+TEST_P(Elevation, OneOriginForAllRays) {
+  // origins [1, 3] is the same as the origin repeated for every point.
+  const Setup s = grid({-3.1f, 2.7f, -1.3f}, 0.25f, 37, 29, 5, 11);
+  Rays r = random_rays(s, 1000, 31);
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    r.org[3 * i] = -1.f;
+    r.org[3 * i + 1] = 5.5f;
+    r.org[3 * i + 2] = 0.5f;
+  }
+  const naive::ElevScan want = check_scan(s, r);
+  const std::size_t n = s.geo.storage_size();
+  Tensor scan = ctx().tensor(DType::i32, {3, n}), stats = ctx().tensor(DType::u32, {4});
+  Tensor to = ctx().tensor(DType::f32, {1, 3}), tp = ctx().tensor(DType::f32, {r.size(), 3});
+  to.upload(std::vector<float>{-1.f, 5.5f, 0.5f});
+  tp.upload(r.pts);
+  ops::elevation_scan_clear(ctx(), scan);
+  ops::fill(ctx(), stats, 0u);
+  ops::elevation_rays(ctx(), s.geo, to, tp, scan, stats);
+  EXPECT_TRUE(all_equal(scan.download<std::int32_t>(), want.agg));
+  // No points: nothing to do.
+  EXPECT_NO_THROW(ops::elevation_rays(ctx(), s.geo, to, ctx().tensor(DType::f32, {0, 3}), scan, stats));
+  EXPECT_TRUE(all_equal(scan.download<std::int32_t>(), want.agg));
+}
+
 TEST_P(Elevation, BadInputIsCountedAndHarmless) {
   const Setup s = grid({0.f, 0.f, 0.f}, 0.25f, 16, 16, 1, 2);
   const Rays good = random_rays(s, 300, 5);
