@@ -1,7 +1,7 @@
 /* umwelt 2.5-D elevation rays, shared by OpenCL C, GLSL and C++.
  *
- * Include after umwelt_abi.h and umwelt_ray.h, with two things defined by the
- * backend first:
+ * Include after umwelt_abi.h and umwelt_ray.h. For umw_elev_ray, define these
+ * first (host code that only converts or merges needs none of them):
  *   UMW_ELEV_SCAN                 the parameter type of the scan buffer
  *                                 (OpenCL `__global int*`, C++ `int*`, GLSL `ElevInts`)
  *   UMW_ELEV_ATOMIC_MIN(s, i, v)  atomic s[i] = min(s[i], v) on int
