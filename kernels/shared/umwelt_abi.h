@@ -333,6 +333,22 @@ typedef struct GemmParams {
 typedef struct SoftmaxParams {
   uint base, items, len, inner, in_off, out_off, log_out;
 } SoftmaxParams;
+/* grid family (kernels/shared/umwelt_ray.h has the storage layout): a box of
+ * ext_x * ext_y * ext_z ROI voxels starting at ROI voxel lo (x fastest), one
+ * item per box voxel. grid_fill: every box voxel = value (the host clips the
+ * box to the ROI first). grid_read: dense[dense_off + i] = the voxel, 0 where
+ * it lies outside the ROI. grid_write: the voxel = dense[dense_off + i] where
+ * it lies inside the ROI. nbx, nby: bricks along x and y; bz_shift 3 (3-D) or
+ * 0 (2-D grids, dim_z == 1). */
+typedef struct GridBoxParams {
+  uint base, items;
+  uint dim_x, dim_y, dim_z;
+  uint ring_x, ring_y, ring_z;
+  uint nbx, nby, bz_shift;
+  int lo_x, lo_y, lo_z;
+  uint ext_x, ext_y, ext_z;
+  uint grid_off, dense_off, value;
+} GridBoxParams;
 #endif
 
 #if defined(__cplusplus)

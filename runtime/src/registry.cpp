@@ -42,6 +42,11 @@ constexpr KernelEntry softmax[] = {
 constexpr KernelEntry occupancy_input[] = {
     {"occupancy_input", "occupancy_input", 3, sizeof(abi::ElementwiseParams), cpu::occupancy_input},
 };
+constexpr KernelEntry grid[] = {
+    {"grid", "grid_fill", 1, sizeof(abi::GridBoxParams), cpu::grid_fill},
+    {"grid", "grid_read", 2, sizeof(abi::GridBoxParams), cpu::grid_read},
+    {"grid", "grid_write", 2, sizeof(abi::GridBoxParams), cpu::grid_write},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -51,6 +56,7 @@ constexpr KernelFamily families[] = {
     {"gemm", gemm},
     {"softmax", softmax},
     {"occupancy_input", occupancy_input},
+    {"grid", grid},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

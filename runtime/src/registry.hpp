@@ -53,6 +53,9 @@ void softmax(const CpuCall&);
 void softmax_wide(const CpuCall&);
 void gemm_small(const CpuCall&);
 void occupancy_input(const CpuCall&);
+void grid_fill(const CpuCall&);
+void grid_read(const CpuCall&);
+void grid_write(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -5,6 +5,7 @@
 #include "umwelt/device.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/grid.hpp"
+#include "umwelt/grid_ops.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/tensor.hpp"
 #include "umwelt/version.hpp"
