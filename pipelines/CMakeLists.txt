@@ -1,2 +1,3 @@
 # The thesis systems, composed from the runtime's public API.
 add_subdirectory(voxnet)
+add_subdirectory(maps)

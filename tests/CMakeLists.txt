@@ -224,3 +224,22 @@ set_tests_properties(cli.info_las PROPERTIES PASS_REGULAR_EXPRESSION
   "3 points.*return_number num_returns timestamp rgb.*bounds: x \\[93, 101.5\\]")
 set_tests_properties(cli.info_bad PROPERTIES PASS_REGULAR_EXPRESSION "CMakeLists.txt: not a PLY, PCD or LAS file")
 set_tests_properties(cli.info_bad_exit PROPERTIES WILL_FAIL TRUE)
+
+# Maps (pipelines/maps): the scrolling VoxelGrid on every backend, and the
+# OpenVDB store with OpenVDB's own vdb_print as the file check.
+if(TARGET umwelt_maps)
+  find_program(UMWELT_VDB_PRINT vdb_print)
+  if(NOT UMWELT_VDB_PRINT)
+    set(UMWELT_VDB_PRINT "")
+  endif()
+  add_executable(umwelt_maps_tests maps/voxel_grid_test.cpp maps/vdb_store_test.cpp)
+  target_link_libraries(umwelt_maps_tests PRIVATE umwelt_test_support umwelt_maps GTest::gtest_main)
+  target_compile_definitions(umwelt_maps_tests PRIVATE UMWELT_MAPS_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/maps-scratch"
+                                                       UMWELT_VDB_PRINT="${UMWELT_VDB_PRINT}")
+  foreach(backend IN LISTS compiled_backends)
+    add_test(NAME maps.${backend} COMMAND umwelt_maps_tests --gtest_filter=*/${backend}_*:*/${backend})
+    set_tests_properties(maps.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS maps)
+  endforeach()
+  add_test(NAME maps.vdb COMMAND umwelt_maps_tests --gtest_filter=VdbStore.*)
+  set_tests_properties(maps.vdb PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 300 LABELS maps)
+endif()

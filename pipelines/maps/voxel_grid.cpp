@@ -1,0 +1,238 @@
+#include "maps/voxel_grid.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "maps/vdb_store.hpp"
+#include "umwelt/error.hpp"
+#include "umwelt/grid_ops.hpp"
+#include "umwelt/ops.hpp"
+
+namespace umwelt::maps {
+namespace {
+
+[[noreturn]] void fail(const std::string& why) { throw Error(ErrorCode::invalid_argument, "VoxelGrid: " + why); }
+
+ops::GridCoord to_roi(const VoxelCoord& global, const VoxelCoord& origin) {
+  ops::GridCoord c{};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::int64_t v = std::int64_t{global[a]} - origin[a];
+    if (v < std::numeric_limits<std::int32_t>::min() || v > std::numeric_limits<std::int32_t>::max())
+      fail("box too far from the ROI");
+    c[a] = static_cast<std::int32_t>(v);
+  }
+  return c;
+}
+
+// All bits zero (ops::fill takes a value of the tensor's dtype).
+void zero(Context& ctx, const Tensor& t) {
+  if (t.dtype() == DType::f32)
+    ops::fill(ctx, t, 0.f);
+  else if (t.dtype() == DType::i32)
+    ops::fill(ctx, t, std::int32_t(0));
+  else
+    ops::fill(ctx, t, 0u);
+}
+
+}  // namespace
+
+std::vector<ChannelSpec> counter_channels(bool log_odds, bool marks) {
+  std::vector<ChannelSpec> c{{"hits", DType::u32}, {"passes", DType::u32}};
+  if (log_odds) c.push_back({"log_odds", DType::f32});
+  if (marks) c.push_back({"marks", DType::u32});
+  return c;
+}
+
+VoxelGrid::VoxelGrid(Context& ctx, const GridGeometry& geometry, std::vector<ChannelSpec> channels)
+    : ctx_(&ctx), geom_(geometry) {
+  if (!(geom_.resolution > 0.f) || !std::isfinite(geom_.resolution)) fail("resolution must be positive");
+  for (std::size_t a = 0; a < 3; ++a) {
+    const double v = std::round(static_cast<double>(geom_.roi_min[a]) / geom_.resolution);
+    if (!(std::abs(v) < 1e9)) fail("roi_min out of range");
+    origin_[a] = static_cast<std::int32_t>(v);
+  }
+  init(std::move(channels));
+}
+
+VoxelGrid::VoxelGrid(Context& ctx, const std::array<float, 3>& center, float resolution,
+                     const std::array<std::uint32_t, 3>& dims, std::vector<ChannelSpec> channels)
+    : ctx_(&ctx) {
+  if (!(resolution > 0.f) || !std::isfinite(resolution)) fail("resolution must be positive");
+  geom_.resolution = resolution;
+  geom_.dims = dims;
+  const VoxelCoord c = world_to_voxel(center, resolution);
+  for (std::size_t a = 0; a < 3; ++a) origin_[a] = c[a] - static_cast<std::int32_t>(dims[a] / 2);
+  init(std::move(channels));
+}
+
+void VoxelGrid::init(std::vector<ChannelSpec> channels) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (geom_.dims[a] == 0) fail("dims must be positive");
+    if (geom_.ring[a] >= geom_.dims[a]) fail("ring offsets must be below dims");
+    geom_.roi_min[a] = static_cast<float>(origin_[a]) * geom_.resolution;
+  }
+  if (channels.empty()) fail("a grid needs at least one channel");
+  for (std::size_t i = 0; i < channels.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (channels[i].name == channels[j].name) fail("channel `" + channels[i].name + "` named twice");
+  specs_ = std::move(channels);
+  for (const ChannelSpec& s : specs_) {
+    tensors_.push_back(ctx_->tensor(s.dtype, {geom_.storage_size()}));
+    zero(*ctx_, tensors_.back());
+  }
+}
+
+VoxelBox VoxelGrid::roi() const { return VoxelBox{origin_, geom_.dims}; }
+
+std::size_t VoxelGrid::find(const std::string& name) const {
+  for (std::size_t i = 0; i < specs_.size(); ++i)
+    if (specs_[i].name == name) return i;
+  fail("no channel `" + name + "`");
+}
+
+bool VoxelGrid::has_channel(const std::string& name) const {
+  for (const ChannelSpec& s : specs_)
+    if (s.name == name) return true;
+  return false;
+}
+
+const Tensor& VoxelGrid::channel(const std::string& name) const { return tensors_[find(name)]; }
+
+void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
+  const std::int32_t d[3] = {dx, dy, dz};
+  if (dx == 0 && dy == 0 && dz == 0) return;
+  const VoxelBox old_roi = roi();
+  VoxelBox new_roi = old_roi;
+  bool everything = false;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::int64_t lo = std::int64_t{origin_[a]} + d[a];
+    if (std::abs(lo) > 1000000000) fail("scroll beyond 10^9 voxels");
+    new_roi.lo[a] = static_cast<std::int32_t>(lo);
+    if (static_cast<std::uint64_t>(std::abs(std::int64_t{d[a]})) >= geom_.dims[a]) everything = true;
+  }
+  // 1. What leaves goes to the store (read in the old geometry).
+  if (store_)
+    for (const VoxelBox& b : box_minus(old_roi, new_roi))
+      for (const ChannelSpec& s : specs_) store_->store(s.name, read(s.name, b));
+  // 2. Re-index: ROI voxel v of the new ROI is old ROI voxel v + d, so it
+  // lives at physical (v + d + ring) mod dims.
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::int64_t n = geom_.dims[a];
+    geom_.ring[a] = static_cast<std::uint32_t>((((std::int64_t{geom_.ring[a]} + d[a]) % n) + n) % n);
+    origin_[a] = new_roi.lo[a];
+    geom_.roi_min[a] = static_cast<float>(origin_[a]) * geom_.resolution;
+  }
+  // 3. Clear what entered, then fill it from the store.
+  const std::vector<VoxelBox> entered = box_minus(new_roi, old_roi);
+  for (std::size_t i = 0; i < specs_.size(); ++i) {
+    if (everything) {
+      zero(*ctx_, tensors_[i]);
+      continue;
+    }
+    for (const VoxelBox& b : entered) {
+      const ops::GridCoord lo = to_roi(b.lo, origin_);
+      const ops::GridCoord hi{lo[0] + static_cast<std::int32_t>(b.size[0]), lo[1] + static_cast<std::int32_t>(b.size[1]),
+                              lo[2] + static_cast<std::int32_t>(b.size[2])};
+      ops::grid_fill(*ctx_, geom_, tensors_[i], lo, hi, 0u);
+    }
+  }
+  if (store_)
+    for (const VoxelBox& b : entered)
+      for (const ChannelSpec& s : specs_)
+        if (store_->has_channel(s.name) && store_->active_voxels(s.name) > 0) {
+          DenseBlock blk = store_->load(s.name, b);
+          bool any = false;
+          for (std::uint32_t v : blk.bits) any = any || v != 0u;
+          if (any) write(s.name, blk);
+        }
+}
+
+bool VoxelGrid::scroll_to(const std::array<float, 3>& position, std::uint32_t slack) {
+  const VoxelCoord p = world_to_voxel(position, geom_.resolution);
+  std::int32_t d[3] = {0, 0, 0};
+  bool moved = false;
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (a == 2 && geom_.two_d()) continue;
+    const std::int64_t centre = std::int64_t{origin_[a]} + geom_.dims[a] / 2;
+    const std::int64_t off = std::int64_t{p[a]} - centre;
+    if (static_cast<std::uint64_t>(std::abs(off)) > slack) {
+      d[a] = static_cast<std::int32_t>(off);
+      moved = true;
+    }
+  }
+  if (moved) scroll(d[0], d[1], d[2]);
+  return moved;
+}
+
+Tensor VoxelGrid::read_tensor(const std::string& name, const VoxelBox& box) const {
+  const std::size_t i = find(name);
+  Tensor out = ctx_->tensor(specs_[i].dtype, {box.size[2], box.size[1], box.size[0]});
+  if (!box.empty()) ops::grid_read(*ctx_, geom_, tensors_[i], to_roi(box.lo, origin_), out);
+  return out;
+}
+
+DenseBlock VoxelGrid::read(const std::string& name, const VoxelBox& box) const {
+  DenseBlock b;
+  b.box = box;
+  b.dtype = specs_[find(name)].dtype;
+  if (box.empty()) return b;
+  const Tensor t = read_tensor(name, box);
+  b.bits = t.buffer().download_as<std::uint32_t>(t.offset(), t.numel());
+  return b;
+}
+
+void VoxelGrid::write(const std::string& name, const DenseBlock& block) {
+  const std::size_t i = find(name);
+  if (block.dtype != specs_[i].dtype) fail("block dtype differs from channel `" + name + "`");
+  if (block.bits.size() != block.box.count()) fail("block size does not match its box");
+  if (box_intersection(block.box, roi()).empty()) return;
+  Tensor in = ctx_->tensor(specs_[i].dtype, {block.box.size[2], block.box.size[1], block.box.size[0]});
+  in.buffer().upload(block.bits.data(), block.bits.size() * 4, in.offset() * 4);
+  ops::grid_write(*ctx_, geom_, tensors_[i], to_roi(block.box.lo, origin_), in);
+}
+
+void VoxelGrid::clear() {
+  for (Tensor& t : tensors_) zero(*ctx_, t);
+}
+
+std::uint64_t VoxelGrid::bytes() const {
+  std::uint64_t n = 0;
+  for (const Tensor& t : tensors_) n += std::uint64_t{t.numel()} * 4u;
+  return n;
+}
+
+std::uint64_t VoxelGrid::bytes_for(const GridGeometry& geometry, const std::vector<ChannelSpec>& channels) {
+  return std::uint64_t{geometry.storage_size()} * 4u * channels.size();
+}
+
+void VoxelGrid::spill() {
+  if (!store_) fail("spill() needs a store (set_store)");
+  for (const ChannelSpec& s : specs_) store_->store(s.name, read(s.name, roi()));
+}
+
+void VoxelGrid::load_from_store() {
+  if (!store_) fail("load_from_store() needs a store (set_store)");
+  for (const ChannelSpec& s : specs_) {
+    DenseBlock b = store_->load(s.name, roi());
+    b.dtype = s.dtype;
+    write(s.name, b);
+  }
+}
+
+DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
+                         const std::array<float, 3>& world_center, std::uint32_t size) {
+  const VoxelBox box = patch_box(world_center, grid.geometry().resolution, size);
+  DenseBlock out = grid.read(channel, box);
+  if (!store) return out;
+  const VoxelBox inside = box_intersection(box, grid.roi());
+  if (inside == box) return out;
+  const DenseBlock stored = store->load(channel, box);
+  std::size_t i = 0;
+  for (std::int64_t z = box.lo[2]; z < box.hi(2); ++z)
+    for (std::int64_t y = box.lo[1]; y < box.hi(1); ++y)
+      for (std::int64_t x = box.lo[0]; x < box.hi(0); ++x, ++i)
+        if (!inside.contains(x, y, z)) out.bits[i] = stored.bits[i];
+  return out;
+}
+
+}  // namespace umwelt::maps

@@ -1,0 +1,104 @@
+#pragma once
+// A dense scrolling voxel grid on a Context: the region of interest (ROI)
+// that follows the vehicle (thesis 3.3.4). Channels (hit and pass counters,
+// optional log-odds and per-scan marks) are ring-buffered brick grids
+// (umwelt/grid.hpp); scrolling by whole voxels moves the ring offsets and
+// clears only the voxels that entered the ROI, never copying kept data.
+// With a VdbStore attached, voxels that leave are written to it first and
+// voxels that enter are loaded from it, so nothing seen is lost.
+// Semantics: docs/MAPS.md.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "maps/voxel_box.hpp"
+#include "umwelt/context.hpp"
+#include "umwelt/grid.hpp"
+#include "umwelt/tensor.hpp"
+
+namespace umwelt::maps {
+
+class VdbStore;
+
+struct ChannelSpec {
+  std::string name;
+  DType dtype = DType::u32;
+};
+
+// hits (u32), passes (u32), optionally log_odds (f32) and marks (u32, the
+// per-scan update rule's scratch).
+std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = false);
+
+class VoxelGrid {
+ public:
+  // geometry.roi_min is rounded to whole voxels of the resolution (the grid is
+  // world-aligned); geometry.ring is kept.
+  VoxelGrid(Context& ctx, const GridGeometry& geometry, std::vector<ChannelSpec> channels = counter_channels());
+  // The ROI whose centre voxel (origin + dims / 2) holds `center`.
+  VoxelGrid(Context& ctx, const std::array<float, 3>& center, float resolution, const std::array<std::uint32_t, 3>& dims,
+            std::vector<ChannelSpec> channels = counter_channels());
+
+  Context& context() const { return *ctx_; }
+  const GridGeometry& geometry() const { return geom_; }
+  // Global voxel of ROI voxel (0, 0, 0); geometry().roi_min = origin * resolution.
+  const VoxelCoord& origin() const { return origin_; }
+  VoxelBox roi() const;
+  const std::vector<ChannelSpec>& channels() const { return specs_; }
+  bool has_channel(const std::string& name) const;
+  // The channel's storage (GridGeometry::storage_size() elements), for kernels.
+  const Tensor& channel(const std::string& name) const;
+
+  // Moves the ROI by whole voxels. Kept voxels stay where they are in memory
+  // (only ring and roi_min change); voxels that entered are cleared (grid_fill
+  // of the slabs) or, with a store, loaded from it; a shift of at least the
+  // grid size along an axis clears (or loads) everything. With a store, the
+  // voxels that left are written to it first.
+  void scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz);
+  // Scrolls so that `position` is in the centre voxel, along each axis where
+  // it is more than `slack` voxels away from it (never along z of a 2-D grid).
+  // Returns whether the ROI moved.
+  bool scroll_to(const std::array<float, 3>& position, std::uint32_t slack = 0);
+
+  // Dense copy of global box `box` (zeros outside the ROI): host or device.
+  DenseBlock read(const std::string& channel, const VoxelBox& box) const;
+  Tensor read_tensor(const std::string& channel, const VoxelBox& box) const;  // [D, H, W], the channel's dtype
+  // Writes the block's voxels that lie inside the ROI (the rest is ignored).
+  void write(const std::string& channel, const DenseBlock& block);
+  void clear();  // every channel zero (nothing is written to the store)
+
+  // Device bytes of the channels, and what a grid of this geometry would need.
+  std::uint64_t bytes() const;
+  static std::uint64_t bytes_for(const GridGeometry& geometry, const std::vector<ChannelSpec>& channels);
+
+  // Spill store (not owned; nullptr detaches). Attaching loads nothing.
+  void set_store(VdbStore* store) { store_ = store; }
+  VdbStore* store() const { return store_; }
+  void spill();              // every ROI voxel of every channel into the store
+  void load_from_store();    // every ROI voxel of every channel from the store
+
+  // ---- ray insertion -------------------------------------------------------
+  // The lead adds here: insert_scan(points, origins, options), calling
+  // ops::ray_count (raycast family) on channel("hits") / channel("passes")
+  // (and the per-scan rule on channel("marks")) with geometry().
+  // --------------------------------------------------------------------------
+
+ private:
+  void init(std::vector<ChannelSpec> channels);
+  std::size_t find(const std::string& name) const;
+
+  Context* ctx_;
+  GridGeometry geom_;
+  VoxelCoord origin_{0, 0, 0};
+  std::vector<ChannelSpec> specs_;
+  std::vector<Tensor> tensors_;
+  VdbStore* store_ = nullptr;
+};
+
+// A dense size^3 patch around world_center (maps::patch_box): voxels from the
+// dense grid where its ROI holds them, from the store elsewhere (zeros where
+// neither has them, or where store is nullptr).
+DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
+                         const std::array<float, 3>& world_center, std::uint32_t size = 32);
+
+}  // namespace umwelt::maps

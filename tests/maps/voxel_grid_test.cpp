@@ -1,0 +1,266 @@
+// The dense scrolling VoxelGrid on every backend: scrolling keeps what stays
+// bit for bit and clears (or reloads from the VDB store) only what entered,
+// interleaved scrolls and writes equal a fresh grid of the final ROI, patches
+// cross the dense/VDB boundary, and the 400^3 counter grid fits in 1 GiB.
+#include <bit>
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include "maps/vdb_store.hpp"
+#include "maps/voxel_grid.hpp"
+#include "support/backends.hpp"
+#include "support/compare.hpp"
+
+namespace umwelt::test {
+namespace {
+
+using maps::DenseBlock;
+using maps::VoxelBox;
+using maps::VoxelCoord;
+using maps::VoxelGrid;
+
+std::vector<std::uint32_t> random_bits(std::size_t n, std::mt19937& rng, bool sparse = false) {
+  std::vector<std::uint32_t> v(n);
+  for (auto& x : v) x = sparse && rng() % 3 == 0 ? 0u : static_cast<std::uint32_t>(rng() | 1u);
+  return v;
+}
+
+DenseBlock block(const VoxelBox& box, DType dtype, std::vector<std::uint32_t> bits) {
+  DenseBlock b;
+  b.box = box;
+  b.dtype = dtype;
+  b.bits = std::move(bits);
+  return b;
+}
+
+// A host model of the grid: global voxel -> bits, ROI voxels only.
+struct Model {
+  VoxelBox roi;
+  std::map<std::array<std::int64_t, 3>, std::uint32_t> v;
+  void scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
+    roi.lo = {roi.lo[0] + dx, roi.lo[1] + dy, roi.lo[2] + dz};
+    for (auto it = v.begin(); it != v.end();)
+      it = roi.contains(it->first[0], it->first[1], it->first[2]) ? std::next(it) : v.erase(it);
+  }
+  void write(const DenseBlock& b) {
+    std::size_t i = 0;
+    for (std::int64_t z = b.box.lo[2]; z < b.box.hi(2); ++z)
+      for (std::int64_t y = b.box.lo[1]; y < b.box.hi(1); ++y)
+        for (std::int64_t x = b.box.lo[0]; x < b.box.hi(0); ++x, ++i)
+          if (roi.contains(x, y, z)) v[{x, y, z}] = b.bits[i];
+  }
+  std::vector<std::uint32_t> dense() const {
+    std::vector<std::uint32_t> out(roi.count(), 0u);
+    for (const auto& [c, bits] : v) out[roi.offset(c[0], c[1], c[2])] = bits;
+    return out;
+  }
+};
+
+class Maps : public BackendTest {};
+
+TEST_P(Maps, ScrollThereAndBackKeepsTheOverlapBitExact) {
+  std::mt19937 rng(1);
+  for (auto k : {std::array<std::int32_t, 3>{3, -2, 1}, {5, 0, 0}, {0, 0, -4}, {-7, 6, 2}, {1, 1, 1}}) {
+    VoxelGrid g(ctx(), {1.3f, -2.f, 0.4f}, 0.25f, {21, 13, 10}, maps::counter_channels(true));
+    const VoxelBox r0 = g.roi();
+    const auto hits = random_bits(r0.count(), rng);
+    const auto logodds = random_bits(r0.count(), rng);
+    g.write("hits", block(r0, DType::u32, hits));
+    g.write("log_odds", block(r0, DType::f32, logodds));
+    Model m{r0, {}};
+    m.write(block(r0, DType::u32, hits));
+
+    g.scroll(k[0], k[1], k[2]);
+    m.scroll(k[0], k[1], k[2]);
+    EXPECT_EQ(g.roi().lo, m.roi.lo);
+    // Overlap kept, entered voxels zero (the model drops what left).
+    EXPECT_TRUE(all_equal(g.read("hits", g.roi()).bits, m.dense()));
+    EXPECT_EQ(g.geometry().roi_min[0], static_cast<float>(g.origin()[0]) * 0.25f);
+
+    g.scroll(-k[0], -k[1], -k[2]);
+    m.scroll(-k[0], -k[1], -k[2]);
+    EXPECT_EQ(g.roi(), r0);
+    EXPECT_TRUE(all_equal(g.read("hits", r0).bits, m.dense()));
+    // The f32 channel: the voxels that never left are the originals.
+    const auto lo = g.read("log_odds", r0).bits;
+    const auto hi_now = m.dense();
+    for (std::size_t i = 0; i < lo.size(); ++i) {
+      EXPECT_EQ(lo[i], hi_now[i] != 0u ? logodds[i] : 0u) << i;
+    }
+  }
+}
+
+TEST_P(Maps, ScrollLargerThanTheGridClearsEverything) {
+  std::mt19937 rng(2);
+  for (auto k : {std::array<std::int32_t, 3>{21, 0, 0}, {0, -13, 0}, {-100, 5, 3}, {2, 2, 10}}) {
+    VoxelGrid g(ctx(), {0.f, 0.f, 0.f}, 0.5f, {21, 13, 10});
+    g.write("passes", block(g.roi(), DType::u32, random_bits(g.roi().count(), rng)));
+    g.scroll(k[0], k[1], k[2]);
+    const auto all = g.channel("passes").download<std::uint32_t>();
+    EXPECT_TRUE(all_equal(all, std::vector<std::uint32_t>(all.size(), 0u)));
+  }
+}
+
+TEST_P(Maps, InterleavedScrollsAndWritesEqualAFreshGridOfTheFinalRoi) {
+  for (std::array<std::uint32_t, 3> dims : {std::array<std::uint32_t, 3>{19, 23, 11}, {30, 17, 1}}) {
+    std::mt19937 rng(dims[2]);
+    VoxelGrid g(ctx(), {10.f, -5.f, 2.f}, 0.25f, dims);
+    Model m{g.roi(), {}};
+    for (int step = 0; step < 40; ++step) {
+      if (rng() % 2) {
+        std::int32_t d[3];
+        for (std::size_t a = 0; a < 3; ++a)
+          d[a] = rng() % 8 == 0 ? static_cast<std::int32_t>(dims[a] + rng() % 3)
+                                : static_cast<std::int32_t>(rng() % 7) - 3;
+        if (rng() % 2) d[0] = -d[0];
+        g.scroll(d[0], d[1], d[2]);
+        m.scroll(d[0], d[1], d[2]);
+      } else {
+        VoxelBox b;
+        for (std::size_t a = 0; a < 3; ++a) {
+          b.size[a] = 1 + rng() % dims[a];
+          b.lo[a] = m.roi.lo[a] - static_cast<std::int32_t>(dims[a] / 2) + static_cast<std::int32_t>(rng() % dims[a]);
+        }
+        const DenseBlock blk = block(b, DType::u32, random_bits(b.count(), rng, true));
+        g.write("hits", blk);
+        m.write(blk);
+      }
+    }
+    ASSERT_EQ(g.roi(), m.roi);
+    const auto got = g.read("hits", g.roi()).bits;
+    EXPECT_TRUE(all_equal(got, m.dense()));
+    // A fresh grid (ring 0) of the final ROI holding the same data reads the same.
+    GridGeometry fresh_geom;
+    fresh_geom.resolution = 0.25f;
+    fresh_geom.dims = dims;
+    fresh_geom.roi_min = g.geometry().roi_min;
+    VoxelGrid fresh(ctx(), fresh_geom);
+    EXPECT_EQ(fresh.origin(), g.origin());
+    fresh.write("hits", block(fresh.roi(), DType::u32, m.dense()));
+    EXPECT_TRUE(all_equal(fresh.read("hits", fresh.roi()).bits, got));
+    // And a box around the ROI reads zeros outside it on both.
+    VoxelBox around{{g.origin()[0] - 3, g.origin()[1] - 2, g.origin()[2] - 1}, {dims[0] + 6, dims[1] + 4, dims[2] + 2}};
+    EXPECT_TRUE(all_equal(g.read("hits", around).bits, fresh.read("hits", around).bits));
+  }
+}
+
+TEST_P(Maps, ScrollToKeepsThePositionNearTheCentre) {
+  VoxelGrid g(ctx(), {0.f, 0.f, 0.f}, 1.f, {16, 16, 8});
+  EXPECT_EQ(g.origin(), (VoxelCoord{-8, -8, -4}));
+  EXPECT_FALSE(g.scroll_to({0.5f, 0.5f, 0.5f}));
+  EXPECT_FALSE(g.scroll_to({2.5f, -1.5f, 0.f}, 2));
+  EXPECT_TRUE(g.scroll_to({5.5f, -1.5f, 0.f}, 2));
+  EXPECT_EQ(g.origin(), (VoxelCoord{-3, -8, -4}));
+  VoxelGrid flat(ctx(), {0.f, 0.f, 0.f}, 1.f, {16, 16, 1});
+  EXPECT_TRUE(flat.scroll_to({0.f, 4.f, 100.f}));
+  EXPECT_EQ(flat.origin(), (VoxelCoord{-8, -4, 0}));
+}
+
+TEST_P(Maps, ScrollWithAStoreLosesNothing) {
+  std::mt19937 rng(3);
+  maps::VdbStore store(0.25f);
+  VoxelGrid g(ctx(), {0.f, 0.f, 0.f}, 0.25f, {20, 12, 9}, maps::counter_channels(true));
+  g.set_store(&store);
+  const VoxelBox r0 = g.roi();
+  const auto hits = random_bits(r0.count(), rng, true);
+  const auto lo = random_bits(r0.count(), rng, true);
+  g.write("hits", block(r0, DType::u32, hits));
+  g.write("log_odds", block(r0, DType::f32, lo));
+  // A partial scroll and back: everything comes back, not only the overlap.
+  g.scroll(4, -3, 2);
+  {
+    const VoxelBox left{r0.lo, {4, 12, 9}};  // the x slab that left went to the store
+    std::vector<std::uint32_t> want;
+    for (std::int64_t z = left.lo[2]; z < left.hi(2); ++z)
+      for (std::int64_t y = left.lo[1]; y < left.hi(1); ++y)
+        for (std::int64_t x = left.lo[0]; x < left.hi(0); ++x) want.push_back(hits[r0.offset(x, y, z)]);
+    EXPECT_TRUE(all_equal(store.load("hits", left).bits, want));
+  }
+  g.scroll(-4, 3, -2);
+  EXPECT_TRUE(all_equal(g.read("hits", r0).bits, hits));
+  EXPECT_TRUE(all_equal(g.read("log_odds", r0).bits, lo));
+  // Far away and back: the whole ROI went to the store and returns from it.
+  g.scroll(100, 0, 0);
+  EXPECT_TRUE(all_equal(store.load("hits", r0).bits, hits));
+  EXPECT_TRUE(all_equal(g.read("hits", g.roi()).bits, std::vector<std::uint32_t>(r0.count(), 0u)));
+  g.scroll(-100, 0, 0);
+  EXPECT_TRUE(all_equal(g.read("hits", r0).bits, hits));
+  EXPECT_TRUE(all_equal(g.read("log_odds", r0).bits, lo));
+  EXPECT_EQ(store.dtype("log_odds"), DType::f32);
+  EXPECT_TRUE(all_equal(g.read("passes", r0).bits, std::vector<std::uint32_t>(r0.count(), 0u)));
+}
+
+TEST_P(Maps, PatchAcrossTheDenseAndVdbBoundary) {
+  std::mt19937 rng(4);
+  maps::VdbStore store(0.25f);
+  VoxelGrid g(ctx(), {0.f, 0.f, 0.f}, 0.25f, {40, 40, 24});
+  const VoxelBox roi = g.roi();
+  const auto dense = random_bits(roi.count(), rng);
+  g.write("hits", block(roi, DType::u32, dense));
+  // The store holds a larger region, with other (stale) values inside the ROI.
+  VoxelBox big{{roi.lo[0] - 40, roi.lo[1] - 40, roi.lo[2] - 40}, {120, 120, 104}};
+  const auto stored = random_bits(big.count(), rng, true);
+  store.store("hits", block(big, DType::u32, stored));
+  for (std::array<float, 3> c : {std::array<float, 3>{4.9f, 0.f, 0.f}, {-5.f, -5.f, 3.f}, {0.f, 0.f, 0.f}, {20.f, 0.f, 0.f}}) {
+    const DenseBlock p = maps::extract_patch(g, &store, "hits", c, 32);
+    ASSERT_EQ(p.box, maps::patch_box(c, 0.25f, 32));
+    std::size_t i = 0, from_dense = 0, from_store = 0;
+    for (std::int64_t z = p.box.lo[2]; z < p.box.hi(2); ++z)
+      for (std::int64_t y = p.box.lo[1]; y < p.box.hi(1); ++y)
+        for (std::int64_t x = p.box.lo[0]; x < p.box.hi(0); ++x, ++i) {
+          std::uint32_t want = 0;
+          if (roi.contains(x, y, z)) {
+            want = dense[roi.offset(x, y, z)];
+            ++from_dense;
+          } else if (big.contains(x, y, z)) {
+            want = stored[big.offset(x, y, z)];
+            ++from_store;
+          }
+          ASSERT_EQ(p.bits[i], want) << x << "," << y << "," << z;
+        }
+    if (c[0] == 4.9f) {
+      EXPECT_TRUE(from_dense > 0 && from_store > 0);
+    }
+  }
+  // Without a store: zeros outside the ROI.
+  const DenseBlock p = maps::extract_patch(g, nullptr, "hits", {4.9f, 0.f, 0.f}, 32);
+  EXPECT_EQ(p.bits[p.box.offset(p.box.hi(0) - 1, 0 + p.box.lo[1], p.box.lo[2])], 0u);
+}
+
+TEST_P(Maps, CounterGridOf400CubedFitsInOneGibibyte) {
+  GridGeometry geom;
+  geom.resolution = 0.25f;
+  geom.dims = {400, 400, 400};
+  const std::uint64_t bytes = VoxelGrid::bytes_for(geom, maps::counter_channels());
+  std::printf("400^3 ROI at 0.25 m, hits + passes (u32): %llu bytes (%.1f MiB)\n",
+              static_cast<unsigned long long>(bytes), static_cast<double>(bytes) / (1 << 20));
+  EXPECT_LE(bytes, 1ull << 30);
+  EXPECT_EQ(bytes, 2ull * 400 * 400 * 400 * 4);  // 400 is a multiple of 8: no brick padding
+  // Allocating it is quick on cpu; the software devices get a smaller one.
+  const std::uint32_t n = GetParam().backend == Backend::cpu ? 400 : 96;
+  const std::uint64_t before = ctx().bytes_in_use();
+  {
+    VoxelGrid g(ctx(), {0.f, 0.f, 40.f}, 0.25f, {n, n, n});
+    EXPECT_EQ(g.bytes(), 2ull * n * n * n * 4);
+    EXPECT_GE(ctx().bytes_in_use() - before, g.bytes());
+    g.scroll(1, 0, 0);
+    EXPECT_EQ(g.read("hits", VoxelBox{g.origin(), {4, 4, 4}}).bits, std::vector<std::uint32_t>(64, 0u));
+  }
+}
+
+TEST_P(Maps, RejectsBadArguments) {
+  EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 0.f, {4, 4, 4}), Error);
+  EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 1.f, {4, 0, 4}), Error);
+  EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 1.f, {4, 4, 4}, {{"a", DType::u32}, {"a", DType::f32}}), Error);
+  VoxelGrid g(ctx(), {0.f, 0.f, 0.f}, 1.f, {4, 4, 4});
+  EXPECT_THROW(g.channel("nope"), Error);
+  EXPECT_THROW(g.write("hits", block(g.roi(), DType::f32, std::vector<std::uint32_t>(64))), Error);
+  EXPECT_THROW(g.write("hits", block(g.roi(), DType::u32, std::vector<std::uint32_t>(3))), Error);
+  EXPECT_THROW(g.spill(), Error);
+}
+
+UMWELT_INSTANTIATE_BACKENDS(Maps);
+
+}  // namespace
+}  // namespace umwelt::test
