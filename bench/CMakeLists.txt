@@ -31,3 +31,9 @@ endif()
 # Point-cloud readers (host/io) against a plain fread of the same ~100 MB files.
 add_executable(umwelt_bench_io io_bench.cpp)
 target_link_libraries(umwelt_bench_io PRIVATE umwelt_io benchmark::benchmark umwelt_warnings)
+
+# Scrolling the 400^3 counter grid (pipelines/maps) against memset of the slab bytes.
+if(TARGET umwelt_maps)
+  add_executable(umwelt_bench_maps maps_bench.cpp)
+  target_link_libraries(umwelt_bench_maps PRIVATE umwelt_maps umwelt::umwelt benchmark::benchmark umwelt_warnings)
+endif()

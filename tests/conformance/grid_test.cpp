@@ -123,6 +123,28 @@ TEST_P(Grid, SeamCrossingPatch) {
   }
 }
 
+TEST_P(Grid, LargeOddBoxesSplitMidRow) {
+  // Boxes of more items than one CPU task (or work-group batch) takes, with a
+  // row length that does not divide the split points.
+  std::mt19937 rng(8);
+  Case c = make({53, 47, 41}, rng);
+  auto storage = random_bits(c.shape.storage(), DType::u32, rng);
+  Tensor ch = upload(DType::u32, {storage.size()}, storage);
+  const Coord lo{-5, 3, -2};
+  const std::array<std::size_t, 3> ext{61, 37, 43};
+  Tensor out = ctx().tensor(DType::u32, {ext[2], ext[1], ext[0]});
+  ops::grid_read(ctx(), c.geom, ch, to_coord(lo), out);
+  EXPECT_TRUE(all_equal(out.download<std::uint32_t>(), naive::grid_read(c.shape, storage, lo, ext)));
+  const auto in = random_bits(ext[0] * ext[1] * ext[2], DType::u32, rng);
+  Tensor tin = upload(DType::u32, {ext[2], ext[1], ext[0]}, in);
+  ops::grid_write(ctx(), c.geom, ch, to_coord(lo), tin);
+  naive::grid_write(c.shape, storage, lo, ext, in);
+  EXPECT_TRUE(all_equal(bits_of(ch), storage));
+  ops::grid_fill(ctx(), c.geom, ch, {1, -4, 2}, {52, 46, 40}, 9u);
+  naive::grid_fill(c.shape, storage, {1, -4, 2}, {52, 46, 40}, 9u);
+  EXPECT_TRUE(all_equal(bits_of(ch), storage));
+}
+
 TEST_P(Grid, FillWholeChannelOfI32) {
   std::mt19937 rng(9);
   Case c = make({10, 10, 10}, rng);
