@@ -8,6 +8,9 @@
 // every line of 2500 bricks per channel (10 MB for the 1.3 MB of voxels);
 // y and z slabs touch whole 32-byte rows / 256-byte layers. scroll_x8 moves 8
 // voxels along x for the same lines (scroll_to's slack amortises this way).
+// Third peer, the floor for this layout: a plain single-threaded loop that
+// zeroes the same slab voxels of both channels in place (mapped, through
+// GridGeometry::index) — what a hand-written clear of the brick grid costs.
 //
 //   build/bench/umwelt_bench_maps
 #include <benchmark/benchmark.h>
@@ -62,17 +65,44 @@ const char* const kScrollNames[4] = {"scroll_x", "scroll_y", "scroll_z", "scroll
 
 void bench_scroll(benchmark::State& state, int axis) {
   maps::VoxelGrid& g = grid();
-  int sign = 1;
   for (auto _ : state) {
+    // Always forward: each iteration clears another physical layer, cold in
+    // the cache as it is when a vehicle drives on (back and forth would keep
+    // re-clearing two layers that stay cached).
     std::int32_t d[3] = {0, 0, 0};
-    d[axis % 3] = axis == 3 ? 8 * sign : sign;
-    sign = -sign;  // back and forth: every iteration clears one fresh slab
+    d[axis % 3] = axis == 3 ? 8 : 1;
     const auto t0 = Clock::now();
     g.scroll(d[0], d[1], d[2]);
     cpu_context().finish();
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
     state.SetIterationTime(s);
     seconds()[kScrollNames[axis]].push_back(s);
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kSlabBytes));
+}
+
+const char* const kPlainNames[3] = {"plain_x", "plain_y", "plain_z"};
+
+void bench_plain(benchmark::State& state, int axis) {
+  maps::VoxelGrid& g = grid();
+  const GridGeometry geom = g.geometry();
+  const Mapping hits = g.channel("hits").buffer().map(), passes = g.channel("passes").buffer().map();
+  std::uint32_t* chans[2] = {hits.as<std::uint32_t>().data(), passes.as<std::uint32_t>().data()};
+  std::uint32_t layer = 0;
+  for (auto _ : state) {
+    layer = (layer + 7) % kDim;  // another layer each time (as scrolling on)
+    const auto t0 = Clock::now();
+    for (std::uint32_t* c : chans)
+      for (std::uint32_t v = 0; v < kDim; ++v)
+        for (std::uint32_t u = 0; u < kDim; ++u) {
+          const std::size_t i = axis == 0 ? geom.index(layer, u, v) : axis == 1 ? geom.index(u, layer, v)
+                                                                              : geom.index(u, v, layer);
+          c[i] = 0u;
+        }
+    benchmark::ClobberMemory();
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    state.SetIterationTime(s);
+    seconds()[kPlainNames[axis]].push_back(s);
   }
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kSlabBytes));
 }
@@ -100,6 +130,8 @@ int main(int argc, char** argv) {
   const char* const* names = kScrollNames;
   for (int a = 0; a < 4; ++a)
     benchmark::RegisterBenchmark(names[a], bench_scroll, a)->Iterations(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
+  for (int a = 0; a < 3; ++a)
+    benchmark::RegisterBenchmark(kPlainNames[a], bench_plain, a)->Iterations(50)->UseManualTime()->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("memset_slab", bench_memset, kSlabBytes)->Iterations(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("memset_lines", bench_memset, kXLineBytes)->Iterations(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
   benchmark::RunSpecifiedBenchmarks();
@@ -110,12 +142,17 @@ int main(int argc, char** argv) {
               static_cast<double>(grid().bytes()) / (1 << 20), bench::threads_from_env(), bench::cpu_name().c_str());
   std::printf("memset of the slab bytes (%.2f MB): %.1f us; of the lines an x slab touches (%.2f MB): %.1f us\n",
               kSlabBytes / 1e6, peer * 1e6, kXLineBytes / 1e6, lines * 1e6);
-  std::printf("%-10s %12s %16s %16s\n", "op", "median us", "/ memset_slab", "/ memset_lines");
+  std::printf("%-10s %12s %16s %16s %16s\n", "op", "median us", "/ memset_slab", "/ memset_lines", "/ plain loop");
+  for (int a = 0; a < 3; ++a)
+    std::printf("%-10s %12.1f   (plain single-thread loop over the same slab voxels)\n", kPlainNames[a],
+                bench::median(seconds()[kPlainNames[a]]) * 1e6);
   for (int a = 0; a < 4; ++a) {
     const char* n = names[a];
     const double s = bench::median(seconds()[n]);
     if (s == 0 || peer == 0 || lines == 0) continue;
-    std::printf("%-10s %12.1f %15.1fx %15.2fx%s\n", n, s * 1e6, s / peer, s / lines,
+    // scroll_x8 is shown against the 1-layer loop: both touch the same cache lines.
+    const double plain = bench::median(seconds()[kPlainNames[a % 3]]);
+    std::printf("%-10s %12.1f %15.1fx %15.2fx %15.2fx%s\n", n, s * 1e6, s / peer, s / lines, plain > 0 ? s / plain : 0.0,
                 s < 1e-3 ? "" : "  (goal < 1 ms missed)");
   }
   benchmark::Shutdown();
