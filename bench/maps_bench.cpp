@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "maps/vdb_store.hpp"
 #include "maps/voxel_grid.hpp"
 #include "support.hpp"
 #include "umwelt/umwelt.hpp"
@@ -81,6 +82,34 @@ void bench_scroll(benchmark::State& state, int axis) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kSlabBytes));
 }
 
+// With a VdbStore attached: the x slab that leaves is read back and stored,
+// the one that enters is looked up (the store is filled with the grid's
+// content first, so half the slabs it returns hold data).
+void bench_scroll_store(benchmark::State& state) {
+  Context& ctx = cpu_context();
+  maps::VoxelGrid g(ctx, {0.f, 0.f, 40.f}, 0.25f, {kDim, kDim, kDim});
+  maps::VdbStore store(0.25f);
+  {
+    maps::DenseBlock b;
+    b.box = g.roi();
+    b.box.size[0] = 16;
+    b.bits.assign(b.box.count(), 0u);
+    for (std::size_t i = 0; i < b.bits.size(); i += 3) b.bits[i] = static_cast<std::uint32_t>(i);
+    store.store("hits", b);
+  }
+  g.set_store(&store);
+  int step = 0;
+  for (auto _ : state) {
+    const std::int32_t d = (step++ / 8) % 2 ? 1 : -1;  // sweeps of 8 across the stored region
+    const auto t0 = Clock::now();
+    g.scroll(d, 0, 0);
+    ctx.finish();
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    state.SetIterationTime(s);
+    seconds()["scroll_x_store"].push_back(s);
+  }
+}
+
 const char* const kPlainNames[3] = {"plain_x", "plain_y", "plain_z"};
 
 void bench_plain(benchmark::State& state, int axis) {
@@ -130,6 +159,7 @@ int main(int argc, char** argv) {
   const char* const* names = kScrollNames;
   for (int a = 0; a < 4; ++a)
     benchmark::RegisterBenchmark(names[a], bench_scroll, a)->Iterations(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("scroll_x_store", bench_scroll_store)->Iterations(32)->UseManualTime()->Unit(benchmark::kMillisecond);
   for (int a = 0; a < 3; ++a)
     benchmark::RegisterBenchmark(kPlainNames[a], bench_plain, a)->Iterations(50)->UseManualTime()->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("memset_slab", bench_memset, kSlabBytes)->Iterations(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
@@ -155,6 +185,8 @@ int main(int argc, char** argv) {
     std::printf("%-10s %12.1f %15.1fx %15.2fx %15.2fx%s\n", n, s * 1e6, s / peer, s / lines, plain > 0 ? s / plain : 0.0,
                 s < 1e-3 ? "" : "  (goal < 1 ms missed)");
   }
+  if (const double st = bench::median(seconds()["scroll_x_store"]); st > 0)
+    std::printf("scroll_x with a VdbStore (slab out to the store, slab in from it): %.1f ms\n", st * 1e3);
   benchmark::Shutdown();
   return 0;
 }

@@ -45,7 +45,6 @@ void store_into(GridT& grid, const DenseBlock& b, ToValue to_value) {
           acc.setValueOff(c, typename GridT::ValueType(0));
         }
       }
-  openvdb::tools::pruneInactive(grid.tree());
 }
 
 template <class GridT, class ToBits>
@@ -168,7 +167,19 @@ std::uint64_t VdbStore::bytes() const {
 
 void VdbStore::clear() { impl_->channels.clear(); }
 
+void VdbStore::compact() {
+  for (auto& [name, c] : impl_->channels) {
+    if (c.floats) openvdb::tools::pruneInactive(c.floats->tree());
+    if (c.ints) openvdb::tools::pruneInactive(c.ints->tree());
+  }
+}
+
 void VdbStore::write(const std::string& path) const {
+  // Pruning changes no value (only frees nodes that hold nothing active).
+  for (auto& [name, c] : impl_->channels) {
+    if (c.floats) openvdb::tools::pruneInactive(c.floats->tree());
+    if (c.ints) openvdb::tools::pruneInactive(c.ints->tree());
+  }
   openvdb::GridPtrVec grids;
   for (const auto& [name, c] : impl_->channels) grids.push_back(c.base());
   try {

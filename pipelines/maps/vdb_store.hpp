@@ -6,8 +6,8 @@
 // linear transform of the resolution (index (i, j, k) = world (i, j, k) * res,
 // the voxel's low corner): u32 and i32 channels as openvdb::Int32Grid (u32
 // bit-cast; metadata "umwelt_dtype" keeps which), f32 as openvdb::FloatGrid.
-// Background 0: a zero voxel is stored inactive (and pruned away), so only
-// what was seen costs memory. Values round-trip bit for bit. OpenVDB itself
+// Background 0: a zero voxel is stored inactive (and pruned away by compact()
+// and write()), so only what was seen costs memory. Values round-trip bit for bit. OpenVDB itself
 // is hidden here (only vdb_store.cpp includes it).
 #include <cstdint>
 #include <memory>
@@ -45,6 +45,9 @@ class VdbStore {
   std::size_t active_voxels(const std::string& channel) const;
   // Memory of every grid (openvdb memUsage()), bytes.
   std::uint64_t bytes() const;
+  // Frees the nodes that hold no active voxel (after zeros were stored); values
+  // do not change. store() leaves this to the caller: it walks the whole tree.
+  void compact();
   void clear();
 
   // A .vdb file that standard tools (vdb_print, vdb_view, Houdini, Blender) open.

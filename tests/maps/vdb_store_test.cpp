@@ -68,7 +68,9 @@ TEST(VdbStore, DenseRoundTripIsExact) {
   s.store("hits", zeros);
   EXPECT_EQ(s.active_voxels("hits"), 0u);
   EXPECT_TRUE(all_equal(s.load("hits", a.box).bits, zeros.bits));
+  s.compact();
   EXPECT_LT(s.bytes(), full);
+  EXPECT_TRUE(all_equal(s.load("hits", a.box).bits, zeros.bits));
   EXPECT_THROW(s.store("hits", f), Error);  // dtype clash
   // Unknown channels load as zeros.
   EXPECT_TRUE(all_equal(s.load("nothing", a.box).bits, zeros.bits));
