@@ -46,6 +46,11 @@ constexpr KernelEntry elevation[] = {
     {"elevation", "elevation_rays", 4, sizeof(abi::ElevationRaysParams), cpu::elevation_rays},
     {"elevation", "elevation_merge", 3, sizeof(abi::ElevationMergeParams), cpu::elevation_merge},
 };
+constexpr KernelEntry grid[] = {
+    {"grid", "grid_fill", 1, sizeof(abi::GridBoxParams), cpu::grid_fill},
+    {"grid", "grid_read", 2, sizeof(abi::GridBoxParams), cpu::grid_read},
+    {"grid", "grid_write", 2, sizeof(abi::GridBoxParams), cpu::grid_write},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -56,6 +61,7 @@ constexpr KernelFamily families[] = {
     {"softmax", softmax},
     {"occupancy_input", occupancy_input},
     {"elevation", elevation},
+    {"grid", grid},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

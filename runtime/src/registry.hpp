@@ -55,6 +55,9 @@ void gemm_small(const CpuCall&);
 void occupancy_input(const CpuCall&);
 void elevation_rays(const CpuCall&);
 void elevation_merge(const CpuCall&);
+void grid_fill(const CpuCall&);
+void grid_read(const CpuCall&);
+void grid_write(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail
