@@ -4,7 +4,7 @@
 # Kernel families and their entry points. Each entry is one SPIR-V module
 # (shaders/<family>.comp compiled with -DUMW_ENTRY_<entry>) and one kernel
 # function of that name in kernels/<family>.cl.
-set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d pool3d gemm softmax occupancy_input)
+set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d pool3d gemm softmax occupancy_input raycast)
 set(UMWELT_ENTRIES_elementwise fill copy unary binary)
 set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
 set(UMWELT_ENTRIES_scatter_add scatter_add)
@@ -13,6 +13,7 @@ set(UMWELT_ENTRIES_pool3d pool3d global_avgpool)
 set(UMWELT_ENTRIES_gemm gemm_tiled gemm_small)
 set(UMWELT_ENTRIES_softmax softmax softmax_wide)
 set(UMWELT_ENTRIES_occupancy_input occupancy_input)
+set(UMWELT_ENTRIES_raycast ray_count ray_mark ray_visits point_count scan_logodds)
 
 set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)
 file(GLOB shared_headers CONFIGURE_DEPENDS ${shared_dir}/*.h)
@@ -78,6 +79,8 @@ add_library(umwelt SHARED
   src/cpu/conv3d_tiled_generic.cpp
   src/cpu/softmax.cpp
   src/cpu/occupancy_input.cpp
+  src/cpu/raycast.cpp
+  src/ops_raycast.cpp
   ${embedded_cpp})
 add_library(umwelt::umwelt ALIAS umwelt)
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -5,6 +5,8 @@
 #include "embedded.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_ray.h"
+#include "umwelt_raycast.h"
 
 namespace umwelt::detail {
 namespace {
@@ -42,6 +44,13 @@ constexpr KernelEntry softmax[] = {
 constexpr KernelEntry occupancy_input[] = {
     {"occupancy_input", "occupancy_input", 3, sizeof(abi::ElementwiseParams), cpu::occupancy_input},
 };
+constexpr KernelEntry raycast[] = {
+    {"raycast", "ray_count", 5, sizeof(abi::RayParams), cpu::ray_count},
+    {"raycast", "ray_mark", 5, sizeof(abi::RayParams), cpu::ray_mark},
+    {"raycast", "ray_visits", 5, sizeof(abi::RayParams), cpu::ray_visits},
+    {"raycast", "point_count", 3, sizeof(abi::RayParams), cpu::point_count},
+    {"raycast", "scan_logodds", 4, sizeof(abi::ScanLogoddsParams), cpu::scan_logodds},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -51,6 +60,7 @@ constexpr KernelFamily families[] = {
     {"gemm", gemm},
     {"softmax", softmax},
     {"occupancy_input", occupancy_input},
+    {"raycast", raycast, true},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

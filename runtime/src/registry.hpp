@@ -29,6 +29,8 @@ struct KernelEntry {
 struct KernelFamily {
   std::string_view name;
   std::span<const KernelEntry> entries;
+  // The device code uses 64-bit integers (Vulkan: needs shaderInt64).
+  bool int64 = false;
 };
 
 std::span<const KernelFamily> kernel_families();
@@ -53,6 +55,11 @@ void softmax(const CpuCall&);
 void softmax_wide(const CpuCall&);
 void gemm_small(const CpuCall&);
 void occupancy_input(const CpuCall&);
+void ray_count(const CpuCall&);
+void ray_mark(const CpuCall&);
+void ray_visits(const CpuCall&);
+void point_count(const CpuCall&);
+void scan_logodds(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -6,5 +6,6 @@
 #include "umwelt/error.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/ops.hpp"
+#include "umwelt/raycast.hpp"
 #include "umwelt/tensor.hpp"
 #include "umwelt/version.hpp"

@@ -216,7 +216,15 @@ class VulkanBackend final : public BackendImpl {
     qci.pQueuePriorities = &priority;
     VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     f12.bufferDeviceAddress = VK_TRUE;
+    // 64-bit integers where the device has them (the exact ray traversal of
+    // the raycast family needs them; families without int64 run regardless).
+    VkPhysicalDeviceFeatures supported{};
+    vkGetPhysicalDeviceFeatures(physical_, &supported);
+    VkPhysicalDeviceFeatures enabled{};
+    enabled.shaderInt64 = supported.shaderInt64;
+    shader_int64_ = supported.shaderInt64 == VK_TRUE;
     VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO, &f12};
+    dci.pEnabledFeatures = &enabled;
     dci.queueCreateInfoCount = 1;
     dci.pQueueCreateInfos = &qci;
     check(vkCreateDevice(physical_, &dci, nullptr, &device_), "vkCreateDevice for `" + info_.name + "`",
@@ -278,6 +286,11 @@ class VulkanBackend final : public BackendImpl {
   }
 
   void prepare(const KernelFamily& family) override {
+    if (family.int64 && !shader_int64_)
+      throw Error(ErrorCode::kernel_build, "cannot build kernel family `" + std::string(family.name) +
+                                               "` for vulkan device `" + info_.name +
+                                               "`: it needs 64-bit integers in shaders (shaderInt64), which the "
+                                               "device does not support");
     for (const auto& entry : family.entries) {
       const EmbeddedFile& spv = embedded_file("spv:" + std::string(entry.name));
       const std::string what = "cannot build kernel `" + std::string(entry.name) + "` (family `" +
@@ -592,6 +605,7 @@ class VulkanBackend final : public BackendImpl {
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;
   std::uint32_t queue_family_ = 0;
+  bool shader_int64_ = false;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkPipelineCache pipeline_cache_ = VK_NULL_HANDLE;
   std::size_t loaded_cache_size_ = 0;

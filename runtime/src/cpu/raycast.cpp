@@ -1,0 +1,224 @@
+// CPU implementation of the raycast family: the shared traversal of
+// umwelt_ray.h / umwelt_raycast.h (the same calls the devices make, so the
+// same voxels), oneTBB over rays, relaxed 32-bit atomic adds / max (integer
+// updates commute, so the grids do not depend on thread order).
+#include <algorithm>
+#include <atomic>
+
+#include "parallel.hpp"
+#include "umwelt_abi.h"
+#include "umwelt_ray.h"
+#include "umwelt_raycast.h"
+
+namespace umwelt::detail::cpu {
+namespace {
+namespace abi = umwelt::abi;
+using abi::umw_i64;
+
+// Rays per task: a ray costs tens to hundreds of steps.
+constexpr std::uint32_t kGrainRays = 256;
+
+inline void atomic_add(std::uint32_t& w, std::uint32_t v) {
+  std::atomic_ref<std::uint32_t>(w).fetch_add(v, std::memory_order_relaxed);
+}
+
+inline std::uint32_t atomic_max(std::uint32_t& w, std::uint32_t v) {
+  std::atomic_ref<std::uint32_t> a(w);
+  std::uint32_t old = a.load(std::memory_order_relaxed);
+  while (old < v && !a.compare_exchange_weak(old, v, std::memory_order_relaxed)) {
+  }
+  return old;
+}
+
+struct Geometry {
+  std::uint32_t dim[3], ring[3], bz_shift;
+  explicit Geometry(const abi::RayParams& p) {
+    const std::uint32_t dr[3] = {p.dim_ring_x, p.dim_ring_y, p.dim_ring_z};
+    for (int i = 0; i < 3; ++i) {
+      dim[i] = dr[i] & 0xffffu;
+      ring[i] = dr[i] >> 16;
+    }
+    bz_shift = (p.flags & UMW_RAYF_TWO_D) ? 0u : 3u;
+  }
+  std::uint32_t index(const int v[3]) const {
+    return abi::umw_ray_index(v[0], v[1], v[2], dim[0], dim[1], dim[2], ring[0], ring[1], ring[2], bz_shift);
+  }
+};
+
+// Counters a task accumulates before adding them to stats once.
+struct LocalStats {
+  std::uint32_t c[UMW_STAT_COUNT] = {};
+  void count(std::uint32_t flags) {
+    ++c[UMW_STAT_RAYS];
+    for (std::uint32_t k = 0; k < 6; ++k)
+      if (flags & (1u << k)) ++c[k + 1];
+  }
+  void flush(std::uint32_t* stats, bool rays) const {
+    for (std::uint32_t k = rays ? 0u : UMW_STAT_TOUCHED; k < UMW_STAT_COUNT; ++k)
+      if (c[k]) atomic_add(stats[k], c[k]);
+  }
+};
+
+// Walks ray i and calls visit(voxel, is_hit) for every counted visit.
+// Returns the ray's flags (MISSED added when the walk reached no ROI voxel).
+template <class Visit>
+std::uint32_t walk_ray(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
+                       std::uint32_t i, Visit&& visit) {
+  const float* q = pts + 3u * std::size_t{i};
+  const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
+  umw_i64 q0[3] = {0, 0, 0}, q1[3] = {0, 0, 0};
+  std::uint32_t flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.min_x, p.min_y, p.min_z,
+                                             p.inv_res, p.r_min, p.r_max, q0, q1);
+  if (flags & UMW_RAY_DROPPED) return flags;
+  int cur[3], step[3], left[3], vox[3];
+  umw_i64 num[3], den[3];
+  int k = abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den,
+                             step, left);
+  const bool end_counts = !(flags & UMW_RAY_CUT) && !(p.flags & UMW_RAYF_IGNORE_END);
+  bool any = false;
+  while (k == 1) {
+    k = abi::umw_ray_walk(cur, num, den, step, left, g.dim[0], g.dim[1], g.dim[2], vox);
+    if (k == 0) break;
+    any = true;
+    if (k == 2 && !end_counts) break;
+    visit(vox, k == 2);
+  }
+  if (!any) flags |= UMW_RAY_MISSED;
+  return flags;
+}
+
+}  // namespace
+
+void ray_count(const CpuCall& c) {
+  const auto& p = params<abi::RayParams>(c);
+  const Geometry g(p);
+  const float* pts = buffer<const float>(c, 0) + p.pts_off;
+  const float* org = buffer<const float>(c, 1) + p.org_off;
+  std::uint32_t* hits = buffer<std::uint32_t>(c, 2) + p.a_off;
+  std::uint32_t* passes = buffer<std::uint32_t>(c, 3) + p.b_off;
+  std::uint32_t* stats = buffer<std::uint32_t>(c, 4) + p.stats_off;
+  parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
+    LocalStats s;
+    for (std::uint32_t i = b; i < e; ++i) {
+      const std::uint32_t f = walk_ray(p, g, pts, org, i, [&](const int* v, bool hit) {
+        atomic_add((hit ? hits : passes)[g.index(v)], 1u);
+        ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
+      });
+      s.count(f);
+    }
+    s.flush(stats, true);
+  });
+}
+
+void ray_mark(const CpuCall& c) {
+  const auto& p = params<abi::RayParams>(c);
+  const Geometry g(p);
+  const float* pts = buffer<const float>(c, 0) + p.pts_off;
+  const float* org = buffer<const float>(c, 1) + p.org_off;
+  std::uint32_t* marks = buffer<std::uint32_t>(c, 2) + p.a_off;
+  std::uint32_t* touched = buffer<std::uint32_t>(c, 3) + p.b_off;
+  std::uint32_t* stats = buffer<std::uint32_t>(c, 4) + p.stats_off;
+  const std::uint32_t scan2 = p.extra, cap = p.c_off;
+  parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
+    LocalStats s;
+    for (std::uint32_t i = b; i < e; ++i) {
+      const std::uint32_t f = walk_ray(p, g, pts, org, i, [&](const int* v, bool hit) {
+        const std::uint32_t cell = g.index(v);
+        ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
+        if (atomic_max(marks[cell], hit ? scan2 + 1u : scan2) >= scan2) return;
+        const std::uint32_t slot =
+            std::atomic_ref<std::uint32_t>(stats[UMW_STAT_TOUCHED]).fetch_add(1u, std::memory_order_relaxed);
+        if (slot < cap)
+          touched[slot] = cell;
+        else
+          ++s.c[UMW_STAT_OVERFLOW];
+      });
+      s.count(f);
+    }
+    s.flush(stats, (p.flags & UMW_RAYF_STATS) != 0u);
+  });
+}
+
+void ray_visits(const CpuCall& c) {
+  const auto& p = params<abi::RayParams>(c);
+  const Geometry g(p);
+  const float* pts = buffer<const float>(c, 0) + p.pts_off;
+  const float* org = buffer<const float>(c, 1) + p.org_off;
+  std::uint32_t* visits = buffer<std::uint32_t>(c, 2) + p.a_off;
+  std::uint32_t* info = buffer<std::uint32_t>(c, 3) + p.b_off;
+  std::uint32_t* stats = buffer<std::uint32_t>(c, 4) + p.stats_off;
+  const std::uint32_t max_visits = p.extra;
+  parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
+    LocalStats s;
+    for (std::uint32_t i = b; i < e; ++i) {
+      std::uint32_t n = 0, extra = 0;
+      std::uint32_t* out = visits + std::size_t{i} * max_visits * 3u;
+      std::uint32_t f = walk_ray(p, g, pts, org, i, [&](const int* v, bool hit) {
+        if (n < max_visits)
+          for (int a = 0; a < 3; ++a) out[3u * n + std::uint32_t(a)] = static_cast<std::uint32_t>(v[a]);
+        ++n;
+        ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
+        if (hit) extra |= UMW_RAY_HIT;
+      });
+      f |= extra;
+      if (n > max_visits) f |= UMW_RAY_TRUNCATED;
+      info[2u * i] = n;
+      info[2u * i + 1u] = f;
+      s.count(f);
+    }
+    s.flush(stats, true);
+  });
+}
+
+void point_count(const CpuCall& c) {
+  const auto& p = params<abi::RayParams>(c);
+  const Geometry g(p);
+  const float* pts = buffer<const float>(c, 0) + p.pts_off;
+  std::uint32_t* hits = buffer<std::uint32_t>(c, 1) + p.a_off;
+  std::uint32_t* stats = buffer<std::uint32_t>(c, 2) + p.stats_off;
+  parallel_range(c.begin, c.end, kGrainElements, [&](std::uint32_t b, std::uint32_t e) {
+    LocalStats s;
+    for (std::uint32_t i = b; i < e; ++i) {
+      const float* q = pts + 3u * std::size_t{i};
+      umw_i64 gq[3] = {0, 0, 0};
+      const std::uint32_t f = abi::umw_ray_quantize(q[0], q[1], q[2], p.min_x, p.min_y, p.min_z, p.inv_res, gq);
+      if (f) {
+        s.count(f);
+        continue;
+      }
+      const int v[3] = {abi::umw_ray_voxel(gq[0]), abi::umw_ray_voxel(gq[1]), abi::umw_ray_voxel(gq[2])};
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) inside = inside && v[a] >= 0 && v[a] < static_cast<int>(g.dim[a]);
+      if (!inside) {
+        s.count(UMW_RAY_MISSED);
+        continue;
+      }
+      s.count(0u);
+      ++s.c[UMW_STAT_HITS];
+      atomic_add(hits[g.index(v)], 1u);
+    }
+    s.flush(stats, true);
+  });
+}
+
+void scan_logodds(const CpuCall& c) {
+  const auto& p = params<abi::ScanLogoddsParams>(c);
+  const std::uint32_t* marks = buffer<const std::uint32_t>(c, 0) + p.marks_off;
+  const std::uint32_t* touched = buffer<const std::uint32_t>(c, 1) + p.touched_off;
+  const std::uint32_t* stats = buffer<const std::uint32_t>(c, 2) + p.stats_off;
+  float* logodds = buffer<float>(c, 3) + p.logodds_off;
+  const bool overflow = stats[UMW_STAT_OVERFLOW] != 0u;
+  if (overflow != (p.full != 0u)) return;  // exactly one of the two passes does the work
+  std::uint32_t end = c.end;
+  if (!p.full) end = std::min(end, stats[UMW_STAT_TOUCHED]);
+  parallel_range(c.begin, std::max(c.begin, end), kGrainElements, [&](std::uint32_t b, std::uint32_t e) {
+    for (std::uint32_t i = b; i < e; ++i) {
+      const std::uint32_t cell = p.full ? i : touched[i];
+      const std::uint32_t m = marks[cell];
+      if (m != p.scan2 && m != p.scan2 + 1u) continue;
+      logodds[cell] = abi::umw_scan_logodds(logodds[cell], m == p.scan2 + 1u, p.l_occ, p.l_free, p.l_min, p.l_max);
+    }
+  });
+}
+
+}  // namespace umwelt::detail::cpu

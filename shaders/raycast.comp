@@ -1,0 +1,191 @@
+#version 450
+// raycast family: exact voxel traversal of rays through a dense ROI grid.
+// Contract: docs/RAYCAST.md. The arithmetic is the shared code in
+// umwelt_ray.h / umwelt_raycast.h (64-bit integers: shaderInt64); updates are
+// 32-bit integer atomics, so grids do not depend on invocation order.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#include "common.glsl"
+#include "umwelt_ray.h"
+#include "umwelt_raycast.h"
+
+#define RAY_FIELDS                                   \
+  uint base, items;                                  \
+  float min_x, min_y, min_z, inv_res;                \
+  uint dim_ring_x, dim_ring_y, dim_ring_z;           \
+  uint pts_off, org_off;                             \
+  uint r_min, r_max, flags;                          \
+  uint a_off, b_off, c_off, stats_off, extra;
+
+#if defined(UMW_ENTRY_ray_count) || defined(UMW_ENTRY_ray_mark) || defined(UMW_ENTRY_ray_visits)
+layout(push_constant) uniform Params {
+  uvec2 pts_addr, org_addr, a_addr, b_addr, stats_addr;
+  RAY_FIELDS
+} p;
+#define UMW_HAS_RAYS 1
+#elif defined(UMW_ENTRY_point_count)
+layout(push_constant) uniform Params {
+  uvec2 pts_addr, a_addr, stats_addr;
+  RAY_FIELDS
+} p;
+#endif
+
+#if defined(UMW_ENTRY_scan_logodds)
+layout(push_constant) uniform Params {
+  uvec2 marks_addr, touched_addr, stats_addr, logodds_addr;
+  uint base, items, full, scan2;
+  uint marks_off, touched_off, stats_off, logodds_off, touched_cap;
+  float l_occ, l_free, l_min, l_max;
+} p;
+void main() {
+  const uint i = umw_item(p.base);
+  if (i >= p.items) return;
+  const uint overflow = Uints(p.stats_addr).v[p.stats_off + UMW_STAT_OVERFLOW];
+  uint cell = i;
+  if (p.full == 0u) {
+    if (overflow != 0u || i >= Uints(p.stats_addr).v[p.stats_off + UMW_STAT_TOUCHED]) return;
+    cell = Uints(p.touched_addr).v[p.touched_off + i];
+  } else if (overflow == 0u) {
+    return;
+  }
+  const uint m = Uints(p.marks_addr).v[p.marks_off + cell];
+  if (m != p.scan2 && m != p.scan2 + 1u) return;
+  const uint at = p.logodds_off + cell;
+  Floats(p.logodds_addr).v[at] =
+      umw_scan_logodds(Floats(p.logodds_addr).v[at], m == p.scan2 + 1u, p.l_occ, p.l_free, p.l_min, p.l_max);
+}
+#else
+
+uint dim_of(uint v) { return v & 0xffffu; }
+uint ring_of(uint v) { return v >> 16; }
+
+uint cell_of(int v[3]) {
+  return umw_ray_index(v[0], v[1], v[2], dim_of(p.dim_ring_x), dim_of(p.dim_ring_y), dim_of(p.dim_ring_z),
+                       ring_of(p.dim_ring_x), ring_of(p.dim_ring_y), ring_of(p.dim_ring_z),
+                       (p.flags & UMW_RAYF_TWO_D) != 0u ? 0u : 3u);
+}
+
+void add_stat(uint k, uint v) {
+  if (v != 0u) atomicAdd(Uints(p.stats_addr).v[p.stats_off + k], v);
+}
+
+void count_flags(uint flags) {
+  add_stat(UMW_STAT_NONFINITE, (flags & UMW_RAY_NONFINITE) != 0u ? 1u : 0u);
+  add_stat(UMW_STAT_FAR, (flags & UMW_RAY_FAR) != 0u ? 1u : 0u);
+  add_stat(UMW_STAT_ZERO, (flags & UMW_RAY_ZERO) != 0u ? 1u : 0u);
+  add_stat(UMW_STAT_SHORT, (flags & UMW_RAY_SHORT) != 0u ? 1u : 0u);
+  add_stat(UMW_STAT_CUT, (flags & UMW_RAY_CUT) != 0u ? 1u : 0u);
+  add_stat(UMW_STAT_MISSED, (flags & UMW_RAY_MISSED) != 0u ? 1u : 0u);
+}
+
+#if defined(UMW_HAS_RAYS)
+void ray_stats(uint flags, uint npass, uint nhit) {
+  add_stat(UMW_STAT_RAYS, 1u);
+  count_flags(flags);
+  add_stat(UMW_STAT_PASSES, npass);
+  add_stat(UMW_STAT_HITS, nhit);
+}
+
+void main() {
+  const uint i = umw_item(p.base);
+  if (i >= p.items) return;
+  const uint o = p.org_off + ((p.flags & UMW_RAYF_ORIGIN_ONE) != 0u ? 0u : 3u * i);
+  const uint q = p.pts_off + 3u * i;
+  Floats pts = Floats(p.pts_addr);
+  Floats org = Floats(p.org_addr);
+  int64_t q0[3];
+  int64_t q1[3];
+  uint flags = umw_ray_prepare(pts.v[q], pts.v[q + 1u], pts.v[q + 2u], org.v[o], org.v[o + 1u], org.v[o + 2u],
+                               p.min_x, p.min_y, p.min_z, p.inv_res, p.r_min, p.r_max, q0, q1);
+  uint n = 0u;
+  uint npass = 0u;
+  uint nhit = 0u;
+  if ((flags & UMW_RAY_DROPPED) == 0u) {
+    int cur[3];
+    int64_t num[3];
+    int64_t den[3];
+    int step[3];
+    int left[3];
+    int vox[3];
+    const uint dx = dim_of(p.dim_ring_x), dy = dim_of(p.dim_ring_y), dz = dim_of(p.dim_ring_z);
+    int k = umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], dx, dy, dz, cur, num, den, step, left);
+    const bool end_counts = (flags & UMW_RAY_CUT) == 0u && (p.flags & UMW_RAYF_IGNORE_END) == 0u;
+    bool any = false;
+    while (k == 1) {
+      k = umw_ray_walk(cur, num, den, step, left, dx, dy, dz, vox);
+      if (k == 0) break;
+      any = true;
+      const bool hit = k == 2;
+      if (hit && !end_counts) break;
+#if defined(UMW_ENTRY_ray_count)
+      const uint cell = cell_of(vox);
+      if (hit)
+        atomicAdd(Uints(p.a_addr).v[p.a_off + cell], 1u);
+      else
+        atomicAdd(Uints(p.b_addr).v[p.b_off + cell], 1u);
+#elif defined(UMW_ENTRY_ray_mark)
+      const uint cell = cell_of(vox);
+      const uint old = atomicMax(Uints(p.a_addr).v[p.a_off + cell], hit ? p.extra + 1u : p.extra);
+      if (old < p.extra) {
+        const uint slot = atomicAdd(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_TOUCHED], 1u);
+        if (slot < p.c_off)
+          Uints(p.b_addr).v[p.b_off + slot] = cell;
+        else
+          atomicAdd(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_OVERFLOW], 1u);
+      }
+#else
+      if (n < p.extra) {
+        const uint at = p.a_off + (i * p.extra + n) * 3u;
+        Uints(p.a_addr).v[at] = uint(vox[0]);
+        Uints(p.a_addr).v[at + 1u] = uint(vox[1]);
+        Uints(p.a_addr).v[at + 2u] = uint(vox[2]);
+      }
+      if (hit) flags |= UMW_RAY_HIT;
+#endif
+      n += 1u;
+      if (hit)
+        nhit = 1u;
+      else
+        npass += 1u;
+    }
+    if (!any) flags |= UMW_RAY_MISSED;
+  }
+#if defined(UMW_ENTRY_ray_visits)
+  if (n > p.extra) flags |= UMW_RAY_TRUNCATED;
+  Uints(p.b_addr).v[p.b_off + 2u * i] = n;
+  Uints(p.b_addr).v[p.b_off + 2u * i + 1u] = flags;
+#endif
+#if defined(UMW_ENTRY_ray_mark)
+  if ((p.flags & UMW_RAYF_STATS) == 0u) return;
+#endif
+  ray_stats(flags, npass, nhit);
+}
+#endif
+
+#if defined(UMW_ENTRY_point_count)
+void main() {
+  const uint i = umw_item(p.base);
+  if (i >= p.items) return;
+  add_stat(UMW_STAT_RAYS, 1u);
+  const uint q = p.pts_off + 3u * i;
+  Floats pts = Floats(p.pts_addr);
+  int64_t g[3];
+  const uint flags = umw_ray_quantize(pts.v[q], pts.v[q + 1u], pts.v[q + 2u], p.min_x, p.min_y, p.min_z, p.inv_res, g);
+  if (flags != 0u) {
+    count_flags(flags);
+    return;
+  }
+  int v[3];
+  v[0] = umw_ray_voxel(g[0]);
+  v[1] = umw_ray_voxel(g[1]);
+  v[2] = umw_ray_voxel(g[2]);
+  if (v[0] < 0 || v[1] < 0 || v[2] < 0 || v[0] >= int(dim_of(p.dim_ring_x)) || v[1] >= int(dim_of(p.dim_ring_y)) ||
+      v[2] >= int(dim_of(p.dim_ring_z))) {
+    add_stat(UMW_STAT_MISSED, 1u);
+    return;
+  }
+  atomicAdd(Uints(p.a_addr).v[p.a_off + cell_of(v)], 1u);
+  add_stat(UMW_STAT_HITS, 1u);
+}
+#endif
+#endif
