@@ -17,7 +17,8 @@ add_executable(umwelt_conformance
   conformance/pool3d_test.cpp
   conformance/gemm_test.cpp
   conformance/softmax_test.cpp
-  conformance/occupancy_input_test.cpp)
+  conformance/occupancy_input_test.cpp
+  conformance/raycast_test.cpp)
 target_link_libraries(umwelt_conformance PRIVATE umwelt_test_support GTest::gtest_main)
 
 add_executable(umwelt_runtime_tests
