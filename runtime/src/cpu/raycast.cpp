@@ -61,6 +61,7 @@ struct LocalStats {
 
 // Walks ray i and calls visit(voxel, is_hit) for every counted visit.
 // Returns the ray's flags (MISSED added when the walk reached no ROI voxel).
+// The general walk of umwelt_ray.h / umwelt_raycast.h, as the devices run it.
 template <class Visit>
 std::uint32_t walk_ray(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
                        std::uint32_t i, Visit&& visit) {
@@ -87,6 +88,69 @@ std::uint32_t walk_ray(const abi::RayParams& p, const Geometry& g, const float* 
   return flags;
 }
 
+// The same walk, restructured for speed (the hot loop of ray_count and
+// ray_mark): identical decisions (the same setup, the same exact comparisons
+// of num * den products, the same tie order), but once inside the ROI it
+// knows per axis how many steps remain before the walk ends or leaves, so no
+// per-step ROI test, and it keeps the wrapped physical coordinate so the
+// storage index costs a few shifts. visit(storage_index, is_hit).
+template <class Visit>
+std::uint32_t walk_ray_fast(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
+                            std::uint32_t i, Visit&& visit) {
+  const float* q = pts + 3u * std::size_t{i};
+  const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
+  umw_i64 q0[3] = {0, 0, 0}, q1[3] = {0, 0, 0};
+  std::uint32_t flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.min_x, p.min_y, p.min_z,
+                                             p.inv_res, p.r_min, p.r_max, q0, q1);
+  if (flags & UMW_RAY_DROPPED) return flags;
+  int cur[3], step[3], left[3];
+  umw_i64 num[3], den[3];
+  if (!abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den, step,
+                          left))
+    return flags | UMW_RAY_MISSED;
+  // Before entry: the general steps until the walk is inside (or gone).
+  for (;;) {
+    const int s = abi::umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], g.dim[0], g.dim[1], g.dim[2]);
+    if (s < 0) return flags | UMW_RAY_MISSED;
+    if (s > 0) break;
+    const int a = abi::umw_ray_next(num, den, left);
+    if (a < 0) return flags | UMW_RAY_MISSED;  // the end voxel lies outside
+    cur[a] += step[a];
+    num[a] += UMW_RAY_ONE;
+    --left[a];
+  }
+  const bool end_counts = !(flags & UMW_RAY_CUT) && !(p.flags & UMW_RAYF_IGNORE_END);
+  // rem: steps the axis still takes inside the ROI; exits: its last one leaves it.
+  int rem[3];
+  bool exits[3];
+  std::uint32_t phys[3];
+  for (int a = 0; a < 3; ++a) {
+    const int to_exit = step[a] > 0 ? int(g.dim[a]) - cur[a] : cur[a] + 1;
+    exits[a] = step[a] != 0 && left[a] >= to_exit;
+    rem[a] = exits[a] ? to_exit : left[a];
+    phys[a] = abi::umw_grid_wrap(std::uint32_t(cur[a]), g.ring[a], g.dim[a]);
+  }
+  const std::uint32_t nbx = abi::umw_grid_bricks(g.dim[0]), nby = abi::umw_grid_bricks(g.dim[1]);
+  for (;;) {
+    int a = -1;
+    if (rem[2] > 0) a = 2;
+    if (rem[1] > 0 && (a < 0 || num[1] * den[a] < num[a] * den[1])) a = 1;
+    if (rem[0] > 0 && (a < 0 || num[0] * den[a] < num[a] * den[0])) a = 0;
+    const std::uint32_t cell = abi::umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, g.bz_shift);
+    if (a < 0) {  // the end voxel, inside the ROI
+      if (end_counts) visit(cell, true);
+      return flags;
+    }
+    visit(cell, false);
+    if (--rem[a] == 0 && exits[a]) return flags;  // this step leaves the ROI
+    num[a] += UMW_RAY_ONE;
+    std::uint32_t ph = phys[a] + std::uint32_t(step[a]);
+    if (ph == g.dim[a]) ph = 0;
+    if (ph == 0xffffffffu) ph = g.dim[a] - 1u;
+    phys[a] = ph;
+  }
+}
+
 }  // namespace
 
 void ray_count(const CpuCall& c) {
@@ -100,8 +164,8 @@ void ray_count(const CpuCall& c) {
   parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
     LocalStats s;
     for (std::uint32_t i = b; i < e; ++i) {
-      const std::uint32_t f = walk_ray(p, g, pts, org, i, [&](const int* v, bool hit) {
-        atomic_add((hit ? hits : passes)[g.index(v)], 1u);
+      const std::uint32_t f = walk_ray_fast(p, g, pts, org, i, [&](std::uint32_t cell, bool hit) {
+        atomic_add((hit ? hits : passes)[cell], 1u);
         ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
       });
       s.count(f);
@@ -122,8 +186,7 @@ void ray_mark(const CpuCall& c) {
   parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
     LocalStats s;
     for (std::uint32_t i = b; i < e; ++i) {
-      const std::uint32_t f = walk_ray(p, g, pts, org, i, [&](const int* v, bool hit) {
-        const std::uint32_t cell = g.index(v);
+      const std::uint32_t f = walk_ray_fast(p, g, pts, org, i, [&](std::uint32_t cell, bool hit) {
         ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
         if (atomic_max(marks[cell], hit ? scan2 + 1u : scan2) >= scan2) return;
         const std::uint32_t slot =
