@@ -5,6 +5,11 @@
 #include <algorithm>
 #include <atomic>
 
+#include <tbb/parallel_sort.h>
+
+#include <cmath>
+#include <vector>
+
 #include "parallel.hpp"
 #include "umwelt_abi.h"
 #include "umwelt_ray.h"
@@ -151,6 +156,67 @@ std::uint32_t walk_ray_fast(const abi::RayParams& p, const Geometry& g, const fl
   }
 }
 
+// Rays in an order that keeps neighbouring rays together (speed only: the
+// updates commute, so any order gives the same grids). Key: the Morton code of
+// the ray direction on an octahedral map, 10 bits per coordinate. Returns an
+// empty list (identity) for small batches.
+std::vector<std::uint32_t> ray_order(const abi::RayParams& p, const float* pts, const float* org, std::uint32_t begin,
+                                     std::uint32_t end) {
+  std::vector<std::uint32_t> order;
+  const std::uint32_t n = end - begin;
+  if (n < 4096) return order;
+  std::vector<std::uint64_t> keys(n);
+  parallel_range(0, n, 4096, [&](std::uint32_t b, std::uint32_t e) {
+    for (std::uint32_t k = b; k < e; ++k) {
+      const std::uint32_t i = begin + k;
+      const float* q = pts + 3u * std::size_t{i};
+      const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
+      float d[3] = {q[0] - o[0], q[1] - o[1], q[2] - o[2]};
+      const float s = std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]);
+      std::uint32_t key = 0;
+      if (s > 0.f && std::isfinite(s)) {
+        float u = d[0] / s, v = d[1] / s;
+        if (d[2] < 0.f) {
+          const float uu = (1.f - std::fabs(v)) * (u < 0.f ? -1.f : 1.f);
+          v = (1.f - std::fabs(u)) * (v < 0.f ? -1.f : 1.f);
+          u = uu;
+        }
+        const auto x = static_cast<std::uint32_t>(std::clamp((u + 1.f) * 511.5f, 0.f, 1023.f));
+        const auto y = static_cast<std::uint32_t>(std::clamp((v + 1.f) * 511.5f, 0.f, 1023.f));
+        for (std::uint32_t bit = 0; bit < 10; ++bit)
+          key |= ((x >> bit) & 1u) << (2 * bit) | ((y >> bit) & 1u) << (2 * bit + 1);
+        key |= (d[2] < 0.f ? 1u : 0u) << 20;
+      }
+      keys[k] = std::uint64_t{key} << 32 | i;
+    }
+  });
+  tbb::parallel_sort(keys.begin(), keys.end());
+  order.resize(n);
+  for (std::uint32_t k = 0; k < n; ++k) order[k] = static_cast<std::uint32_t>(keys[k]);
+  return order;
+}
+
+// Pass updates are collected a few dozen at a time with a write prefetch each,
+// then applied: the walk runs ahead of the cache misses of the grid.
+template <class Apply>
+struct PassBuffer {
+  static constexpr int kSize = 64;
+  std::uint32_t cells[kSize];
+  int n = 0;
+  const std::uint32_t* base;
+  Apply apply;
+  PassBuffer(const std::uint32_t* b, Apply a) : base(b), apply(a) {}
+  void add(std::uint32_t cell) {
+    __builtin_prefetch(base + cell, 1);
+    cells[n++] = cell;
+    if (n == kSize) flush();
+  }
+  void flush() {
+    for (int k = 0; k < n; ++k) apply(cells[k]);
+    n = 0;
+  }
+};
+
 }  // namespace
 
 void ray_count(const CpuCall& c) {
@@ -161,15 +227,25 @@ void ray_count(const CpuCall& c) {
   std::uint32_t* hits = buffer<std::uint32_t>(c, 2) + p.a_off;
   std::uint32_t* passes = buffer<std::uint32_t>(c, 3) + p.b_off;
   std::uint32_t* stats = buffer<std::uint32_t>(c, 4) + p.stats_off;
-  parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
+  const std::vector<std::uint32_t> order = ray_order(p, pts, org, c.begin, c.end);
+  parallel_range(0, c.end - c.begin, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
     LocalStats s;
-    for (std::uint32_t i = b; i < e; ++i) {
+    auto add_pass = [passes](std::uint32_t cell) { atomic_add(passes[cell], 1u); };
+    PassBuffer<decltype(add_pass)> buf(passes, add_pass);
+    for (std::uint32_t k = b; k < e; ++k) {
+      const std::uint32_t i = order.empty() ? c.begin + k : order[k];
       const std::uint32_t f = walk_ray_fast(p, g, pts, org, i, [&](std::uint32_t cell, bool hit) {
-        atomic_add((hit ? hits : passes)[cell], 1u);
-        ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
+        if (hit) {
+          atomic_add(hits[cell], 1u);
+          ++s.c[UMW_STAT_HITS];
+        } else {
+          buf.add(cell);
+          ++s.c[UMW_STAT_PASSES];
+        }
       });
       s.count(f);
     }
+    buf.flush();
     s.flush(stats, true);
   });
 }
@@ -183,21 +259,32 @@ void ray_mark(const CpuCall& c) {
   std::uint32_t* touched = buffer<std::uint32_t>(c, 3) + p.b_off;
   std::uint32_t* stats = buffer<std::uint32_t>(c, 4) + p.stats_off;
   const std::uint32_t scan2 = p.extra, cap = p.c_off;
-  parallel_range(c.begin, c.end, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
+  const std::vector<std::uint32_t> order = ray_order(p, pts, org, c.begin, c.end);
+  parallel_range(0, c.end - c.begin, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
     LocalStats s;
-    for (std::uint32_t i = b; i < e; ++i) {
+    auto mark = [&](std::uint32_t cell, std::uint32_t value) {
+      if (atomic_max(marks[cell], value) >= scan2) return;  // already touched in this scan
+      const std::uint32_t slot =
+          std::atomic_ref<std::uint32_t>(stats[UMW_STAT_TOUCHED]).fetch_add(1u, std::memory_order_relaxed);
+      if (slot < cap)
+        touched[slot] = cell;
+      else
+        ++s.c[UMW_STAT_OVERFLOW];
+    };
+    auto mark_pass = [&](std::uint32_t cell) { mark(cell, scan2); };
+    PassBuffer<decltype(mark_pass)> buf(marks, mark_pass);
+    for (std::uint32_t k = b; k < e; ++k) {
+      const std::uint32_t i = order.empty() ? c.begin + k : order[k];
       const std::uint32_t f = walk_ray_fast(p, g, pts, org, i, [&](std::uint32_t cell, bool hit) {
         ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
-        if (atomic_max(marks[cell], hit ? scan2 + 1u : scan2) >= scan2) return;
-        const std::uint32_t slot =
-            std::atomic_ref<std::uint32_t>(stats[UMW_STAT_TOUCHED]).fetch_add(1u, std::memory_order_relaxed);
-        if (slot < cap)
-          touched[slot] = cell;
+        if (hit)
+          mark(cell, scan2 + 1u);
         else
-          ++s.c[UMW_STAT_OVERFLOW];
+          buf.add(cell);
       });
       s.count(f);
     }
+    buf.flush();
     s.flush(stats, (p.flags & UMW_RAYF_STATS) != 0u);
   });
 }
