@@ -163,7 +163,7 @@ Case random_case(std::uint32_t seed, std::size_t n, bool one_origin) {
 TEST_P(Raycast, RandomRaysMatchTheOracle) {
   Case c = random_case(1, 1500, false);
   check(c);
-  Case d = random_case(2, 500, true);
+  Case d = random_case(2, 5000, true);  // one origin, reordered on the CPU backend
   d.geo.ring = {0, 11, 0};
   check(d);
 }
@@ -311,8 +311,11 @@ TEST_P(Raycast, TruncatedVisitListsAreFlagged) {
 }
 
 TEST_P(Raycast, SameGridsWhateverTheRayOrder) {
-  Case c = random_case(40, 3000, false);
-  std::vector<std::size_t> perm(3000);
+  // 6000 rays: above the batch size from which the CPU backend reorders rays.
+  const std::size_t n = 6000;
+  Case c = random_case(40, n, false);
+  check_counts(c);
+  std::vector<std::size_t> perm(n);
   for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
   std::shuffle(perm.begin(), perm.end(), std::mt19937(41));
   Case d = c;
@@ -323,7 +326,7 @@ TEST_P(Raycast, SameGridsWhateverTheRayOrder) {
     }
   const std::size_t size = c.geo.storage_size();
   auto run = [&](const Case& k) {
-    Tensor tp = upload(k.pts, 3000), to = upload(k.org, 3000);
+    Tensor tp = upload(k.pts, n), to = upload(k.org, n);
     Tensor hits = zeros(size), passes = zeros(size), stats = zeros(ops::kRayStats);
     ops::ray_count(ctx(), k.geo, tp, to, k.opt, hits, passes, stats);
     auto out = hits.download<std::uint32_t>();
