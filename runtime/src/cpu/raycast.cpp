@@ -136,22 +136,33 @@ std::uint32_t walk_ray_fast(const abi::RayParams& p, const Geometry& g, const fl
     phys[a] = abi::umw_grid_wrap(std::uint32_t(cur[a]), g.ring[a], g.dim[a]);
   }
   const std::uint32_t nbx = abi::umw_grid_bricks(g.dim[0]), nby = abi::umw_grid_bricks(g.dim[1]);
+  // The comparisons of umw_ray_next, num_i * den_j < num_j * den_i, kept as
+  // exact differences e_ij = num_i * den_j - num_j * den_i (|e| < 2^62) that
+  // change by ONE * den per step: no products in the loop, and the choice is
+  // made with selects rather than unpredictable branches.
+  const umw_i64 s0 = den[0] * UMW_RAY_ONE, s1 = den[1] * UMW_RAY_ONE, s2 = den[2] * UMW_RAY_ONE;
+  umw_i64 e01 = num[0] * den[1] - num[1] * den[0];
+  umw_i64 e02 = num[0] * den[2] - num[2] * den[0];
+  umw_i64 e12 = num[1] * den[2] - num[2] * den[1];
   for (;;) {
-    int a = -1;
-    if (rem[2] > 0) a = 2;
-    if (rem[1] > 0 && (a < 0 || num[1] * den[a] < num[a] * den[1])) a = 1;
-    if (rem[0] > 0 && (a < 0 || num[0] * den[a] < num[a] * den[0])) a = 0;
+    const bool a0 = rem[0] > 0, a1 = rem[1] > 0, a2 = rem[2] > 0;
+    const bool y_first = a1 && (!a2 || e12 < 0);  // y before z (ties: z)
+    const bool x_first = a0 && (!(y_first || a2) || (y_first ? e01 : e02) < 0);
+    const int a = x_first ? 0 : (y_first ? 1 : 2);
     const std::uint32_t cell = abi::umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, g.bz_shift);
-    if (a < 0) {  // the end voxel, inside the ROI
+    if (!(a0 || a1 || a2)) {  // the end voxel, inside the ROI
       if (end_counts) visit(cell, true);
       return flags;
     }
     visit(cell, false);
     if (--rem[a] == 0 && exits[a]) return flags;  // this step leaves the ROI
-    num[a] += UMW_RAY_ONE;
+    const umw_i64 m0 = -umw_i64(a == 0), m1 = -umw_i64(a == 1), m2 = -umw_i64(a == 2);
+    e01 += (s1 & m0) - (s0 & m1);
+    e02 += (s2 & m0) - (s0 & m2);
+    e12 += (s2 & m1) - (s1 & m2);
     std::uint32_t ph = phys[a] + std::uint32_t(step[a]);
-    if (ph == g.dim[a]) ph = 0;
-    if (ph == 0xffffffffu) ph = g.dim[a] - 1u;
+    ph = ph == g.dim[a] ? 0u : ph;
+    ph = ph == 0xffffffffu ? g.dim[a] - 1u : ph;
     phys[a] = ph;
   }
 }
