@@ -236,6 +236,26 @@ TEST_P(Raycast, ClippingFromOutsideAndMisses) {
   check(c);
 }
 
+TEST_P(Raycast, LongRaysNearTheCoordinateLimit) {
+  // Ends up to 16383 voxels from roi_min (the largest accepted), where the
+  // exact products of the clipping and the walk are largest; with and without
+  // a max-range cut (exact integer square root of |d|^2 near 2^61).
+  for (int mode = 0; mode < 2; ++mode) {
+    Case c;
+    c.geo = test_grid();
+    std::mt19937 rng(8 + std::uint32_t(mode));
+    std::uniform_real_distribution<double> far(-16383.0, 16383.0), in(0.0, 1.0);
+    for (int i = 0; i < 60; ++i)
+      for (int a = 0; a < 3; ++a) {
+        c.org.push_back(world(c.geo, a, far(rng)));
+        c.pts.push_back(world(c.geo, a, i % 3 == 0 ? far(rng) : in(rng) * c.geo.dims[std::size_t(a)]));
+      }
+    if (mode == 1) c.opt.max_range = 3000.0f;
+    SCOPED_TRACE(mode);
+    check(c);
+  }
+}
+
 TEST_P(Raycast, RangesAndIgnoreEndpoint) {
   for (int mode = 0; mode < 4; ++mode) {
     Case c = random_case(10 + std::uint32_t(mode), 700, mode % 2 == 1);
