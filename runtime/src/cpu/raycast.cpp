@@ -98,53 +98,67 @@ std::uint32_t walk_ray(const abi::RayParams& p, const Geometry& g, const float* 
 // of num * den products, the same tie order), but once inside the ROI it
 // knows per axis how many steps remain before the walk ends or leaves, so no
 // per-step ROI test, and it keeps the wrapped physical coordinate so the
-// storage index costs a few shifts. visit(storage_index, is_hit).
-template <class Visit>
-std::uint32_t walk_ray_fast(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
-                            std::uint32_t i, Visit&& visit) {
-  const float* q = pts + 3u * std::size_t{i};
-  const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
-  umw_i64 q0[3] = {0, 0, 0}, q1[3] = {0, 0, 0};
-  std::uint32_t flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.min_x, p.min_y, p.min_z,
-                                             p.inv_res, p.r_min, p.r_max, q0, q1);
-  if (flags & UMW_RAY_DROPPED) return flags;
-  int cur[3], step[3], left[3];
-  umw_i64 num[3], den[3];
-  if (!abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den, step,
-                          left))
-    return flags | UMW_RAY_MISSED;
-  // Before entry: the general steps until the walk is inside (or gone).
-  for (;;) {
-    const int s = abi::umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], g.dim[0], g.dim[1], g.dim[2]);
-    if (s < 0) return flags | UMW_RAY_MISSED;
-    if (s > 0) break;
-    const int a = abi::umw_ray_next(num, den, left);
-    if (a < 0) return flags | UMW_RAY_MISSED;  // the end voxel lies outside
-    cur[a] += step[a];
-    num[a] += UMW_RAY_ONE;
-    --left[a];
-  }
-  const bool end_counts = !(flags & UMW_RAY_CUT) && !(p.flags & UMW_RAYF_IGNORE_END);
-  // rem: steps the axis still takes inside the ROI; exits: its last one leaves it.
-  int rem[3];
-  bool exits[3];
+// storage index costs a few shifts.
+struct Walker {
+  int rem[3];      // steps the axis still takes inside the ROI
+  bool exits[3];   // its last one leaves the ROI
   std::uint32_t phys[3];
-  for (int a = 0; a < 3; ++a) {
-    const int to_exit = step[a] > 0 ? int(g.dim[a]) - cur[a] : cur[a] + 1;
-    exits[a] = step[a] != 0 && left[a] >= to_exit;
-    rem[a] = exits[a] ? to_exit : left[a];
-    phys[a] = abi::umw_grid_wrap(std::uint32_t(cur[a]), g.ring[a], g.dim[a]);
-  }
-  const std::uint32_t nbx = abi::umw_grid_bricks(g.dim[0]), nby = abi::umw_grid_bricks(g.dim[1]);
+  int step[3];
   // The comparisons of umw_ray_next, num_i * den_j < num_j * den_i, kept as
   // exact differences e_ij = num_i * den_j - num_j * den_i (|e| < 2^62) that
-  // change by ONE * den per step: no products in the loop, and the choice is
-  // made with selects rather than unpredictable branches.
-  const umw_i64 s0 = den[0] * UMW_RAY_ONE, s1 = den[1] * UMW_RAY_ONE, s2 = den[2] * UMW_RAY_ONE;
-  umw_i64 e01 = num[0] * den[1] - num[1] * den[0];
-  umw_i64 e02 = num[0] * den[2] - num[2] * den[0];
-  umw_i64 e12 = num[1] * den[2] - num[2] * den[1];
-  for (;;) {
+  // change by ONE * den per step: no products in the loop, and the axis is
+  // chosen with selects rather than unpredictable branches.
+  umw_i64 e01, e02, e12, s0, s1, s2;
+  std::uint32_t flags;
+  bool end_counts;
+
+  // Prepares ray i; true when a walk inside the ROI follows, else `flags` is final.
+  bool begin(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org, std::uint32_t i) {
+    const float* q = pts + 3u * std::size_t{i};
+    const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
+    umw_i64 q0[3] = {0, 0, 0}, q1[3] = {0, 0, 0};
+    flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.min_x, p.min_y, p.min_z, p.inv_res, p.r_min,
+                                 p.r_max, q0, q1);
+    if (flags & UMW_RAY_DROPPED) return false;
+    int cur[3], left[3];
+    umw_i64 num[3], den[3];
+    if (!abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den,
+                            step, left)) {
+      flags |= UMW_RAY_MISSED;
+      return false;
+    }
+    // Before entry: the general steps until the walk is inside (or gone).
+    for (;;) {
+      const int s = abi::umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], g.dim[0], g.dim[1], g.dim[2]);
+      if (s > 0) break;
+      const int a = s < 0 ? -1 : abi::umw_ray_next(num, den, left);
+      if (a < 0) {  // left the ROI, or the end voxel lies outside
+        flags |= UMW_RAY_MISSED;
+        return false;
+      }
+      cur[a] += step[a];
+      num[a] += UMW_RAY_ONE;
+      --left[a];
+    }
+    end_counts = !(flags & UMW_RAY_CUT) && !(p.flags & UMW_RAYF_IGNORE_END);
+    for (int a = 0; a < 3; ++a) {
+      const int to_exit = step[a] > 0 ? int(g.dim[a]) - cur[a] : cur[a] + 1;
+      exits[a] = step[a] != 0 && left[a] >= to_exit;
+      rem[a] = exits[a] ? to_exit : left[a];
+      phys[a] = abi::umw_grid_wrap(std::uint32_t(cur[a]), g.ring[a], g.dim[a]);
+    }
+    s0 = den[0] * UMW_RAY_ONE;
+    s1 = den[1] * UMW_RAY_ONE;
+    s2 = den[2] * UMW_RAY_ONE;
+    e01 = num[0] * den[1] - num[1] * den[0];
+    e02 = num[0] * den[2] - num[2] * den[0];
+    e12 = num[1] * den[2] - num[2] * den[1];
+    return true;
+  }
+
+  // One visit: visit(storage_index, is_hit). False when the ray is done.
+  template <class Visit>
+  bool next(const Geometry& g, std::uint32_t nbx, std::uint32_t nby, Visit& visit) {
     const bool a0 = rem[0] > 0, a1 = rem[1] > 0, a2 = rem[2] > 0;
     const bool y_first = a1 && (!a2 || e12 < 0);  // y before z (ties: z)
     const bool x_first = a0 && (!(y_first || a2) || (y_first ? e01 : e02) < 0);
@@ -152,10 +166,10 @@ std::uint32_t walk_ray_fast(const abi::RayParams& p, const Geometry& g, const fl
     const std::uint32_t cell = abi::umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, g.bz_shift);
     if (!(a0 || a1 || a2)) {  // the end voxel, inside the ROI
       if (end_counts) visit(cell, true);
-      return flags;
+      return false;
     }
     visit(cell, false);
-    if (--rem[a] == 0 && exits[a]) return flags;  // this step leaves the ROI
+    if (--rem[a] == 0 && exits[a]) return false;  // this step leaves the ROI
     const umw_i64 m0 = -umw_i64(a == 0), m1 = -umw_i64(a == 1), m2 = -umw_i64(a == 2);
     e01 += (s1 & m0) - (s0 & m1);
     e02 += (s2 & m0) - (s0 & m2);
@@ -164,7 +178,51 @@ std::uint32_t walk_ray_fast(const abi::RayParams& p, const Geometry& g, const fl
     ph = ph == g.dim[a] ? 0u : ph;
     ph = ph == 0xffffffffu ? g.dim[a] - 1u : ph;
     phys[a] = ph;
+    return true;
   }
+};
+
+// Walks rays order[k] (or begin + k) for k in [b, e) with two rays in flight,
+// stepped alternately, so the dependency chains of two walks overlap; counts
+// every ray's flags in s. visit(storage_index, is_hit).
+template <class Visit>
+void walk_rays(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
+               const std::vector<std::uint32_t>& order, std::uint32_t begin, std::uint32_t b, std::uint32_t e,
+               LocalStats& s, Visit&& visit) {
+  const std::uint32_t nbx = abi::umw_grid_bricks(g.dim[0]), nby = abi::umw_grid_bricks(g.dim[1]);
+  Walker w[2];
+  bool live[2] = {false, false};
+  std::uint32_t k = b;
+  auto refill = [&](int l) {
+    live[l] = false;
+    while (k < e) {
+      const std::uint32_t i = order.empty() ? begin + k : order[k];
+      ++k;
+      if (w[l].begin(p, g, pts, org, i)) {
+        live[l] = true;
+        return;
+      }
+      s.count(w[l].flags);
+    }
+  };
+  refill(0);
+  refill(1);
+  while (live[0] && live[1]) {
+    if (!w[0].next(g, nbx, nby, visit)) {
+      s.count(w[0].flags);
+      refill(0);
+    }
+    if (!w[1].next(g, nbx, nby, visit)) {
+      s.count(w[1].flags);
+      refill(1);
+    }
+  }
+  for (int l = 0; l < 2; ++l)
+    if (live[l]) {
+      while (w[l].next(g, nbx, nby, visit)) {
+      }
+      s.count(w[l].flags);
+    }
 }
 
 // Rays in an order that keeps neighbouring rays together (speed only: the
@@ -243,19 +301,15 @@ void ray_count(const CpuCall& c) {
     LocalStats s;
     auto add_pass = [passes](std::uint32_t cell) { atomic_add(passes[cell], 1u); };
     PassBuffer<decltype(add_pass)> buf(passes, add_pass);
-    for (std::uint32_t k = b; k < e; ++k) {
-      const std::uint32_t i = order.empty() ? c.begin + k : order[k];
-      const std::uint32_t f = walk_ray_fast(p, g, pts, org, i, [&](std::uint32_t cell, bool hit) {
-        if (hit) {
-          atomic_add(hits[cell], 1u);
-          ++s.c[UMW_STAT_HITS];
-        } else {
-          buf.add(cell);
-          ++s.c[UMW_STAT_PASSES];
-        }
-      });
-      s.count(f);
-    }
+    walk_rays(p, g, pts, org, order, c.begin, b, e, s, [&](std::uint32_t cell, bool hit) {
+      if (hit) {
+        atomic_add(hits[cell], 1u);
+        ++s.c[UMW_STAT_HITS];
+      } else {
+        buf.add(cell);
+        ++s.c[UMW_STAT_PASSES];
+      }
+    });
     buf.flush();
     s.flush(stats, true);
   });
@@ -284,17 +338,13 @@ void ray_mark(const CpuCall& c) {
     };
     auto mark_pass = [&](std::uint32_t cell) { mark(cell, scan2); };
     PassBuffer<decltype(mark_pass)> buf(marks, mark_pass);
-    for (std::uint32_t k = b; k < e; ++k) {
-      const std::uint32_t i = order.empty() ? c.begin + k : order[k];
-      const std::uint32_t f = walk_ray_fast(p, g, pts, org, i, [&](std::uint32_t cell, bool hit) {
-        ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
-        if (hit)
-          mark(cell, scan2 + 1u);
-        else
-          buf.add(cell);
-      });
-      s.count(f);
-    }
+    walk_rays(p, g, pts, org, order, c.begin, b, e, s, [&](std::uint32_t cell, bool hit) {
+      ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
+      if (hit)
+        mark(cell, scan2 + 1u);
+      else
+        buf.add(cell);
+    });
     buf.flush();
     s.flush(stats, (p.flags & UMW_RAYF_STATS) != 0u);
   });
