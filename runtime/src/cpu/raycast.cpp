@@ -182,47 +182,22 @@ struct Walker {
   }
 };
 
-// Walks rays order[k] (or begin + k) for k in [b, e) with two rays in flight,
-// stepped alternately, so the dependency chains of two walks overlap; counts
-// every ray's flags in s. visit(storage_index, is_hit).
+// Walks rays order[k] (or begin + k) for k in [b, e), counting every ray's
+// flags in s. visit(storage_index, is_hit). (Two rays stepped alternately, to
+// overlap their dependency chains, measured no faster: the loop is bound by
+// its instruction count and by the grid's cache misses.)
 template <class Visit>
 void walk_rays(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
                const std::vector<std::uint32_t>& order, std::uint32_t begin, std::uint32_t b, std::uint32_t e,
                LocalStats& s, Visit&& visit) {
   const std::uint32_t nbx = abi::umw_grid_bricks(g.dim[0]), nby = abi::umw_grid_bricks(g.dim[1]);
-  Walker w[2];
-  bool live[2] = {false, false};
-  std::uint32_t k = b;
-  auto refill = [&](int l) {
-    live[l] = false;
-    while (k < e) {
-      const std::uint32_t i = order.empty() ? begin + k : order[k];
-      ++k;
-      if (w[l].begin(p, g, pts, org, i)) {
-        live[l] = true;
-        return;
+  Walker w;
+  for (std::uint32_t k = b; k < e; ++k) {
+    if (w.begin(p, g, pts, org, order.empty() ? begin + k : order[k]))
+      while (w.next(g, nbx, nby, visit)) {
       }
-      s.count(w[l].flags);
-    }
-  };
-  refill(0);
-  refill(1);
-  while (live[0] && live[1]) {
-    if (!w[0].next(g, nbx, nby, visit)) {
-      s.count(w[0].flags);
-      refill(0);
-    }
-    if (!w[1].next(g, nbx, nby, visit)) {
-      s.count(w[1].flags);
-      refill(1);
-    }
+    s.count(w.flags);
   }
-  for (int l = 0; l < 2; ++l)
-    if (live[l]) {
-      while (w[l].next(g, nbx, nby, visit)) {
-      }
-      s.count(w[l].flags);
-    }
 }
 
 // Rays in an order that keeps neighbouring rays together (speed only: the
