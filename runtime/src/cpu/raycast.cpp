@@ -2,11 +2,10 @@
 // umwelt_ray.h / umwelt_raycast.h (the same calls the devices make, so the
 // same voxels), oneTBB over rays, relaxed 32-bit atomic adds / max (integer
 // updates commute, so the grids do not depend on thread order).
-#include <algorithm>
-#include <atomic>
-
 #include <tbb/parallel_sort.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
