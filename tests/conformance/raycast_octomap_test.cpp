@@ -1,0 +1,150 @@
+// The raycast traversal against a real peer, OctoMap (Debian liboctomap-dev):
+// on every backend, the voxels ray_visits lists for a ray equal OctoMap's
+// computeRayKeys plus the end key, at the same resolution, with the ROI large
+// enough that nothing is clipped. Allowed to differ, and counted: rays that
+// pass within 1e-4 voxel of a voxel edge or corner, or end that close to a
+// boundary, where OctoMap's float/double arithmetic and our 2^-15-voxel
+// fixed point may order the steps differently (exact ties: the documented
+// tie rule z, y, x; OctoMap's comparisons prefer the same order).
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "support/backends.hpp"
+
+namespace umwelt::test {
+namespace {
+
+constexpr double kNearTie = 1e-4;  // voxels
+
+// True when the ray (grid coordinates, voxel units) passes within kNearTie
+// of a voxel edge (where it crosses a boundary plane of one axis, another
+// axis' coordinate is that close to a boundary), or an end lies that close to
+// a boundary: there float arithmetic may order the steps either way.
+bool near_tie(const double o[3], const double e[3]) {
+  auto off = [](double c) { return std::fabs(c - std::round(c)); };
+  for (int a = 0; a < 3; ++a)
+    if (off(o[a]) < kNearTie || off(e[a]) < kNearTie) return true;
+  for (int a = 0; a < 3; ++a) {
+    const double d = e[a] - o[a];
+    if (d == 0) continue;
+    const double lo = std::min(o[a], e[a]), hi = std::max(o[a], e[a]);
+    for (double b = std::floor(lo) + 1; b <= hi; b += 1) {
+      const double t = (b - o[a]) / d;
+      for (int c = 0; c < 3; ++c)
+        if (c != a && off(o[c] + t * (e[c] - o[c])) < kNearTie) return true;
+    }
+  }
+  return false;
+}
+
+class RaycastOctomap : public BackendTest {
+ protected:
+  // Compares n rays; returns {compared, differing among near-tie rays}; fails on
+  // any difference of a ray that is not near a tie.
+  std::pair<int, int> compare(const std::vector<float>& org, const std::vector<float>& pts, const GridGeometry& g) {
+    const std::size_t n = pts.size() / 3, max_visits = 3 * 64 + 4;
+    Tensor tp = ctx().tensor(DType::f32, {n, 3}), to = ctx().tensor(DType::f32, {n, 3});
+    tp.upload(pts);
+    to.upload(org);
+    Tensor visits = ctx().tensor(DType::u32, {n, max_visits, 3}), info = ctx().tensor(DType::u32, {n, 2});
+    Tensor stats = ctx().tensor(DType::u32, {ops::kRayStats});
+    ops::fill(ctx(), stats, 0u);
+    ops::ray_visits(ctx(), g, tp, to, {}, visits, info, stats);
+    const auto vis = visits.download<std::uint32_t>();
+    const auto inf = info.download<std::uint32_t>();
+    octomap::OcTree tree(g.resolution);
+    int key0[3];
+    for (int a = 0; a < 3; ++a)
+      key0[a] = int(std::lround(g.roi_min[std::size_t(a)] / g.resolution)) + 32768;  // roi_min on the lattice
+    int compared = 0, tie_diff = 0, bad = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const octomap::point3d po(org[3 * i], org[3 * i + 1], org[3 * i + 2]);
+      const octomap::point3d pe(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
+      octomap::KeyRay ray;
+      octomap::OcTreeKey end_key;
+      if (!tree.computeRayKeys(po, pe, ray) || !tree.coordToKeyChecked(pe, end_key)) continue;
+      if ((inf[2 * i + 1] & (ops::kRayNonFinite | ops::kRayFar | ops::kRayZero)) != 0) continue;
+      std::vector<std::array<int, 3>> want;
+      for (const auto& k : ray) want.push_back({int(k[0]), int(k[1]), int(k[2])});
+      want.push_back({int(end_key[0]), int(end_key[1]), int(end_key[2])});
+      std::vector<std::array<int, 3>> got;
+      for (std::size_t k = 0; k < std::min<std::size_t>(inf[2 * i], max_visits); ++k)
+        got.push_back({int(vis[(i * max_visits + k) * 3]) + key0[0], int(vis[(i * max_visits + k) * 3 + 1]) + key0[1],
+                       int(vis[(i * max_visits + k) * 3 + 2]) + key0[2]});
+      ++compared;
+      if (got == want && (inf[2 * i + 1] & ops::kRayHit)) continue;
+      double go[3], ge[3];
+      for (int a = 0; a < 3; ++a) {
+        go[a] = (double(org[3 * i + std::size_t(a)]) - g.roi_min[std::size_t(a)]) / g.resolution;
+        ge[a] = (double(pts[3 * i + std::size_t(a)]) - g.roi_min[std::size_t(a)]) / g.resolution;
+      }
+      if (near_tie(go, ge)) {
+        ++tie_diff;
+      } else if (++bad <= 5) {
+        ADD_FAILURE() << "ray " << i << " (" << po << ") -> (" << pe << "): " << got.size() << " voxels, OctoMap "
+                      << want.size();
+      }
+    }
+    EXPECT_EQ(bad, 0);
+    return {compared, tie_diff};
+  }
+};
+
+GridGeometry roi() {
+  GridGeometry g;
+  g.roi_min = {-8.0f, -6.0f, -4.0f};  // on OctoMap's lattice (multiples of the resolution)
+  g.resolution = 0.25f;
+  g.dims = {64, 64, 64};
+  return g;
+}
+
+TEST_P(RaycastOctomap, RandomRaysEqualComputeRayKeys) {
+  const GridGeometry g = roi();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.02f, 0.98f);
+  std::vector<float> org, pts;
+  for (int i = 0; i < 3000; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const float lo = g.roi_min[std::size_t(a)], span = 64 * g.resolution;
+      org.push_back(lo + u(rng) * span);
+      pts.push_back(lo + u(rng) * span);
+    }
+  const auto [compared, tie_diff] = compare(org, pts, g);
+  EXPECT_GE(compared, 2990);
+  // Random rays: near-tie differences are rare (counted, printed).
+  EXPECT_LE(tie_diff, compared / 100);
+  std::printf("[ octomap  ] random rays: %d compared, %d near-tie rays differ\n", compared, tie_diff);
+}
+
+TEST_P(RaycastOctomap, AxisAlignedAndLatticeRays) {
+  // Rays along axes and between voxel centres (no exact ties), and rays
+  // through voxel corners and edges (exact ties: the tie rule may differ from
+  // OctoMap's float arithmetic; counted).
+  const GridGeometry g = roi();
+  std::mt19937 rng(12);
+  std::uniform_int_distribution<int> c(2, 61);
+  std::vector<float> org, pts;
+  for (int i = 0; i < 1500; ++i) {
+    const bool centres = i % 2 == 0;
+    const int axis = int(rng() % 3);
+    for (int a = 0; a < 3; ++a) {
+      const float lo = g.roi_min[std::size_t(a)];
+      const double off = centres ? 0.5 : 0.0;
+      const int s = c(rng);
+      const int e = (i % 3 == 0 && a != axis) ? s : c(rng);  // every third ray along an axis
+      org.push_back(static_cast<float>(lo + (s + off) * g.resolution));
+      pts.push_back(static_cast<float>(lo + (e + off) * g.resolution));
+    }
+  }
+  const auto [compared, tie_diff] = compare(org, pts, g);
+  EXPECT_GE(compared, 1400);
+  std::printf("[ octomap  ] lattice rays: %d compared, %d (exact or near) tie rays differ\n", compared, tie_diff);
+}
+
+UMWELT_INSTANTIATE_BACKENDS(RaycastOctomap);
+
+}  // namespace
+}  // namespace umwelt::test
