@@ -44,7 +44,11 @@ class RaycastOctomap : public BackendTest {
  protected:
   // Compares n rays; returns {compared, differing among near-tie rays}; fails on
   // any difference of a ray that is not near a tie.
-  std::pair<int, int> compare(const std::vector<float>& org, const std::vector<float>& pts, const GridGeometry& g) {
+  // max_range > 0: rays longer than it are compared with OctoMap's
+  // insertPointCloud cut, computeRayKeys(origin, origin + direction * max_range)
+  // without an end key.
+  std::pair<int, int> compare(const std::vector<float>& org, const std::vector<float>& pts, const GridGeometry& g,
+                              float max_range = 0.f) {
     const std::size_t n = pts.size() / 3, max_visits = 3 * 64 + 4;
     Tensor tp = ctx().tensor(DType::f32, {n, 3}), to = ctx().tensor(DType::f32, {n, 3});
     tp.upload(pts);
@@ -52,7 +56,9 @@ class RaycastOctomap : public BackendTest {
     Tensor visits = ctx().tensor(DType::u32, {n, max_visits, 3}), info = ctx().tensor(DType::u32, {n, 2});
     Tensor stats = ctx().tensor(DType::u32, {ops::kRayStats});
     ops::fill(ctx(), stats, 0u);
-    ops::ray_visits(ctx(), g, tp, to, {}, visits, info, stats);
+    ops::RayOptions opt;
+    opt.max_range = max_range;
+    ops::ray_visits(ctx(), g, tp, to, opt, visits, info, stats);
     const auto vis = visits.download<std::uint32_t>();
     const auto inf = info.download<std::uint32_t>();
     octomap::OcTree tree(g.resolution);
@@ -62,26 +68,32 @@ class RaycastOctomap : public BackendTest {
     int compared = 0, tie_diff = 0, bad = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const octomap::point3d po(org[3 * i], org[3 * i + 1], org[3 * i + 2]);
-      const octomap::point3d pe(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
+      octomap::point3d pe(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
+      const float len = (pe - po).norm();
+      const bool cut = max_range > 0.f && len > max_range;
+      if (cut) pe = po + (pe - po).normalized() * max_range;  // as insertPointCloud does
       octomap::KeyRay ray;
       octomap::OcTreeKey end_key;
       if (!tree.computeRayKeys(po, pe, ray) || !tree.coordToKeyChecked(pe, end_key)) continue;
       if ((inf[2 * i + 1] & (ops::kRayNonFinite | ops::kRayFar | ops::kRayZero)) != 0) continue;
       std::vector<std::array<int, 3>> want;
       for (const auto& k : ray) want.push_back({int(k[0]), int(k[1]), int(k[2])});
-      want.push_back({int(end_key[0]), int(end_key[1]), int(end_key[2])});
+      if (!cut) want.push_back({int(end_key[0]), int(end_key[1]), int(end_key[2])});
       std::vector<std::array<int, 3>> got;
       for (std::size_t k = 0; k < std::min<std::size_t>(inf[2 * i], max_visits); ++k)
         got.push_back({int(vis[(i * max_visits + k) * 3]) + key0[0], int(vis[(i * max_visits + k) * 3 + 1]) + key0[1],
                        int(vis[(i * max_visits + k) * 3 + 2]) + key0[2]});
       ++compared;
-      if (got == want && (inf[2 * i + 1] & ops::kRayHit)) continue;
+      const bool flags_ok = cut ? (inf[2 * i + 1] & ops::kRayCut) != 0 : (inf[2 * i + 1] & ops::kRayHit) != 0;
+      if (got == want && flags_ok) continue;
       double go[3], ge[3];
       for (int a = 0; a < 3; ++a) {
-        go[a] = (double(org[3 * i + std::size_t(a)]) - g.roi_min[std::size_t(a)]) / g.resolution;
-        ge[a] = (double(pts[3 * i + std::size_t(a)]) - g.roi_min[std::size_t(a)]) / g.resolution;
+        go[a] = (double(po(unsigned(a))) - g.roi_min[std::size_t(a)]) / g.resolution;
+        ge[a] = (double(pe(unsigned(a))) - g.roi_min[std::size_t(a)]) / g.resolution;
       }
-      if (near_tie(go, ge)) {
+      // Also ambiguous: a length within 1e-4 voxel of max_range (cut or not).
+      const bool at_range = max_range > 0.f && std::fabs(double(len) - max_range) < kNearTie * g.resolution;
+      if (at_range || near_tie(go, ge)) {
         ++tie_diff;
       } else if (++bad <= 5) {
         ADD_FAILURE() << "ray " << i << " (" << po << ") -> (" << pe << "): " << got.size() << " voxels, OctoMap "
@@ -117,6 +129,11 @@ TEST_P(RaycastOctomap, RandomRaysEqualComputeRayKeys) {
   // Random rays: near-tie differences are rare (counted, printed).
   EXPECT_LE(tie_diff, compared / 100);
   std::printf("[ octomap  ] random rays: %d compared, %d near-tie rays differ\n", compared, tie_diff);
+  const auto [cut_compared, cut_tie_diff] = compare(org, pts, g, 4.0f);
+  EXPECT_GE(cut_compared, 2990);
+  EXPECT_LE(cut_tie_diff, cut_compared / 100);
+  std::printf("[ octomap  ] random rays, max range 4 m: %d compared, %d near-tie rays differ\n", cut_compared,
+              cut_tie_diff);
 }
 
 TEST_P(RaycastOctomap, AxisAlignedAndLatticeRays) {
