@@ -161,6 +161,81 @@ TEST_P(RaycastOctomap, AxisAlignedAndLatticeRays) {
   std::printf("[ octomap  ] lattice rays: %d compared, %d (exact or near) tie rays differ\n", compared, tie_diff);
 }
 
+// Per-scan log-odds: the same scans through insertPointCloud and through
+// ray_count with marks + scan_logodds, with OctoMap's own log-odds and
+// clamping values, give the same log-odds in every ROI voxel to 1e-5 (0 where
+// OctoMap has no node). Rays near a tie are left out of both (see above).
+TEST_P(RaycastOctomap, PerScanLogOddsEqualInsertPointCloud) {
+  const GridGeometry g = roi();
+  const std::size_t size = g.storage_size();
+  octomap::OcTree tree(g.resolution);
+  tree.setProbHit(0.799f);   // log-odds ~1.38
+  tree.setProbMiss(0.201f);  // ~ -1.38
+  tree.setClampingThresMin(0.12f);
+  tree.setClampingThresMax(0.97f);
+  ops::LogOddsParams lp;
+  lp.l_occ = tree.getProbHitLog();
+  lp.l_free = tree.getProbMissLog();
+  lp.l_min = tree.getClampingThresMinLog();
+  lp.l_max = tree.getClampingThresMaxLog();
+  Tensor marks = ctx().tensor(DType::u32, {size}), touched = ctx().tensor(DType::u32, {size});
+  Tensor L = ctx().tensor(DType::f32, {size});
+  ops::fill(ctx(), marks, 0u);
+  ops::fill(ctx(), L, 0.0f);
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(0.05f, 0.95f), c(0.35f, 0.65f);
+  const float span = 64 * g.resolution;
+  int used = 0;
+  for (std::uint32_t scan = 1; scan <= 6; ++scan) {
+    float o[3];
+    for (int a = 0; a < 3; ++a) o[a] = g.roi_min[std::size_t(a)] + c(rng) * span;
+    octomap::Pointcloud cloud;
+    std::vector<float> pts;
+    for (int i = 0; i < 1500; ++i) {
+      float p[3];
+      double go[3], ge[3];
+      for (int a = 0; a < 3; ++a) {
+        p[a] = g.roi_min[std::size_t(a)] + u(rng) * span;
+        go[a] = (double(o[a]) - g.roi_min[std::size_t(a)]) / g.resolution;
+        ge[a] = (double(p[a]) - g.roi_min[std::size_t(a)]) / g.resolution;
+      }
+      if (near_tie(go, ge)) continue;
+      cloud.push_back(p[0], p[1], p[2]);
+      pts.insert(pts.end(), p, p + 3);
+    }
+    used += int(cloud.size());
+    tree.insertPointCloud(cloud, octomap::point3d(o[0], o[1], o[2]));
+    const std::size_t n = pts.size() / 3;
+    Tensor tp = ctx().tensor(DType::f32, {n, 3}), to = ctx().tensor(DType::f32, {1, 3});
+    tp.upload(pts);
+    to.upload(std::vector<float>(o, o + 3));
+    Tensor stats = ctx().tensor(DType::u32, {ops::kRayStats});
+    ops::fill(ctx(), stats, 0u);
+    ops::ScanMarks m{marks, touched, scan};
+    ops::ray_count(ctx(), g, tp, to, {}, Tensor(), Tensor(), stats, &m);
+    ops::scan_logodds(ctx(), g, m, stats, L, lp);
+  }
+  EXPECT_GT(used, 8500);
+  const auto got = L.download<float>();
+  int key0[3];
+  for (int a = 0; a < 3; ++a) key0[a] = int(std::lround(g.roi_min[std::size_t(a)] / g.resolution)) + 32768;
+  int bad = 0, nodes = 0;
+  for (std::uint32_t z = 0; z < g.dims[2]; ++z)
+    for (std::uint32_t y = 0; y < g.dims[1]; ++y)
+      for (std::uint32_t x = 0; x < g.dims[0]; ++x) {
+        const octomap::OcTreeKey key(octomap::key_type(int(x) + key0[0]), octomap::key_type(int(y) + key0[1]),
+                                     octomap::key_type(int(z) + key0[2]));
+        const octomap::OcTreeNode* node = tree.search(key);
+        const float want = node ? node->getLogOdds() : 0.0f;
+        nodes += node != nullptr;
+        const float have = got[g.index(x, y, z)];
+        if (!(std::fabs(have - want) <= 1e-5f) && ++bad <= 5)
+          ADD_FAILURE() << "voxel (" << x << ", " << y << ", " << z << "): " << have << ", OctoMap " << want;
+      }
+  EXPECT_EQ(bad, 0);
+  EXPECT_GT(nodes, 10000);
+}
+
 UMWELT_INSTANTIATE_BACKENDS(RaycastOctomap);
 
 }  // namespace
