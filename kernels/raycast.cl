@@ -40,8 +40,25 @@ inline uint umw_cl_index(const RayParams* p, const int* v) {
                        (p->flags & UMW_RAYF_TWO_D) != 0u ? 0u : 3u);
 }
 
-/* Walks ray i; mode 0: counters (a = hits, b = passes), 1: per-scan marks
- * (a = marks, b = touched). Returns the flags with MISSED set as it happened. */
+/* Walks ray i with the fast walk (umw_ray_enter / umw_ray_advance); mode 0:
+ * counters (a = hits, b = passes), 1: per-scan marks (a = marks, b = touched).
+ * Returns the flags with MISSED set as it happened. */
+inline void umw_cl_visit(__global uint* a, __global uint* b, volatile __global uint* stats, const RayParams* p,
+                         int mode, uint cell, bool hit) {
+  if (mode == 0) {
+    atomic_inc(hit ? &a[p->a_off + cell] : &b[p->b_off + cell]);
+  } else {
+    const uint old = atomic_max(&a[p->a_off + cell], hit ? p->extra + 1u : p->extra);
+    if (old < p->extra) {
+      const uint slot = atomic_inc(&stats[UMW_STAT_TOUCHED]);
+      if (slot < p->c_off)
+        b[p->b_off + slot] = cell;
+      else
+        atomic_inc(&stats[UMW_STAT_OVERFLOW]);
+    }
+  }
+}
+
 inline uint umw_cl_ray(__global const float* pts, __global const float* org, __global uint* a, __global uint* b,
                        volatile __global uint* stats, const RayParams* p, uint i, int mode, uint* npass, uint* nhit) {
   int cur[3];
@@ -49,41 +66,37 @@ inline uint umw_cl_ray(__global const float* pts, __global const float* org, __g
   long den[3];
   int step[3];
   int left[3];
-  int vox[3];
   int walk;
   uint flags = umw_cl_ray_begin(pts, org, p, i, cur, num, den, step, left, &walk);
   *npass = 0u;
   *nhit = 0u;
   if ((flags & UMW_RAY_DROPPED) != 0u) return flags;
+  const uint dx = UMW_DIM(p->dim_ring_x), dy = UMW_DIM(p->dim_ring_y), dz = UMW_DIM(p->dim_ring_z);
+  int rem[3];
+  int exits[3];
+  uint phys[3];
+  long e[3];
+  long s[3];
+  if (walk == 0 || umw_ray_enter(cur, num, den, step, left, dx, dy, dz, UMW_RING(p->dim_ring_x),
+                                 UMW_RING(p->dim_ring_y), UMW_RING(p->dim_ring_z), rem, exits, phys, e, s) == 0)
+    return flags | UMW_RAY_MISSED;
   const bool end_counts = (flags & UMW_RAY_CUT) == 0u && (p->flags & UMW_RAYF_IGNORE_END) == 0u;
-  bool any = false;
-  int k = walk != 0 ? 1 : 0;
+  const uint nbx = umw_grid_bricks(dx), nby = umw_grid_bricks(dy);
+  const uint bz = (p->flags & UMW_RAYF_TWO_D) != 0u ? 0u : 3u;
+  int k = 1;
   while (k == 1) {
-    k = umw_ray_walk(cur, num, den, step, left, UMW_DIM(p->dim_ring_x), UMW_DIM(p->dim_ring_y),
-                     UMW_DIM(p->dim_ring_z), vox);
-    if (k == 0) break;
-    any = true;
-    const bool hit = k == 2;
-    if (hit && !end_counts) break;
-    const uint cell = umw_cl_index(p, vox);
-    if (mode == 0) {
-      atomic_inc(hit ? &a[p->a_off + cell] : &b[p->b_off + cell]);
-    } else {
-      const uint old = atomic_max(&a[p->a_off + cell], hit ? p->extra + 1u : p->extra);
-      if (old < p->extra) {
-        const uint slot = atomic_inc(&stats[UMW_STAT_TOUCHED]);
-        if (slot < p->c_off)
-          b[p->b_off + slot] = cell;
-        else
-          atomic_inc(&stats[UMW_STAT_OVERFLOW]);
+    const uint cell = umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, bz);
+    k = umw_ray_advance(rem, exits, phys, step, e, s, dx, dy, dz);
+    if (k == 2) {
+      if (end_counts) {
+        umw_cl_visit(a, b, stats, p, mode, cell, true);
+        *nhit = 1u;
       }
-    }
-    if (hit)
-      *nhit = 1u;
-    else
+    } else {
+      umw_cl_visit(a, b, stats, p, mode, cell, false);
       *npass += 1u;
+    }
   }
-  if (!any) flags |= UMW_RAY_MISSED;
   return flags;
 }
 

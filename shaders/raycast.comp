@@ -110,21 +110,30 @@ void main() {
     const uint dx = dim_of(p.dim_ring_x), dy = dim_of(p.dim_ring_y), dz = dim_of(p.dim_ring_z);
     int k = umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], dx, dy, dz, cur, num, den, step, left);
     const bool end_counts = (flags & UMW_RAY_CUT) == 0u && (p.flags & UMW_RAYF_IGNORE_END) == 0u;
-    bool any = false;
+#if defined(UMW_ENTRY_ray_count) || defined(UMW_ENTRY_ray_mark)
+    // The fast walk of umwelt_raycast.h (same voxels as the general one below).
+    int rem[3];
+    int exits[3];
+    uint phys[3];
+    int64_t e[3];
+    int64_t s[3];
+    if (k == 1)
+      k = umw_ray_enter(cur, num, den, step, left, dx, dy, dz, ring_of(p.dim_ring_x), ring_of(p.dim_ring_y),
+                        ring_of(p.dim_ring_z), rem, exits, phys, e, s);
+    if (k == 0) flags |= UMW_RAY_MISSED;
+    const uint nbx = umw_grid_bricks(dx), nby = umw_grid_bricks(dy);
+    const uint bz = (p.flags & UMW_RAYF_TWO_D) != 0u ? 0u : 3u;
     while (k == 1) {
-      k = umw_ray_walk(cur, num, den, step, left, dx, dy, dz, vox);
-      if (k == 0) break;
-      any = true;
+      const uint cell = umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, bz);
+      k = umw_ray_advance(rem, exits, phys, step, e, s, dx, dy, dz);
       const bool hit = k == 2;
       if (hit && !end_counts) break;
 #if defined(UMW_ENTRY_ray_count)
-      const uint cell = cell_of(vox);
       if (hit)
         atomicAdd(Uints(p.a_addr).v[p.a_off + cell], 1u);
       else
         atomicAdd(Uints(p.b_addr).v[p.b_off + cell], 1u);
-#elif defined(UMW_ENTRY_ray_mark)
-      const uint cell = cell_of(vox);
+#else
       const uint old = atomicMax(Uints(p.a_addr).v[p.a_off + cell], hit ? p.extra + 1u : p.extra);
       if (old < p.extra) {
         const uint slot = atomicAdd(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_TOUCHED], 1u);
@@ -133,7 +142,20 @@ void main() {
         else
           atomicAdd(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_OVERFLOW], 1u);
       }
+#endif
+      if (hit)
+        nhit = 1u;
+      else
+        npass += 1u;
+    }
 #else
+    bool any = false;
+    while (k == 1) {
+      k = umw_ray_walk(cur, num, den, step, left, dx, dy, dz, vox);
+      if (k == 0) break;
+      any = true;
+      const bool hit = k == 2;
+      if (hit && !end_counts) break;
       if (n < p.extra) {
         const uint at = p.a_off + (i * p.extra + n) * 3u;
         Uints(p.a_addr).v[at] = uint(vox[0]);
@@ -141,7 +163,6 @@ void main() {
         Uints(p.a_addr).v[at + 2u] = uint(vox[2]);
       }
       if (hit) flags |= UMW_RAY_HIT;
-#endif
       n += 1u;
       if (hit)
         nhit = 1u;
@@ -149,6 +170,7 @@ void main() {
         npass += 1u;
     }
     if (!any) flags |= UMW_RAY_MISSED;
+#endif
   }
 #if defined(UMW_ENTRY_ray_visits)
   if (n > p.extra) flags |= UMW_RAY_TRUNCATED;

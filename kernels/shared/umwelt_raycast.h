@@ -118,6 +118,75 @@ UMW_FN int umw_ray_walk(UMW_INOUT int cur[3], UMW_INOUT umw_i64 num[3], UMW_INOU
   return 0;
 }
 
+/* The same walk, faster (ray_count, ray_mark on every backend): identical
+ * decisions, restructured. umw_ray_enter takes the state of umw_ray_setup,
+ * runs the general steps until the walk is inside the ROI (returns 0 if it
+ * never gets there: missed), then per axis keeps rem (steps it still takes
+ * inside the ROI), exits (1 when its last step leaves the ROI), phys (the
+ * wrapped physical coordinate) and, instead of the products of
+ * umw_ray_next, the exact differences e = {e01, e02, e12},
+ * e_ij = num_i * den_j - num_j * den_i (|e| < 2^62), which change by
+ * s_j = den_j * ONE per step: e_ij < 0 exactly when umw_ray_next would
+ * prefer i to j. */
+UMW_FN int umw_ray_enter(UMW_INOUT int cur[3], UMW_INOUT umw_i64 num[3], UMW_INOUT umw_i64 den[3],
+                         UMW_INOUT int step[3], UMW_INOUT int left[3], uint dimx, uint dimy, uint dimz, uint rx,
+                         uint ry, uint rz, UMW_INOUT int rem[3], UMW_INOUT int exits[3], UMW_INOUT uint phys[3],
+                         UMW_INOUT umw_i64 e[3], UMW_INOUT umw_i64 s[3]) {
+  while (true) {
+    const int inside = umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], dimx, dimy, dimz);
+    if (inside > 0) break;
+    const int a = inside < 0 ? -1 : umw_ray_next(num, den, left);
+    if (a < 0) return 0; /* left the ROI, or the end voxel lies outside */
+    cur[a] += step[a];
+    num[a] += UMW_I64(UMW_RAY_ONE);
+    left[a] -= 1;
+  }
+  uint dim[3];
+  uint ring[3];
+  dim[0] = dimx; dim[1] = dimy; dim[2] = dimz;
+  ring[0] = rx; ring[1] = ry; ring[2] = rz;
+  for (int a = 0; a < 3; ++a) {
+    const int to_exit = step[a] > 0 ? UMW_INT(dim[a]) - cur[a] : cur[a] + 1;
+    exits[a] = (step[a] != 0 && left[a] >= to_exit) ? 1 : 0;
+    rem[a] = exits[a] != 0 ? to_exit : left[a];
+    phys[a] = umw_grid_wrap(UMW_UINT(cur[a]), ring[a], dim[a]);
+    s[a] = den[a] * UMW_I64(UMW_RAY_ONE);
+  }
+  e[0] = num[0] * den[1] - num[1] * den[0];
+  e[1] = num[0] * den[2] - num[2] * den[0];
+  e[2] = num[1] * den[2] - num[2] * den[1];
+  return 1;
+}
+
+/* One step of the entered walk; phys is the current voxel. Returns 2: it is
+ * the end voxel (the walk is over); 1: it is passed and the walk goes on;
+ * 0: it is passed and the walk then leaves the ROI (over). */
+UMW_FN int umw_ray_advance(UMW_INOUT int rem[3], UMW_INOUT int exits[3], UMW_INOUT uint phys[3], UMW_INOUT int step[3],
+                           UMW_INOUT umw_i64 e[3], UMW_INOUT umw_i64 s[3], uint dimx, uint dimy, uint dimz) {
+  const bool a0 = rem[0] > 0;
+  const bool a1 = rem[1] > 0;
+  const bool a2 = rem[2] > 0;
+  if (!(a0 || a1 || a2)) return 2;
+  const bool y_first = a1 && (!a2 || e[2] < UMW_I64(0)); /* ties: z */
+  const bool x_first = a0 && (!(y_first || a2) || (y_first ? e[0] : e[1]) < UMW_I64(0));
+  const int a = x_first ? 0 : (y_first ? 1 : 2);
+  rem[a] -= 1;
+  if (rem[a] == 0 && exits[a] != 0) return 0;
+  /* all-ones masks instead of branches on a (selects, not mispredictions) */
+  const umw_i64 m0 = -UMW_I64(a == 0);
+  const umw_i64 m1 = -UMW_I64(a == 1);
+  const umw_i64 m2 = -UMW_I64(a == 2);
+  e[0] += (s[1] & m0) - (s[0] & m1);
+  e[1] += (s[2] & m0) - (s[0] & m2);
+  e[2] += (s[2] & m1) - (s[1] & m2);
+  const uint dim = a == 0 ? dimx : (a == 1 ? dimy : dimz);
+  uint ph = phys[a] + UMW_UINT(step[a]);
+  ph = ph == dim ? 0u : ph;
+  ph = ph == 0xffffffffu ? dim - 1u : ph;
+  phys[a] = ph;
+  return 1;
+}
+
 /* Per-scan log-odds update of one voxel (OctoMap's updateNodeLogOdds): add,
  * then clamp to [l_min, l_max]. */
 UMW_FN float umw_scan_logodds(float l, bool occupied, float l_occ, float l_free, float l_min, float l_max) {

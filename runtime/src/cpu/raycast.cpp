@@ -92,22 +92,14 @@ std::uint32_t walk_ray(const abi::RayParams& p, const Geometry& g, const float* 
   return flags;
 }
 
-// The same walk, restructured for speed (the hot loop of ray_count and
-// ray_mark): identical decisions (the same setup, the same exact comparisons
-// of num * den products, the same tie order), but once inside the ROI it
-// knows per axis how many steps remain before the walk ends or leaves, so no
-// per-step ROI test, and it keeps the wrapped physical coordinate so the
-// storage index costs a few shifts.
+// The fast walk of umwelt_raycast.h (umw_ray_enter / umw_ray_advance, as
+// the devices run it in ray_count and ray_mark): the same decisions as the
+// general walk, with per-axis remaining steps, the wrapped physical
+// coordinate and exact crossing differences instead of per-step products.
 struct Walker {
-  int rem[3];      // steps the axis still takes inside the ROI
-  bool exits[3];   // its last one leaves the ROI
+  int rem[3], exits[3], step[3];
   std::uint32_t phys[3];
-  int step[3];
-  // The comparisons of umw_ray_next, num_i * den_j < num_j * den_i, kept as
-  // exact differences e_ij = num_i * den_j - num_j * den_i (|e| < 2^62) that
-  // change by ONE * den per step: no products in the loop, and the axis is
-  // chosen with selects rather than unpredictable branches.
-  umw_i64 e01, e02, e12, s0, s1, s2;
+  umw_i64 e[3], s[3];
   std::uint32_t flags;
   bool end_counts;
 
@@ -122,62 +114,27 @@ struct Walker {
     int cur[3], left[3];
     umw_i64 num[3], den[3];
     if (!abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den,
-                            step, left)) {
+                            step, left) ||
+        !abi::umw_ray_enter(cur, num, den, step, left, g.dim[0], g.dim[1], g.dim[2], g.ring[0], g.ring[1], g.ring[2],
+                            rem, exits, phys, e, s)) {
       flags |= UMW_RAY_MISSED;
       return false;
     }
-    // Before entry: the general steps until the walk is inside (or gone).
-    for (;;) {
-      const int s = abi::umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], g.dim[0], g.dim[1], g.dim[2]);
-      if (s > 0) break;
-      const int a = s < 0 ? -1 : abi::umw_ray_next(num, den, left);
-      if (a < 0) {  // left the ROI, or the end voxel lies outside
-        flags |= UMW_RAY_MISSED;
-        return false;
-      }
-      cur[a] += step[a];
-      num[a] += UMW_RAY_ONE;
-      --left[a];
-    }
     end_counts = !(flags & UMW_RAY_CUT) && !(p.flags & UMW_RAYF_IGNORE_END);
-    for (int a = 0; a < 3; ++a) {
-      const int to_exit = step[a] > 0 ? int(g.dim[a]) - cur[a] : cur[a] + 1;
-      exits[a] = step[a] != 0 && left[a] >= to_exit;
-      rem[a] = exits[a] ? to_exit : left[a];
-      phys[a] = abi::umw_grid_wrap(std::uint32_t(cur[a]), g.ring[a], g.dim[a]);
-    }
-    s0 = den[0] * UMW_RAY_ONE;
-    s1 = den[1] * UMW_RAY_ONE;
-    s2 = den[2] * UMW_RAY_ONE;
-    e01 = num[0] * den[1] - num[1] * den[0];
-    e02 = num[0] * den[2] - num[2] * den[0];
-    e12 = num[1] * den[2] - num[2] * den[1];
     return true;
   }
 
   // One visit: visit(storage_index, is_hit). False when the ray is done.
   template <class Visit>
   bool next(const Geometry& g, std::uint32_t nbx, std::uint32_t nby, Visit& visit) {
-    const bool a0 = rem[0] > 0, a1 = rem[1] > 0, a2 = rem[2] > 0;
-    const bool y_first = a1 && (!a2 || e12 < 0);  // y before z (ties: z)
-    const bool x_first = a0 && (!(y_first || a2) || (y_first ? e01 : e02) < 0);
-    const int a = x_first ? 0 : (y_first ? 1 : 2);
     const std::uint32_t cell = abi::umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, g.bz_shift);
-    if (!(a0 || a1 || a2)) {  // the end voxel, inside the ROI
+    const int k = abi::umw_ray_advance(rem, exits, phys, step, e, s, g.dim[0], g.dim[1], g.dim[2]);
+    if (k == 2) {
       if (end_counts) visit(cell, true);
       return false;
     }
     visit(cell, false);
-    if (--rem[a] == 0 && exits[a]) return false;  // this step leaves the ROI
-    const umw_i64 m0 = -umw_i64(a == 0), m1 = -umw_i64(a == 1), m2 = -umw_i64(a == 2);
-    e01 += (s1 & m0) - (s0 & m1);
-    e02 += (s2 & m0) - (s0 & m2);
-    e12 += (s2 & m1) - (s1 & m2);
-    std::uint32_t ph = phys[a] + std::uint32_t(step[a]);
-    ph = ph == g.dim[a] ? 0u : ph;
-    ph = ph == 0xffffffffu ? g.dim[a] - 1u : ph;
-    phys[a] = ph;
-    return true;
+    return k == 1;
   }
 };
 
