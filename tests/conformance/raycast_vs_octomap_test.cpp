@@ -40,7 +40,7 @@ bool near_tie(const double o[3], const double e[3]) {
   return false;
 }
 
-class RaycastOctomap : public BackendTest {
+class RaycastVsOctomap : public BackendTest {
  protected:
   // Compares n rays; returns {compared, differing among near-tie rays}; fails on
   // any difference of a ray that is not near a tie.
@@ -113,7 +113,7 @@ GridGeometry roi() {
   return g;
 }
 
-TEST_P(RaycastOctomap, RandomRaysEqualComputeRayKeys) {
+TEST_P(RaycastVsOctomap, RandomRaysEqualComputeRayKeys) {
   const GridGeometry g = roi();
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(0.02f, 0.98f);
@@ -136,7 +136,7 @@ TEST_P(RaycastOctomap, RandomRaysEqualComputeRayKeys) {
               cut_tie_diff);
 }
 
-TEST_P(RaycastOctomap, AxisAlignedAndLatticeRays) {
+TEST_P(RaycastVsOctomap, AxisAlignedAndLatticeRays) {
   // Rays along axes and between voxel centres (no exact ties), and rays
   // through voxel corners and edges (exact ties: the tie rule may differ from
   // OctoMap's float arithmetic; counted).
@@ -165,7 +165,7 @@ TEST_P(RaycastOctomap, AxisAlignedAndLatticeRays) {
 // ray_count with marks + scan_logodds, with OctoMap's own log-odds and
 // clamping values, give the same log-odds in every ROI voxel to 1e-5 (0 where
 // OctoMap has no node). Rays near a tie are left out of both (see above).
-TEST_P(RaycastOctomap, PerScanLogOddsEqualInsertPointCloud) {
+TEST_P(RaycastVsOctomap, PerScanLogOddsEqualInsertPointCloud) {
   const GridGeometry g = roi();
   const std::size_t size = g.storage_size();
   octomap::OcTree tree(g.resolution);
@@ -236,7 +236,7 @@ TEST_P(RaycastOctomap, PerScanLogOddsEqualInsertPointCloud) {
   EXPECT_GT(nodes, 10000);
 }
 
-UMWELT_INSTANTIATE_BACKENDS(RaycastOctomap);
+UMWELT_INSTANTIATE_BACKENDS(RaycastVsOctomap);
 
 }  // namespace
 }  // namespace umwelt::test
