@@ -123,10 +123,8 @@ UMW_FN umw_i64 umw_isqrt(umw_i64 n) {
  * umw_ray_setup: q0 start, q1 end (fixed point), dim the ROI size in voxels.
  * The ray is clipped to the ROI: a start outside it moves to where the ray
  * enters (exactly: t_in is the largest slab-entry parameter, the start voxel
- * is the one the unclipped walk is in just before t_in, so the walk visits
- * exactly the ROI voxels of the unclipped walk, ties at the entry included).
- * Returns 0 when the ray lies entirely outside the ROI (nothing to visit),
- * else 1 (the walk may still visit nothing when it only grazes the ROI). */
+ * is floor of the point at t_in). Returns 0 when the ray lies entirely
+ * outside the ROI (nothing to visit), else 1. */
 UMW_FN int umw_ray_setup(umw_i64 q0x, umw_i64 q0y, umw_i64 q0z, umw_i64 q1x, umw_i64 q1y, umw_i64 q1z,
                          uint dimx, uint dimy, uint dimz, UMW_INOUT int cur[3], UMW_INOUT umw_i64 num[3],
                          UMW_INOUT umw_i64 den[3], UMW_INOUT int step[3], UMW_INOUT int left[3]) {
@@ -158,16 +156,10 @@ UMW_FN int umw_ray_setup(umw_i64 q0x, umw_i64 q0y, umw_i64 q0z, umw_i64 q1x, umw
       td = den[i];
     }
   }
-  if (tn > td) return 0; /* the ray ends before it reaches the ROI */
   for (int i = 0; i < 3; ++i) {
-    /* The voxel the unclipped walk is in just before t_in (at t_in itself
-     * when the start is inside, tn = 0), so crossings at exactly t_in keep
-     * the tie order: coordinate P / D = (q0 * td + tn * d) / (td * ONE);
-     * moving up, the voxel below a boundary it sits on: ceil(P / D) - 1. */
+    /* floor of the coordinate at t_in: (q0 * td + tn * d) / (td * ONE) */
     const umw_i64 d = q1[i] - q0[i];
-    const umw_i64 P = q0[i] * td + tn * d;
-    const umw_i64 D = td * UMW_I64(UMW_RAY_ONE);
-    cur[i] = UMW_INT(umw_floordiv(tn > UMW_I64(0) && step[i] > 0 ? P - UMW_I64(1) : P, D));
+    cur[i] = UMW_INT(umw_floordiv(q0[i] * td + tn * d, td * UMW_I64(UMW_RAY_ONE)));
     const int end = umw_ray_voxel(q1[i]);
     left[i] = step[i] > 0 ? end - cur[i] : cur[i] - end;
     if (left[i] < 0) return 0; /* the ray ends before it reaches the ROI */

@@ -1,9 +1,9 @@
 #pragma once
 // Naive reference of the raycast family, written from docs/RAYCAST.md and
 // sharing no code with the runtime: the walk is not the incremental DDA of
-// umwelt_ray.h but a global sort of every boundary crossing of the unclipped
-// ray (exact __int128 cross-multiplication, ties z before y before x), then a
-// filter to the ROI. Grids are accumulated in storage order of the brick/ring
+// umwelt_ray.h but a global sort of every boundary crossing after the ROI
+// entry (exact __int128 cross-multiplication, ties z before y before x), from
+// the voxel of the exact entry point, then a filter to the ROI. Grids are accumulated in storage order of the brick/ring
 // layout, computed here with divisions and remainders.
 #include <algorithm>
 #include <array>
@@ -110,7 +110,29 @@ inline Result walk(const Geo& g, const float* point, const float* origin, const 
     }
     r.flags |= cut;
   }
-  // Every boundary crossing: t = num / den, axis.
+  // ROI entry: t_in = tn / td, the latest slab entry over the axes (0 when the
+  // start is inside); a start outside a slab and not moving into it, or an
+  // entry after the end, misses the ROI.
+  i64 tn = 0, td = 1;
+  for (int a = 0; a < 3; ++a) {
+    const i64 d = q1[a] - q0[a], lim = i64(g.dims[std::size_t(a)]) * kOne;
+    i64 n = -1, den = d < 0 ? -d : d;
+    if (q0[a] < 0) {
+      if (d <= 0) return {r.flags | missed, {}};
+      n = -q0[a];
+    } else if (q0[a] >= lim) {
+      if (d >= 0) return {r.flags | missed, {}};
+      n = q0[a] - lim;
+    }
+    if (n >= 0 && i128(n) * td > i128(tn) * den) {
+      tn = n;
+      td = den;
+    }
+  }
+  if (tn > td) return {r.flags | missed, {}};
+  // The walk starts in the voxel that contains the entry point (a point on a
+  // boundary belongs to the voxel above), then takes every later boundary
+  // crossing in order: t = num / den per crossing, sorted exactly, ties z, y, x.
   struct Ev {
     i64 num, den;
     int axis;
@@ -118,9 +140,12 @@ inline Result walk(const Geo& g, const float* point, const float* origin, const 
   std::vector<Ev> ev;
   std::array<int, 3> v{}, end{};
   for (int a = 0; a < 3; ++a) {
-    v[std::size_t(a)] = int(floordiv(q0[a], kOne));
-    end[std::size_t(a)] = int(floordiv(q1[a], kOne));
     const i64 d = q1[a] - q0[a];
+    const i128 at = i128(q0[a]) * td + i128(tn) * d;  // entry coordinate * td
+    i128 f = at / (i128(td) * kOne);
+    if (f * td * kOne > at) --f;  // floor
+    v[std::size_t(a)] = int(f);
+    end[std::size_t(a)] = int(floordiv(q1[a], kOne));
     if (d > 0)
       for (i64 b = v[std::size_t(a)] + 1; b <= end[std::size_t(a)]; ++b) ev.push_back({b * kOne - q0[a], d, a});
     else if (d < 0)
