@@ -5,6 +5,8 @@
 #include "embedded.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_ray.h"
+#include "umwelt_raycast.h"
 
 namespace umwelt::detail {
 namespace {
@@ -51,6 +53,13 @@ constexpr KernelEntry grid[] = {
     {"grid", "grid_read", 2, sizeof(abi::GridBoxParams), cpu::grid_read},
     {"grid", "grid_write", 2, sizeof(abi::GridBoxParams), cpu::grid_write},
 };
+constexpr KernelEntry raycast[] = {
+    {"raycast", "ray_count", 5, sizeof(abi::RayParams), cpu::ray_count},
+    {"raycast", "ray_mark", 5, sizeof(abi::RayParams), cpu::ray_mark},
+    {"raycast", "ray_visits", 5, sizeof(abi::RayParams), cpu::ray_visits},
+    {"raycast", "point_count", 3, sizeof(abi::RayParams), cpu::point_count},
+    {"raycast", "scan_logodds", 4, sizeof(abi::ScanLogoddsParams), cpu::scan_logodds},
+};
 constexpr KernelFamily families[] = {
     {"elementwise", elementwise},
     {"reduce", reduce},
@@ -60,8 +69,9 @@ constexpr KernelFamily families[] = {
     {"gemm", gemm},
     {"softmax", softmax},
     {"occupancy_input", occupancy_input},
-    {"elevation", elevation},
+    {"elevation", elevation, true},
     {"grid", grid},
+    {"raycast", raycast, true},
 };
 
 // Push constants hold 8-byte addresses plus the parameters; 128 bytes is the

@@ -29,6 +29,8 @@ struct KernelEntry {
 struct KernelFamily {
   std::string_view name;
   std::span<const KernelEntry> entries;
+  // The device code uses 64-bit integers (Vulkan: needs shaderInt64).
+  bool int64 = false;
 };
 
 std::span<const KernelFamily> kernel_families();
@@ -58,6 +60,11 @@ void elevation_merge(const CpuCall&);
 void grid_fill(const CpuCall&);
 void grid_read(const CpuCall&);
 void grid_write(const CpuCall&);
+void ray_count(const CpuCall&);
+void ray_mark(const CpuCall&);
+void ray_visits(const CpuCall&);
+void point_count(const CpuCall&);
+void scan_logodds(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

@@ -8,5 +8,6 @@
 #include "umwelt/grid.hpp"
 #include "umwelt/grid_ops.hpp"
 #include "umwelt/ops.hpp"
+#include "umwelt/raycast.hpp"
 #include "umwelt/tensor.hpp"
 #include "umwelt/version.hpp"
