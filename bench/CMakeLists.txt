@@ -37,3 +37,8 @@ if(TARGET umwelt_maps)
   add_executable(umwelt_bench_maps maps_bench.cpp)
   target_link_libraries(umwelt_bench_maps PRIVATE umwelt_maps umwelt::umwelt benchmark::benchmark umwelt_warnings)
 endif()
+
+# Ray casting into the 400^3 ROI against OctoMap (when found) and a plain one-thread loop.
+include(${PROJECT_SOURCE_DIR}/cmake/octomap.cmake)
+add_executable(umwelt_bench_raycast raycast_bench.cpp)
+target_link_libraries(umwelt_bench_raycast PRIVATE umwelt::umwelt benchmark::benchmark umwelt_octomap umwelt_warnings)

@@ -23,14 +23,10 @@ add_executable(umwelt_conformance
   conformance/raycast_test.cpp)
 target_link_libraries(umwelt_conformance PRIVATE umwelt_test_support GTest::gtest_main)
 # The traversal against OctoMap's computeRayKeys / insertPointCloud (Debian
-# liboctomap-dev), when installed; UMWELT_HAVE_OCTOMAP tells tests that include it.
-find_package(octomap QUIET)
-if(octomap_FOUND)
-  target_sources(umwelt_conformance PRIVATE conformance/raycast_vs_octomap_test.cpp)
-  target_include_directories(umwelt_conformance SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-  target_link_libraries(umwelt_conformance PRIVATE ${OCTOMAP_LIBRARIES})
-  target_compile_definitions(umwelt_conformance PRIVATE UMWELT_HAVE_OCTOMAP=1)
-endif()
+# liboctomap-dev): without OctoMap the tests skip, or fail under UMWELT_REQUIRE_PEERS=1.
+include(${PROJECT_SOURCE_DIR}/cmake/octomap.cmake)
+target_sources(umwelt_conformance PRIVATE conformance/raycast_octomap_test.cpp)
+target_link_libraries(umwelt_conformance PRIVATE umwelt_octomap)
 
 add_executable(umwelt_runtime_tests
   runtime/compare_test.cpp

@@ -1,5 +1,6 @@
 #include "maps/voxel_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -7,6 +8,7 @@
 #include "umwelt/error.hpp"
 #include "umwelt/grid_ops.hpp"
 #include "umwelt/ops.hpp"
+#include "umwelt/raycast.hpp"
 
 namespace umwelt::maps {
 namespace {
@@ -233,6 +235,46 @@ DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std
       for (std::int64_t x = box.lo[0]; x < box.hi(0); ++x, ++i)
         if (!inside.contains(x, y, z)) out.bits[i] = stored.bits[i];
   return out;
+}
+
+VoxelGrid::ScanStats VoxelGrid::insert_scan(const Tensor& points, const Tensor& origins,
+                                            const ops::RayOptions& options, const ops::LogOddsParams& log_odds) {
+  if (!has_channel("hits") || !has_channel("passes")) fail("insert_scan needs `hits` and `passes` channels");
+  const bool per_scan = has_channel("log_odds");
+  if (per_scan && !has_channel("marks")) fail("a `log_odds` channel needs a `marks` channel (the per-scan rule)");
+  if (!stats_.buffer().valid()) stats_ = ctx_->tensor(DType::u32, {ops::kRayStats});
+  ops::fill(*ctx_, stats_, 0u);
+  if (per_scan) {
+    // Distinct voxels of one scan; when a scan touches more, scan_logodds sweeps the whole grid.
+    if (!touched_.buffer().valid())
+      touched_ = ctx_->tensor(DType::u32, {std::min<std::size_t>(geom_.storage_size(), std::size_t{8} << 20)});
+    if (scan_mark_ >= (1u << 30)) {  // marks hold 2 * scan + 1 < 2^31: start the numbering again
+      zero(*ctx_, channel("marks"));
+      scan_mark_ = 0;
+    }
+    const ops::ScanMarks marks{channel("marks"), touched_, ++scan_mark_};
+    ops::ray_count(*ctx_, geom_, points, origins, options, channel("hits"), channel("passes"), stats_, &marks);
+    ops::scan_logodds(*ctx_, geom_, marks, stats_, channel("log_odds"), log_odds);
+  } else {
+    ops::ray_count(*ctx_, geom_, points, origins, options, channel("hits"), channel("passes"), stats_);
+  }
+  ++scans_;
+  const auto v = stats_.download<std::uint32_t>();
+  ScanStats out{};
+  std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(out.size()), out.begin());
+  return out;
+}
+
+VoxelGrid::ScanStats VoxelGrid::insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+                                            const ops::RayOptions& options, const ops::LogOddsParams& log_odds) {
+  if (points.size() % 3 != 0 || origins.size() % 3 != 0 || origins.empty())
+    fail("insert_scan takes x, y, z triples: " + std::to_string(points.size()) + " point and " +
+         std::to_string(origins.size()) + " origin values");
+  if (points.empty()) return ScanStats{};
+  Tensor p = ctx_->tensor(DType::f32, {points.size() / 3, 3}), o = ctx_->tensor(DType::f32, {origins.size() / 3, 3});
+  p.upload(points);
+  o.upload(origins);
+  return insert_scan(p, o, options, log_odds);
 }
 
 }  // namespace umwelt::maps

@@ -15,6 +15,7 @@
 #include "maps/voxel_box.hpp"
 #include "umwelt/context.hpp"
 #include "umwelt/grid.hpp"
+#include "umwelt/raycast.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::maps {
@@ -78,10 +79,21 @@ class VoxelGrid {
   void load_from_store();    // every ROI voxel of every channel from the store
 
   // ---- ray insertion -------------------------------------------------------
-  // The lead adds here: insert_scan(points, origins, options), calling
-  // ops::ray_count (raycast family) on channel("hits") / channel("passes")
-  // (and the per-scan rule on channel("marks")) with geometry().
-  // --------------------------------------------------------------------------
+  // Casts one scan into the grid (ops::ray_count, docs/RAYCAST.md): points f32
+  // [n, 3] in world metres, origins [n, 3] or one [1, 3] sensor position. The
+  // hits / passes counters get every ray (the per-ray rule: Beta density,
+  // porosity); with a log_odds channel (and marks) each voxel the scan touched
+  // is also updated once (the per-scan rule of OctoMap's insertPointCloud:
+  // occupied if a ray ended in it, else free). Rays outside the ROI's reach
+  // are clipped; bad ones are dropped and counted. Blocks until the scan is
+  // in, and returns its counters (indexed by ops::RayStat).
+  using ScanStats = std::array<std::uint32_t, ops::kRayStats>;
+  ScanStats insert_scan(const Tensor& points, const Tensor& origins, const ops::RayOptions& options = {},
+                        const ops::LogOddsParams& log_odds = {});
+  ScanStats insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+                        const ops::RayOptions& options = {}, const ops::LogOddsParams& log_odds = {});
+  // Scans inserted so far.
+  std::uint64_t scans() const { return scans_; }
 
  private:
   void init(std::vector<ChannelSpec> channels);
@@ -93,6 +105,9 @@ class VoxelGrid {
   std::vector<ChannelSpec> specs_;
   std::vector<Tensor> tensors_;
   VdbStore* store_ = nullptr;
+  Tensor touched_, stats_;      // per-scan touched list, ray counters (allocated on first use)
+  std::uint32_t scan_mark_ = 0;  // the marks channel's current scan number
+  std::uint64_t scans_ = 0;
 };
 
 // A dense size^3 patch around world_center (maps::patch_box): voxels from the

@@ -249,6 +249,57 @@ TEST_P(Maps, CounterGridOf400CubedFitsInOneGibibyte) {
   }
 }
 
+// Rays inserted while the ROI scrolls give the grid a fresh one of the final
+// ROI gets from the same scans, for rays that lie inside every ROI the grid
+// held (counters, and the per-scan log-odds).
+TEST_P(Maps, ScrollingWhileInsertingEqualsAFreshGridOfTheFinalRoi) {
+  const float res = 0.25f;
+  const std::array<std::uint32_t, 3> dims{48, 40, 24};
+  VoxelGrid moving(ctx(), {0.f, 0.f, 0.f}, res, dims, maps::counter_channels(true, true));
+  const VoxelCoord start = moving.origin();
+  const std::int32_t moves[][3] = {{2, -1, 0}, {-3, 2, 1}, {1, 1, -2}, {0, -3, 1}, {4, 0, 0}, {-2, 2, -1}};
+  // The box every ROI holds: the start ROI shrunk by the largest excursion.
+  std::int32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, at[3] = {0, 0, 0};
+  for (const auto& m : moves)
+    for (int a = 0; a < 3; ++a) {
+      at[a] += m[a];
+      lo[a] = std::max(lo[a], at[a]);
+      hi[a] = std::min(hi[a], at[a]);
+    }
+  std::mt19937 rng(21);
+  std::vector<std::vector<float>> scans, origins;
+  for (std::size_t k = 0; k < std::size(moves); ++k) {
+    std::vector<float> pts, org;
+    for (int r = 0; r < 300; ++r)
+      for (int a = 0; a < 3; ++a) {
+        const float lo_w = float(start[static_cast<std::size_t>(a)] + lo[a]) * res + 0.01f;
+        const float hi_w = float(start[static_cast<std::size_t>(a)] + hi[a] + std::int32_t(dims[static_cast<std::size_t>(a)])) * res - 0.01f;
+        std::uniform_real_distribution<float> u(lo_w, hi_w);
+        pts.push_back(u(rng));
+        org.push_back(u(rng));
+      }
+    scans.push_back(pts);
+    origins.push_back(org);
+  }
+  std::uint64_t visits = 0;
+  for (std::size_t k = 0; k < std::size(moves); ++k) {
+    moving.scroll(moves[k][0], moves[k][1], moves[k][2]);
+    const auto st = moving.insert_scan(scans[k], origins[k]);
+    EXPECT_EQ(st[ops::kRaysIn], 300u);
+    EXPECT_EQ(st[ops::kMissedRoi], 0u) << "every ray lies inside every ROI";
+    visits += st[ops::kPassVisits] + st[ops::kHitVisits];
+  }
+  GridGeometry final_roi = moving.geometry();
+  final_roi.ring = {0, 0, 0};
+  VoxelGrid fresh(ctx(), final_roi, maps::counter_channels(true, true));
+  for (std::size_t k = 0; k < std::size(moves); ++k) fresh.insert_scan(scans[k], origins[k]);
+  EXPECT_NE(moving.geometry().ring, fresh.geometry().ring) << "the moving grid should have wrapped";
+  for (const char* ch : {"hits", "passes", "log_odds"})
+    EXPECT_EQ(moving.read(ch, moving.roi()).bits, fresh.read(ch, fresh.roi()).bits) << ch;
+  EXPECT_GT(visits, 10000u);
+  EXPECT_EQ(moving.scans(), std::size(moves));
+}
+
 TEST_P(Maps, RejectsBadArguments) {
   EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 0.f, {4, 4, 4}), Error);
   EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 1.f, {4, 0, 4}), Error);
