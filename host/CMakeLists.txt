@@ -1,5 +1,6 @@
 add_subdirectory(onnx)
 add_subdirectory(io)
+add_subdirectory(sim)
 
 # The `umwelt` command line.
 add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp commands/infer.cpp commands/bench.cpp)

@@ -1,0 +1,259 @@
+// Recordings: frames + poses + calibration in a folder (docs/RECORDINGS.md).
+#include "recording.hpp"
+
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "umwelt/error.hpp"
+
+namespace umwelt::io {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+[[noreturn]] void fail(const std::string& what, const std::string& cause) {
+  throw Error(ErrorCode::invalid_argument, what + ": " + cause);
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::io, path + ": cannot open");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void spill(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw Error(ErrorCode::io, path + ": cannot open for writing");
+  out << text;
+  if (!out) throw Error(ErrorCode::io, path + ": write failed");
+}
+
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> f;
+  std::string cur;
+  for (char c : line) {
+    if (c == sep) {
+      f.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  f.push_back(cur);
+  return f;
+}
+
+// Splits on runs of spaces/tabs (TUM).
+std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> f;
+  std::istringstream s(line);
+  std::string w;
+  while (s >> w) f.push_back(w);
+  return f;
+}
+
+double number(const std::string& s, const std::string& where) {
+  double v = 0;
+  const char* b = s.data();
+  const char* e = b + s.size();
+  if (b != e && *b == '+') ++b;
+  const auto r = std::from_chars(b, e, v);
+  if (r.ec != std::errc() || r.ptr != e) fail(where, "`" + s + "` is not a number");
+  return v;
+}
+
+std::uint64_t count(const std::string& s, const std::string& where) {
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size()) fail(where, "`" + s + "` is not a count");
+  return v;
+}
+
+Pose pose_of(const std::vector<std::string>& f, const std::string& where) {
+  if (f.size() != 8) fail(where, "expected 8 fields (t x y z qx qy qz qw), found " + std::to_string(f.size()));
+  double v[8];
+  for (int k = 0; k < 8; ++k) v[k] = number(f[std::size_t(k)], where);
+  return {v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]};
+}
+
+std::vector<std::string> lines_of(const std::string& path) {
+  std::vector<std::string> l = split(slurp(path), '\n');
+  if (!l.empty() && l.back().empty()) l.pop_back();
+  return l;
+}
+
+json parse_json(const std::string& path) {
+  try {
+    return json::parse(slurp(path));
+  } catch (const json::exception& e) {
+    fail(path, std::string("not valid JSON: ") + e.what());
+  }
+}
+}  // namespace
+
+void write_poses_csv(const std::string& path, const std::vector<Pose>& poses) {
+  std::string s = "t,x,y,z,qx,qy,qz,qw\n";
+  for (const Pose& p : poses)
+    s += fmt(p.t) + ',' + fmt(p.x) + ',' + fmt(p.y) + ',' + fmt(p.z) + ',' + fmt(p.qx) + ',' + fmt(p.qy) + ',' +
+         fmt(p.qz) + ',' + fmt(p.qw) + '\n';
+  spill(path, s);
+}
+
+std::vector<Pose> read_poses_csv(const std::string& path) {
+  const auto lines = lines_of(path);
+  if (lines.empty() || lines[0] != "t,x,y,z,qx,qy,qz,qw")
+    fail(path, "line 1: expected the header `t,x,y,z,qx,qy,qz,qw`");
+  std::vector<Pose> poses;
+  for (std::size_t i = 1; i < lines.size(); ++i)
+    poses.push_back(pose_of(split(lines[i], ','), path + ": line " + std::to_string(i + 1)));
+  return poses;
+}
+
+void write_tum(const std::string& path, const std::vector<Pose>& poses) {
+  std::string s = "# timestamp tx ty tz qx qy qz qw\n";
+  for (const Pose& p : poses)
+    s += fmt(p.t) + ' ' + fmt(p.x) + ' ' + fmt(p.y) + ' ' + fmt(p.z) + ' ' + fmt(p.qx) + ' ' + fmt(p.qy) + ' ' +
+         fmt(p.qz) + ' ' + fmt(p.qw) + '\n';
+  spill(path, s);
+}
+
+std::vector<Pose> read_tum(const std::string& path) {
+  const auto lines = lines_of(path);
+  std::vector<Pose> poses;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const auto w = words(lines[i]);
+    if (w.empty() || w[0][0] == '#') continue;
+    poses.push_back(pose_of(w, path + ": line " + std::to_string(i + 1)));
+  }
+  return poses;
+}
+
+RecordingWriter::RecordingWriter(const std::string& dir, const std::string& scenario, std::uint64_t seed,
+                                 const Calibration& calibration, FrameFormat format)
+    : format_(format) {
+  rec_.dir = dir;
+  rec_.scenario = scenario;
+  rec_.seed = seed;
+  rec_.calibration = calibration;
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "frames", ec);
+  if (ec) throw Error(ErrorCode::io, dir + ": cannot create the folder: " + ec.message());
+  fs::remove(fs::path(dir) / "recording.json", ec);
+}
+
+void RecordingWriter::add_frame(const PointCloud& cloud, const std::string& tag) {
+  if (tag.find_first_of(",\n\r") != std::string::npos) fail(rec_.dir, "frame tag `" + tag + "` holds a comma or newline");
+  char name[32];
+  const char* ext = format_ == FrameFormat::ply ? "ply" : format_ == FrameFormat::pcd ? "pcd" : "las";
+  std::snprintf(name, sizeof name, "frames/%06zu.%s", rec_.frames.size(), ext);
+  const std::string path = (fs::path(rec_.dir) / name).string();
+  if (format_ == FrameFormat::ply) write_ply(path, cloud);
+  else if (format_ == FrameFormat::pcd) write_pcd(path, cloud);
+  else write_las(path, cloud);
+  FrameInfo f;
+  f.file = name;
+  f.points = cloud.size();
+  f.tag = tag;
+  if (!cloud.timestamp.empty()) {
+    f.t_start = f.t_end = cloud.timestamp[0];
+    for (double t : cloud.timestamp) f.t_start = std::min(f.t_start, t), f.t_end = std::max(f.t_end, t);
+  }
+  rec_.frames.push_back(f);
+}
+
+void RecordingWriter::add_poses(const std::vector<Pose>& poses) {
+  rec_.poses.insert(rec_.poses.end(), poses.begin(), poses.end());
+}
+
+const Recording& RecordingWriter::finish() {
+  const fs::path d(rec_.dir);
+  std::string frames = "index,file,t_start,t_end,points,tag\n";
+  for (std::size_t i = 0; i < rec_.frames.size(); ++i) {
+    const FrameInfo& f = rec_.frames[i];
+    frames += std::to_string(i) + ',' + f.file + ',' + fmt(f.t_start) + ',' + fmt(f.t_end) + ',' +
+              std::to_string(f.points) + ',' + f.tag + '\n';
+  }
+  spill((d / "frames.csv").string(), frames);
+  write_poses_csv((d / "poses.csv").string(), rec_.poses);
+  const Calibration& c = rec_.calibration;
+  json cal = {{"sensor", c.sensor}, {"sensor_to_body", c.sensor_to_body}, {"parameters", c.parameters},
+              {"label_names", c.label_names}};
+  spill((d / "calibration.json").string(), cal.dump(2) + "\n");
+  json r = {{"format", "umwelt-recording"}, {"version", 1},          {"scenario", rec_.scenario},
+            {"seed", rec_.seed},            {"frames", "frames.csv"}, {"poses", "poses.csv"},
+            {"calibration", "calibration.json"}};
+  spill((d / "recording.json").string(), r.dump(2) + "\n");
+  return rec_;
+}
+
+bool is_recording(const std::string& dir) {
+  std::error_code ec;
+  return fs::is_directory(dir, ec) && fs::is_regular_file(fs::path(dir) / "recording.json", ec);
+}
+
+Recording read_recording(const std::string& dir) {
+  const fs::path d(dir);
+  const std::string rpath = (d / "recording.json").string();
+  if (!is_recording(dir)) fail(dir, "not a recording (no recording.json)");
+  Recording rec;
+  rec.dir = dir;
+  const json r = parse_json(rpath);
+  try {
+    if (!r.is_object() || r.value("format", "") != "umwelt-recording")
+      fail(rpath, "`format` is not \"umwelt-recording\"");
+    if (r.at("version").get<int>() != 1) fail(rpath, "version " + r.at("version").dump() + " is not supported (1 is)");
+    rec.scenario = r.at("scenario").get<std::string>();
+    rec.seed = r.at("seed").get<std::uint64_t>();
+    const std::string cpath = (d / r.at("calibration").get<std::string>()).string();
+    const json c = parse_json(cpath);
+    try {
+      rec.calibration.sensor = c.at("sensor").get<std::string>();
+      rec.calibration.sensor_to_body = c.at("sensor_to_body").get<std::array<double, 16>>();
+      rec.calibration.parameters = c.at("parameters").get<std::map<std::string, double>>();
+      rec.calibration.label_names = c.at("label_names").get<std::vector<std::string>>();
+    } catch (const json::exception& e) {
+      fail(cpath, e.what());
+    }
+    rec.poses = read_poses_csv((d / r.at("poses").get<std::string>()).string());
+    const std::string fpath = (d / r.at("frames").get<std::string>()).string();
+    const auto lines = lines_of(fpath);
+    if (lines.empty() || lines[0] != "index,file,t_start,t_end,points,tag")
+      fail(fpath, "line 1: expected the header `index,file,t_start,t_end,points,tag`");
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      const std::string where = fpath + ": line " + std::to_string(i + 1);
+      const auto f = split(lines[i], ',');
+      if (f.size() != 6) fail(where, "expected 6 fields, found " + std::to_string(f.size()));
+      if (count(f[0], where) != i - 1) fail(where, "index " + f[0] + " out of order");
+      if (f[1].empty() || f[1].find("..") != std::string::npos || f[1][0] == '/')
+        fail(where, "frame file `" + f[1] + "` is not a path inside the recording");
+      rec.frames.push_back({f[1], number(f[2], where), number(f[3], where), count(f[4], where), f[5]});
+    }
+  } catch (const json::exception& e) {
+    fail(rpath, e.what());
+  }
+  return rec;
+}
+
+PointCloud read_frame(const Recording& rec, std::size_t i) {
+  if (i >= rec.frames.size())
+    fail(rec.dir, "frame " + std::to_string(i) + " out of range (" + std::to_string(rec.frames.size()) + " frames)");
+  PointCloud c = read_point_cloud((fs::path(rec.dir) / rec.frames[i].file).string());
+  if (c.size() != rec.frames[i].points)
+    fail(rec.dir + "/" + rec.frames[i].file, "holds " + std::to_string(c.size()) + " points, frames.csv says " +
+                                                 std::to_string(rec.frames[i].points));
+  return c;
+}
+
+}  // namespace umwelt::io

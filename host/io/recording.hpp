@@ -1,0 +1,87 @@
+#pragma once
+// A recording: a folder of point-cloud frames with the sensor's poses and its
+// calibration, the one form in which simulated and real sensor streams reach the
+// pipelines' command lines. Layout and field meanings: docs/RECORDINGS.md.
+//
+//   DIR/recording.json   what the folder is (scenario, seed, the other files)
+//   DIR/frames.csv       index,file,t_start,t_end,points,tag  (one row per frame)
+//   DIR/frames/NNNNNN.ply  the frames (binary little-endian PLY by default; PCD or LAS too)
+//   DIR/poses.csv        t,x,y,z,qx,qy,qz,qw  (sensor poses in the world frame)
+//   DIR/calibration.json sensor name, sensor_to_body 4x4, named parameters, label names
+//
+// Numbers are written with round-trip precision, so a recording reads back
+// exactly what was written (binary frames bit for bit).
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "point_cloud.hpp"
+
+namespace umwelt::io {
+
+// A pose: time (s), position (m), orientation as a unit quaternion (world <- sensor).
+struct Pose {
+  double t = 0, x = 0, y = 0, z = 0, qx = 0, qy = 0, qz = 0, qw = 1;
+  bool operator==(const Pose&) const = default;
+};
+void write_poses_csv(const std::string& path, const std::vector<Pose>& poses);
+std::vector<Pose> read_poses_csv(const std::string& path);
+// TUM RGB-D trajectory format: "timestamp tx ty tz qx qy qz qw" per line, '#' comments.
+void write_tum(const std::string& path, const std::vector<Pose>& poses);
+std::vector<Pose> read_tum(const std::string& path);
+
+struct Calibration {
+  std::string sensor;                                  // e.g. "nodding line lidar"
+  std::array<double, 16> sensor_to_body{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // row-major
+  std::map<std::string, double> parameters;            // fov_deg, range_noise, ...
+  std::vector<std::string> label_names;                // label id -> name
+  bool operator==(const Calibration&) const = default;
+};
+
+struct FrameInfo {
+  std::string file;       // relative to the recording folder
+  double t_start = 0, t_end = 0;
+  std::uint64_t points = 0;
+  std::string tag;        // free text without commas (e.g. "safe" / "unsafe" for LZ patches)
+  bool operator==(const FrameInfo&) const = default;
+};
+
+struct Recording {
+  std::string dir;        // where it was read from / written to
+  std::string scenario;   // e.g. "aerial", "lz", or anything for real data
+  std::uint64_t seed = 0;
+  Calibration calibration;
+  std::vector<Pose> poses;
+  std::vector<FrameInfo> frames;
+};
+
+enum class FrameFormat { ply, pcd, las };
+
+// Writes a recording frame by frame. finish() writes the index files; a writer
+// destroyed without finish() leaves no recording.json (so a half-written folder
+// is not mistaken for a recording).
+class RecordingWriter {
+ public:
+  RecordingWriter(const std::string& dir, const std::string& scenario, std::uint64_t seed,
+                  const Calibration& calibration, FrameFormat format = FrameFormat::ply);
+  // t_start / t_end: the frame's time span (defaults: the cloud's timestamp range).
+  void add_frame(const PointCloud& cloud, const std::string& tag = "");
+  void add_poses(const std::vector<Pose>& poses);
+  const Recording& finish();
+
+ private:
+  Recording rec_;
+  FrameFormat format_;
+};
+
+// Reads the index files (not the frames); throws Error(invalid_argument) naming
+// the file, line and cause on anything malformed.
+Recording read_recording(const std::string& dir);
+// Reads frame i of a recording.
+PointCloud read_frame(const Recording& recording, std::size_t i);
+// True when DIR holds a recording.json.
+bool is_recording(const std::string& dir);
+
+}  // namespace umwelt::io
