@@ -10,3 +10,6 @@ target_link_libraries(umwelt_cli PRIVATE umwelt::umwelt umwelt_onnx umwelt_io um
 install(TARGETS umwelt_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # `umwelt info FILE`: point-cloud files (host/io).
 target_sources(umwelt_cli PRIVATE commands/info.cpp)
+# `umwelt simulate aerial|lz`: the scene/sensor simulator (host/sim).
+target_sources(umwelt_cli PRIVATE commands/simulate.cpp)
+target_link_libraries(umwelt_cli PRIVATE umwelt_sim)

@@ -1,6 +1,7 @@
 // `umwelt`: the command line of the umwelt library.
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -11,13 +12,16 @@ namespace {
 constexpr const char* kUsage = R"(usage: umwelt <command> [options]
 
 commands:
-  info FILE        what a point cloud (PLY, PCD, LAS) holds: points, fields, bounds, labels
+  info PATH        what a point cloud (PLY, PCD, LAS) or a recording folder holds: points, fields,
+                   bounds, labels; frames and time span
   devices          list every backend and device, what `auto` picks, and why a backend is missing
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
                    run an ONNX model on a tensor; print the output shape, a summary and the time
   bench MODEL.onnx --batch N [--runs R] [--backend B]
                    latency percentiles of an ONNX model at batch N on every backend (or B)
+  simulate aerial|lz [--seed N] [--config FILE.json] [--out DIR] [--scans N | --patches N]
+                   write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
 
 options:
   --help           this text
@@ -53,7 +57,11 @@ int main(int argc, char** argv) {
     if (cmd == "demo") return umwelt::cli::demo(args);
     if (cmd == "infer") return umwelt::cli::infer(args);
     if (cmd == "bench") return umwelt::cli::bench(args);
+    if (cmd == "simulate") return umwelt::cli::simulate(args);
   } catch (const umwelt::Error& e) {
+    std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
+    return 1;
+  } catch (const std::exception& e) {  // e.g. a filesystem error: still a message, never an abort
     std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());
     return 1;
   }

@@ -9,4 +9,5 @@ int devices(const std::vector<std::string>& args);
 int demo(const std::vector<std::string>& args);
 int infer(const std::vector<std::string>& args);
 int bench(const std::vector<std::string>& args);
+int simulate(const std::vector<std::string>& args);
 }  // namespace umwelt::cli

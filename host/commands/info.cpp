@@ -1,20 +1,63 @@
-// `umwelt info FILE`: what a point-cloud file holds (points, fields, bounds,
-// label histogram, warnings). A bad file exits non-zero with the reader's error.
+// `umwelt info PATH`: what a point-cloud file holds (points, fields, bounds,
+// label histogram, warnings), or a recording folder (frames, time span, points,
+// labels). A bad file exits non-zero with the reader's error.
 #include <algorithm>
 #include <cstdio>
 #include <map>
 
 #include "commands/commands.hpp"
 #include "point_cloud.hpp"
+#include "recording.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt::cli {
 
+namespace {
+// A recording folder: its frames, time span, poses, points and label histogram
+// (every frame is read, so a frame that disagrees with frames.csv is an error).
+int recording_info(const std::string& dir) {
+  const io::Recording r = io::read_recording(dir);
+  std::printf("%s: recording of scenario `%s` (seed %llu), sensor `%s`\n", dir.c_str(), r.scenario.c_str(),
+              static_cast<unsigned long long>(r.seed), r.calibration.sensor.c_str());
+  double t0 = 0, t1 = 0;
+  std::size_t points = 0;
+  std::map<std::uint32_t, std::size_t> h;
+  std::map<std::string, std::size_t> tags;
+  for (std::size_t i = 0; i < r.frames.size(); ++i) {
+    const io::FrameInfo& f = r.frames[i];
+    t0 = i == 0 ? f.t_start : std::min(t0, f.t_start);
+    t1 = i == 0 ? f.t_end : std::max(t1, f.t_end);
+    const io::PointCloud c = io::read_frame(r, i);
+    points += c.size();
+    for (auto l : c.label) ++h[l];
+    if (!f.tag.empty()) ++tags[f.tag.substr(0, f.tag.find(';'))];
+  }
+  std::printf("frames: %zu, time: [%.17g, %.17g] (%.6g s), poses: %zu\n", r.frames.size(), t0, t1, t1 - t0,
+              r.poses.size());
+  std::printf("points: %zu\n", points);
+  if (!h.empty()) {
+    std::printf("labels:");
+    for (const auto& [l, n] : h) {
+      if (l < r.calibration.label_names.size()) std::printf(" %s:%zu", r.calibration.label_names[l].c_str(), n);
+      else std::printf(" %u:%zu", l, n);
+    }
+    std::printf("\n");
+  }
+  if (!tags.empty()) {
+    std::printf("frame tags:");
+    for (const auto& [t, n] : tags) std::printf(" %s:%zu", t.c_str(), n);
+    std::printf("\n");
+  }
+  return 0;
+}
+}  // namespace
+
 int info(const std::vector<std::string>& args) {
   if (args.size() != 1 || args[0].empty() || args[0][0] == '-') {
-    std::fputs("usage: umwelt info FILE.{ply,pcd,las}\n", stderr);
+    std::fputs("usage: umwelt info FILE.{ply,pcd,las} | RECORDING_DIR\n", stderr);
     return 2;
   }
+  if (io::is_recording(args[0])) return recording_info(args[0]);
   const io::PointCloud c = io::read_point_cloud(args[0]);
   std::printf("%s: %zu points", args[0].c_str(), c.size());
   if (c.dropped_nonfinite) std::printf(" (%zu with NaN/Inf coordinates dropped)", c.dropped_nonfinite);

@@ -11,22 +11,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTile = 40;  // m of flight line per layout tile (each tile has its own seed)
 
-// Smooth value noise in [-1, 1] on an integer lattice hashed with the seed.
-double lattice(std::uint64_t seed, std::int64_t i, std::int64_t j) {
-  const std::uint64_t h = splitmix64(seed ^ splitmix64(std::uint64_t(i) * 0x9e3779b97f4a7c15ull ^ std::uint64_t(j)));
-  return double(h >> 11) * 0x1.0p-52 - 1.0;
-}
-double value_noise(std::uint64_t seed, double x, double y) {
-  const double fx = std::floor(x), fy = std::floor(y);
-  const auto i = std::int64_t(fx), j = std::int64_t(fy);
-  double u = x - fx, v = y - fy;
-  u = u * u * (3 - 2 * u);
-  v = v * v * (3 - 2 * v);
-  const double a = lattice(seed, i, j), b = lattice(seed, i + 1, j);
-  const double c = lattice(seed, i, j + 1), d = lattice(seed, i + 1, j + 1);
-  return (a + (b - a) * u) + ((c + (d - c) * u) - (a + (b - a) * u)) * v;
-}
-
 // A rectangle on the ground (centre, half sizes, yaw) that sets the surface class.
 struct Zone {
   double cx, cy, hx, hy, yaw;

@@ -1,0 +1,123 @@
+// `umwelt simulate aerial|lz`: writes a simulated recording (docs/RECORDINGS.md)
+// and a PNG picture of it coloured by label (DIR/picture.png).
+#include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "aerial.hpp"
+#include "commands/commands.hpp"
+#include "config.hpp"
+#include "lz.hpp"
+#include "picture.hpp"
+#include "recording.hpp"
+#include "umwelt/error.hpp"
+
+namespace umwelt::cli {
+namespace {
+
+constexpr const char* kSimUsage =
+    "usage: umwelt simulate aerial|lz [--seed N] [--config FILE.json] [--out DIR] [--scans N | --patches N]\n"
+    "  aerial: --scans N one-second scans of the helicopter lidar (default 10)\n"
+    "  lz:     --patches N landing-zone patches sweeping Table 4.1 (default 8)\n"
+    "  writes the recording into DIR (default sim-<scenario>) and DIR/picture.png\n";
+
+std::uint64_t parse_u64(const std::string& flag, const std::string& v, std::uint64_t lo, std::uint64_t hi) {
+  std::uint64_t x = 0;
+  const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+  if (r.ec != std::errc() || r.ptr != v.data() + v.size() || x < lo || x > hi)
+    throw Error(ErrorCode::invalid_argument, flag + " `" + v + "`: expected an integer in [" + std::to_string(lo) +
+                                                 ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int simulate(const std::vector<std::string>& args) {
+  if (args.empty() || args[0] == "--help") {
+    std::fputs(kSimUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string scenario = args[0];
+  if (scenario != "aerial" && scenario != "lz") {
+    std::fprintf(stderr, "umwelt simulate: unknown scenario `%s` (aerial or lz; trail and scout are not built yet)\n%s",
+                 scenario.c_str(), kSimUsage);
+    return 2;
+  }
+  std::uint64_t seed = 1, count = 0;
+  std::string config, out = "sim-" + scenario;
+  bool have_count = false;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (i + 1 >= args.size()) {
+      std::fprintf(stderr, "umwelt simulate: `%s` needs a value (or is unknown)\n%s", a.c_str(), kSimUsage);
+      return 2;
+    }
+    const std::string& v = args[++i];
+    if (a == "--seed") seed = parse_u64(a, v, 0, ~0ull);
+    else if (a == "--config") config = v;
+    else if (a == "--out") out = v;
+    else if ((a == "--scans" && scenario == "aerial") || (a == "--patches" && scenario == "lz")) {
+      count = parse_u64(a, v, 1, 100000);
+      have_count = true;
+    } else {
+      std::fprintf(stderr, "umwelt simulate: unknown option `%s` for %s\n%s", a.c_str(), scenario.c_str(), kSimUsage);
+      return 2;
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string picture = (std::filesystem::path(out) / "picture.png").string();
+  std::size_t points = 0;
+  if (scenario == "aerial") {
+    const sim::AerialConfig cfg = sim::load_aerial_config(config);
+    const int scans = have_count ? int(count) : 10;
+    sim::AerialSim s(cfg, seed, scans);
+    io::RecordingWriter w(out, "aerial", seed, sim::aerial_calibration(cfg));
+    std::vector<io::PointCloud> clouds;
+    for (int k = 0; k < scans; ++k) {
+      std::vector<io::Pose> poses;
+      clouds.push_back(s.scan(k, &poses));
+      points += clouds.back().size();
+      w.add_frame(clouds.back());
+      w.add_poses(poses);
+    }
+    w.finish();
+    sim::write_top_down_png(picture, clouds);
+    const auto f = sim::voxel_label_fractions(clouds);
+    std::printf("aerial: %d scans, %zu points, %zu primitives, %.2f s\nvoxels (0.25 m) by label:", scans, points,
+                s.scene().primitive_count(), seconds_since(t0));
+    for (std::size_t l = 0; l < f.size(); ++l) std::printf(" %s %.2f%%", sim::kLabelNames[l], 100 * f[l]);
+    std::printf("\n");
+  } else {
+    const sim::LzConfig cfg = sim::load_lz_config(config);
+    const std::size_t n = have_count ? count : 8;
+    io::RecordingWriter w(out, "lz", seed, sim::lz_calibration(cfg));
+    std::vector<io::PointCloud> mosaic;
+    std::vector<bool> safe;
+    double t = 0;
+    std::size_t unsafe = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      sim::LzPatch p = sim::simulate_lz_patch(cfg, sim::lz_sweep(i, seed), sim::mix_seed(seed, i), t);
+      t = (p.cloud.timestamp.empty() ? t : p.cloud.timestamp.back()) + 1;
+      points += p.cloud.size();
+      unsafe += !p.safe;
+      w.add_frame(p.cloud, p.tag());
+      w.add_poses(p.poses);
+      if (mosaic.size() < 32) {
+        safe.push_back(p.safe);
+        mosaic.push_back(std::move(p.cloud));
+      }
+    }
+    w.finish();
+    sim::write_lz_mosaic_png(picture, mosaic, safe, cfg.patch_size);
+    std::printf("lz: %zu patches (%zu unsafe), %zu points, %.2f s\n", n, unsafe, points, seconds_since(t0));
+  }
+  std::printf("recording: %s\npicture: %s\n", out.c_str(), picture.c_str());
+  return 0;
+}
+
+}  // namespace umwelt::cli

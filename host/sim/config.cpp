@@ -1,0 +1,132 @@
+// JSON scenario configs (nlohmann-json, Debian's nlohmann-json3-dev).
+#include "config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
+
+#include "umwelt/error.hpp"
+
+namespace umwelt::sim {
+
+namespace {
+struct Key {
+  const char* name;
+  double* value;
+  double lo, hi;
+  int* integer = nullptr;  // for integer keys (value unused)
+};
+
+[[noreturn]] void fail(const std::string& what, const std::string& cause) {
+  throw Error(ErrorCode::invalid_argument, what + ": " + cause);
+}
+
+void apply(const std::string& text, const std::string& what, const std::vector<Key>& keys) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    fail(what, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) fail(what, "the config must be a JSON object of settings");
+  for (const auto& [name, v] : j.items()) {
+    const Key* k = nullptr;
+    for (const Key& c : keys)
+      if (name == c.name) k = &c;
+    if (!k) {
+      std::string known;
+      for (const Key& c : keys) known += std::string(known.empty() ? "" : ", ") + c.name;
+      fail(what, "unknown key `" + name + "` (known: " + known + ")");
+    }
+    if (!v.is_number()) fail(what, "`" + name + "` must be a number, not " + v.dump());
+    const double x = v.get<double>();
+    if (!std::isfinite(x) || x < k->lo || x > k->hi)
+      fail(what, "`" + name + "` = " + v.dump() + " is outside [" + nlohmann::json(k->lo).dump() + ", " +
+                     nlohmann::json(k->hi).dump() + "]");
+    if (k->integer) {
+      if (x != std::floor(x)) fail(what, "`" + name + "` must be an integer, not " + v.dump());
+      *k->integer = int(x);
+    } else {
+      *k->value = x;
+    }
+  }
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::io, path + ": cannot open the config");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+AerialConfig parse_aerial_config(const std::string& text, const std::string& what) {
+  AerialConfig c;
+  const std::vector<Key> keys = {
+      {"width", &c.width, 40, 2000},
+      {"slope", &c.slope, -0.5, 0.5},
+      {"hills", &c.hills, 0, 50},
+      {"roughness", &c.roughness, 0, 5},
+      {"trees_per_hectare", &c.trees_per_hectare, 0, 1000},
+      {"house_probability", &c.house_probability, 0, 1},
+      {"pitched_fraction", &c.pitched_fraction, 0, 1},
+      {"meadow_fraction", &c.meadow_fraction, 0, 1},
+      {"shrubs_per_hectare", &c.shrubs_per_hectare, 0, 5000},
+      {"cars_per_tile", &c.cars_per_tile, 0, 50},
+      {"people_per_tile", &c.people_per_tile, 0, 50},
+      {"pole_spacing", &c.pole_spacing, 10, 200},
+      {"altitude", &c.altitude, 20, 90},
+      {"speed", &c.speed, 0, 60},
+      {"scan_seconds", &c.scan_seconds, 0.01, 60},
+      {"pulse_rate", &c.pulse_rate, 100, 2e6},
+      {"lines_per_second", &c.lines_per_second, 1, 1000},
+      {"fov_deg", &c.fov_deg, 1, 120},
+      {"nod_min_deg", &c.nod_min_deg, 0, 60},
+      {"nod_max_deg", &c.nod_max_deg, 0, 60},
+      {"nod_period", &c.nod_period, 0.01, 100},
+      {"range_min", &c.range_min, 0, 1000},
+      {"range_max", &c.range_max, 1, 2000},
+      {"range_noise", &c.range_noise, 0, 1},
+      {"max_returns", nullptr, 1, 8, &c.pulse.max_returns},
+      {"min_return_separation", &c.pulse.min_separation, 0, 10},
+      {"grass_cover", &c.pulse.grass_cover, 0, 1},
+      {"grass_height", &c.pulse.grass_height, 0, 2},
+  };
+  apply(text, what, keys);
+  if (c.nod_min_deg > c.nod_max_deg) fail(what, "`nod_min_deg` is above `nod_max_deg`");
+  if (c.range_min >= c.range_max) fail(what, "`range_min` is not below `range_max`");
+  if (c.pulse_rate / c.lines_per_second < 1) fail(what, "fewer than one pulse per line (pulse_rate / lines_per_second)");
+  return c;
+}
+
+LzConfig parse_lz_config(const std::string& text, const std::string& what) {
+  LzConfig c;
+  const std::vector<Key> keys = {
+      {"patch_size", &c.patch_size, 0.5, 10},
+      {"target_density", &c.target_density, 10, 20000},
+      {"ground_amplitude", &c.ground_amplitude, 0, 0.5},
+      {"range_noise_sigma", &c.range_noise_sigma, 0, 0.5},
+      {"walk_sigma", &c.walk_sigma, 0, 1},
+      {"pulse_rate", &c.pulse_rate, 1000, 2e6},
+      {"height_spread", &c.height_spread, 0, 1},
+      {"inclination_sigma_deg", &c.inclination_sigma_deg, 0, 60},
+      {"box_size", &c.box_size, 0.05, 1},
+      {"rock_min", &c.rock_min, 0.05, 1},
+      {"rock_max", &c.rock_max, 0.05, 1},
+  };
+  apply(text, what, keys);
+  if (c.rock_min > c.rock_max) fail(what, "`rock_min` is above `rock_max`");
+  return c;
+}
+
+AerialConfig load_aerial_config(const std::string& path) {
+  return path.empty() ? AerialConfig{} : parse_aerial_config(read_text(path), path);
+}
+LzConfig load_lz_config(const std::string& path) {
+  return path.empty() ? LzConfig{} : parse_lz_config(read_text(path), path);
+}
+
+}  // namespace umwelt::sim

@@ -1,0 +1,20 @@
+#pragma once
+// Scenario configs from JSON: one flat object of the scenario's keys, each
+// optional (defaults in aerial.hpp / lz.hpp). An unknown key, a value that is not
+// a finite number, or one out of its range is an Error(invalid_argument) that
+// names the file, the key and the cause.
+#include <string>
+
+#include "aerial.hpp"
+#include "lz.hpp"
+
+namespace umwelt::sim {
+
+// `what` names the source in errors (a path).
+AerialConfig parse_aerial_config(const std::string& json_text, const std::string& what);
+LzConfig parse_lz_config(const std::string& json_text, const std::string& what);
+// Reads the file; an empty path gives the defaults.
+AerialConfig load_aerial_config(const std::string& path);
+LzConfig load_lz_config(const std::string& path);
+
+}  // namespace umwelt::sim
