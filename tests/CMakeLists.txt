@@ -223,3 +223,32 @@ set_tests_properties(cli.info_las PROPERTIES PASS_REGULAR_EXPRESSION
   "3 points.*return_number num_returns timestamp rgb.*bounds: x \\[93, 101.5\\]")
 set_tests_properties(cli.info_bad PROPERTIES PASS_REGULAR_EXPRESSION "CMakeLists.txt: not a PLY, PCD or LAS file")
 set_tests_properties(cli.info_bad_exit PROPERTIES WILL_FAIL TRUE)
+
+# The scene/sensor simulator (host/sim) and recordings (host/io/recording.hpp).
+add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp)
+target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io GTest::gtest_main umwelt_warnings)
+add_test(NAME sim COMMAND umwelt_sim_tests)
+set_tests_properties(sim PROPERTIES TIMEOUT 300)
+# `umwelt simulate`: a small recording of each scenario, which `umwelt info` then reads; bad input is refused.
+set(sim_dir ${CMAKE_CURRENT_BINARY_DIR}/simulate)
+add_test(NAME sim.cli_aerial COMMAND umwelt_cli simulate aerial --scans 2 --seed 3 --out ${sim_dir}/aerial)
+add_test(NAME sim.cli_lz COMMAND umwelt_cli simulate lz --patches 4 --out ${sim_dir}/lz)
+add_test(NAME sim.cli_info_aerial COMMAND umwelt_cli info ${sim_dir}/aerial)
+add_test(NAME sim.cli_info_lz COMMAND umwelt_cli info ${sim_dir}/lz)
+set_tests_properties(sim.cli_aerial PROPERTIES FIXTURES_SETUP sim_aerial
+  PASS_REGULAR_EXPRESSION "aerial: 2 scans, [0-9]+ points.*picture: .*aerial/picture.png")
+set_tests_properties(sim.cli_lz PROPERTIES FIXTURES_SETUP sim_lz
+  PASS_REGULAR_EXPRESSION "lz: 4 patches \\(2 unsafe\\)")
+set_tests_properties(sim.cli_info_aerial PROPERTIES FIXTURES_REQUIRED sim_aerial
+  PASS_REGULAR_EXPRESSION "scenario `aerial` \\(seed 3\\).*frames: 2, time: \\[0, .*poses: 160.*labels: ground:[0-9]+")
+set_tests_properties(sim.cli_info_lz PROPERTIES FIXTURES_REQUIRED sim_lz
+  PASS_REGULAR_EXPRESSION "frames: 4.*frame tags: safe:2 unsafe:2")
+add_test(NAME sim.cli_bad_scenario COMMAND umwelt_cli simulate forest)
+set_tests_properties(sim.cli_bad_scenario PROPERTIES WILL_FAIL TRUE)
+add_test(NAME sim.cli_bad_scenario_message COMMAND umwelt_cli simulate forest)
+set_tests_properties(sim.cli_bad_scenario_message PROPERTIES PASS_REGULAR_EXPRESSION "unknown scenario `forest`")
+add_test(NAME sim.cli_bad_count COMMAND umwelt_cli simulate aerial --scans 0 --out ${sim_dir}/bad)
+set_tests_properties(sim.cli_bad_count PROPERTIES PASS_REGULAR_EXPRESSION "--scans `0`: expected an integer in \\[1, 100000\\]")
+add_test(NAME sim.cli_bad_config COMMAND umwelt_cli simulate aerial --config ${CMAKE_CURRENT_SOURCE_DIR}/sim/bad_config.json
+                                         --out ${sim_dir}/bad)
+set_tests_properties(sim.cli_bad_config PROPERTIES PASS_REGULAR_EXPRESSION "bad_config.json: unknown key `altitud`")

@@ -182,7 +182,7 @@ AerialSim::AerialSim(const AerialConfig& cfg, std::uint64_t seed, int scans) : c
         if (std::abs(o.y) < road_half + 0.5 || !clear_of_buildings(o.x, o.y, rh * 0.5)) break;
         const double g = hf.height(o.x, o.y);
         sc.add_cylinder({{o.x, o.y, g - 0.2}, {0, 0, 1}, o.c + 0.2 + rz * 0.5, 0.2}, canopy);
-        sc.add_ellipsoid({{o.x, o.y, g + o.c + rz}, {rh, rh, rz}}, canopy, 0.9, 0.12);
+        sc.add_ellipsoid({{o.x, o.y, g + o.c + rz}, {rh, rh, rz}}, canopy, 0.8, 0.25);
         break;
       }
       case Deferred::shrub: {

@@ -29,7 +29,7 @@ struct AerialConfig {
   double altitude = 40;            // m above the terrain's mean plane (20-90)
   double speed = 10;               // m/s along +x
   double scan_seconds = 1;
-  double pulse_rate = 13000;       // pulses per second
+  double pulse_rate = 15000;       // pulses per second
   double lines_per_second = 80;
   double fov_deg = 60;             // across-track, centred on the flight's left-right axis
   double nod_min_deg = 0, nod_max_deg = 30;  // off nadir, forwards; triangle wave

@@ -2,6 +2,7 @@
 #include "config.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -18,6 +19,12 @@ struct Key {
   double lo, hi;
   int* integer = nullptr;  // for integer keys (value unused)
 };
+
+std::string number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
 
 [[noreturn]] void fail(const std::string& what, const std::string& cause) {
   throw Error(ErrorCode::invalid_argument, what + ": " + cause);
@@ -43,8 +50,7 @@ void apply(const std::string& text, const std::string& what, const std::vector<K
     if (!v.is_number()) fail(what, "`" + name + "` must be a number, not " + v.dump());
     const double x = v.get<double>();
     if (!std::isfinite(x) || x < k->lo || x > k->hi)
-      fail(what, "`" + name + "` = " + v.dump() + " is outside [" + nlohmann::json(k->lo).dump() + ", " +
-                     nlohmann::json(k->hi).dump() + "]");
+      fail(what, "`" + name + "` = " + v.dump() + " is outside [" + number(k->lo) + ", " + number(k->hi) + "]");
     if (k->integer) {
       if (x != std::floor(x)) fail(what, "`" + name + "` must be an integer, not " + v.dump());
       *k->integer = int(x);

@@ -1,0 +1,249 @@
+// The simulator's measured properties: determinism, the aerial scene's label
+// statistics (thesis Table 3.2 bands), multiple returns, points per scan, the
+// landing-zone patches' density and labels, exact geometry.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "aerial.hpp"
+#include "lz.hpp"
+#include "scene.hpp"
+
+namespace fs = std::filesystem;
+using namespace umwelt;
+using namespace umwelt::sim;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("umwelt_sim_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string bytes_of(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string ply_bytes(const io::PointCloud& c, const std::string& name) {
+  const fs::path p = temp_dir("ply") / name;
+  io::write_ply(p.string(), c);
+  return bytes_of(p);
+}
+
+// The default scene's 10 scans, made once for the tests that measure them.
+const std::vector<io::PointCloud>& default_scans() {
+  static const std::vector<io::PointCloud> scans = [] {
+    AerialSim s(AerialConfig{}, 1, 10);
+    std::vector<io::PointCloud> v;
+    for (int k = 0; k < 10; ++k) v.push_back(s.scan(k));
+    return v;
+  }();
+  return scans;
+}
+
+}  // namespace
+
+TEST(SimDeterminism, SameSeedSameBytesOtherSeedOther) {
+  AerialConfig c;
+  c.pulse_rate = 4000;  // a small scan is enough for this property
+  AerialSim a(c, 42, 2), b(c, 42, 2), other(c, 43, 2);
+  const std::string pa = ply_bytes(a.scan(1), "a.ply");
+  EXPECT_EQ(pa, ply_bytes(b.scan(1), "b.ply"));
+  EXPECT_NE(pa, ply_bytes(other.scan(1), "c.ply"));
+  // A scan does not depend on the scans made before it.
+  AerialSim fresh(c, 42, 2);
+  EXPECT_EQ(pa, ply_bytes(fresh.scan(1), "d.ply"));
+
+  const LzPatchParams p = lz_sweep(3, 9);
+  const std::string la = ply_bytes(simulate_lz_patch(LzConfig{}, p, 5).cloud, "la.ply");
+  EXPECT_EQ(la, ply_bytes(simulate_lz_patch(LzConfig{}, p, 5).cloud, "lb.ply"));
+  EXPECT_NE(la, ply_bytes(simulate_lz_patch(LzConfig{}, p, 6).cloud, "lc.ply"));
+}
+
+// Table 3.2 of the thesis, per 0.25 m voxel (majority label), in bands around it.
+TEST(SimAerial, DefaultSceneVoxelLabelsFallInTable32Bands) {
+  const std::vector<double> f = voxel_label_fractions(default_scans(), 0.25);
+  ASSERT_EQ(f.size(), std::size_t(label_count));
+  auto pct = [&](Label l) { return 100 * f[l]; };
+  EXPECT_GE(pct(canopy), 35);
+  EXPECT_LE(pct(canopy), 65);
+  EXPECT_GE(pct(ground), 15);
+  EXPECT_LE(pct(ground), 40);
+  EXPECT_GE(pct(low_vegetation), 5);
+  EXPECT_LE(pct(low_vegetation), 20);
+  EXPECT_GE(pct(paved), 2);
+  EXPECT_LE(pct(paved), 10);
+  EXPECT_GE(pct(roof) + pct(wall), 1);
+  EXPECT_LE(pct(roof) + pct(wall), 6);
+  for (Label l : {obstacle, pole, wire}) {
+    EXPECT_GT(f[l], 0) << kLabelNames[l] << " absent";
+    EXPECT_LT(pct(l), 1) << kLabelNames[l];
+  }
+}
+
+TEST(SimAerial, CanopyGivesMultipleReturnsOpenGroundOne) {
+  std::size_t canopy_pulses = 0, canopy_multi = 0, ground_pulses = 0, ground_not_single = 0;
+  for (const auto& c : default_scans())
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      if (c.return_number[i] != 1) continue;  // one row per pulse: its first return
+      const std::size_t n = c.num_returns[i];
+      ASSERT_LE(i + n, c.size());
+      bool any_canopy = false;
+      for (std::size_t j = i; j < i + n; ++j) {
+        ASSERT_EQ(c.timestamp[j], c.timestamp[i]);  // the returns of a pulse are consecutive
+        ASSERT_EQ(c.return_number[j], j - i + 1);
+        any_canopy |= c.label[j] == canopy;
+      }
+      if (any_canopy) ++canopy_pulses, canopy_multi += n > 1;
+      // Open ground: the first echo is ground or paved, so nothing stood above it.
+      if (c.label[i] == ground || c.label[i] == paved) ++ground_pulses, ground_not_single += n != 1;
+    }
+  ASSERT_GT(canopy_pulses, 1000u);
+  ASSERT_GT(ground_pulses, 1000u);
+  EXPECT_GE(double(canopy_multi) / double(canopy_pulses), 0.20);
+  EXPECT_EQ(ground_not_single, 0u);
+}
+
+TEST(SimAerial, ScanFieldsAndPointsPerScan) {
+  std::size_t total = 0;
+  for (const auto& c : default_scans()) {
+    c.check_columns("scan");
+    total += c.size();
+    // Each scan within 30 % (it varies with how much canopy, which gives several
+    // returns per pulse, the scan sees), the mean within 10 %.
+    EXPECT_GT(c.size(), 14000u);
+    EXPECT_LT(c.size(), 26000u);
+    for (std::size_t i = 0; i < c.size(); i += 97) {
+      EXPECT_GE(c.range[i], 10.f);
+      EXPECT_LE(c.range[i], 200.f);
+      const double d = std::sqrt(std::pow(c.x[i] - c.origin_x[i], 2) + std::pow(c.y[i] - c.origin_y[i], 2) +
+                                 std::pow(c.z[i] - c.origin_z[i], 2));
+      EXPECT_NEAR(d, c.range[i], 1e-3);
+      EXPECT_LT(c.label[i], std::uint32_t(label_count));
+    }
+  }
+  EXPECT_NEAR(double(total) / 10, 20000, 2000);  // ~20 000 points per 1-s scan
+}
+
+TEST(SimAerial, FlightAltitudeAndOffNadirAngles) {
+  AerialConfig c;
+  c.pulse_rate = 3000;
+  AerialSim s(c, 3, 1);
+  std::vector<io::Pose> poses;
+  const io::PointCloud pc = s.scan(0, &poses);
+  ASSERT_EQ(poses.size(), 80u);
+  double max_off = 0;
+  for (std::size_t i = 0; i < pc.size(); ++i) {
+    const double dz = pc.origin_z[i] - pc.z[i], dh = std::hypot(pc.x[i] - pc.origin_x[i], pc.y[i] - pc.origin_y[i]);
+    max_off = std::max(max_off, std::atan2(dh, dz) * 180 / 3.14159265358979);
+  }
+  // 30 deg nod and +/-30 deg across: at most acos(cos 30 cos 30) = 41.4 deg off nadir.
+  EXPECT_LE(max_off, 41.5);
+  EXPECT_GE(max_off, 35);
+}
+
+TEST(SimLz, PatchesReachTargetDensityWithRightLabels) {
+  const LzConfig cfg;
+  for (std::size_t i : {0u, 1u, 6u, 7u, 2000u, 2001u}) {
+    const LzPatch p = simulate_lz_patch(cfg, lz_sweep(i, 1), 100 + i);
+    std::size_t inside = 0, obstacles = 0, grass = 0;
+    for (std::size_t k = 0; k < p.cloud.size(); ++k) {
+      inside += std::abs(p.cloud.x[k]) <= 1.0 && std::abs(p.cloud.y[k]) <= 1.0;
+      obstacles += p.cloud.label[k] == obstacle;
+      grass += p.cloud.label[k] == low_vegetation;
+      ASSERT_TRUE(p.cloud.label[k] == ground || p.cloud.label[k] == low_vegetation || p.cloud.label[k] == obstacle);
+    }
+    const double density = double(inside) / (cfg.patch_size * cfg.patch_size);
+    EXPECT_NEAR(density, 3000, 300) << p.tag();
+    EXPECT_EQ(p.safe, i % 2 == 0);
+    EXPECT_EQ(p.safe, obstacles == 0) << p.tag();
+    EXPECT_GT(grass, 0u) << p.tag();
+    EXPECT_EQ(p.tag().rfind(p.safe ? "safe;" : "unsafe;", 0), 0u);
+  }
+}
+
+TEST(SimLz, SweepVisitsEveryTable41CombinationTwice) {
+  std::set<std::tuple<double, double, double, double, double, double>> safe, unsafe;
+  for (std::size_t i = 0; i < 2 * 2592; ++i) {
+    const LzPatchParams p = lz_sweep(i, 1);
+    auto key = std::make_tuple(p.blades_per_m2, p.resolution_deg, p.blade_width, p.blade_height, p.sensor_x,
+                               p.sensor_height);
+    (p.obstacle == LzPatchParams::none ? safe : unsafe).insert(key);
+  }
+  EXPECT_EQ(safe.size(), 2592u);
+  EXPECT_EQ(unsafe.size(), 2592u);
+  EXPECT_EQ(lz_sweep(0, 1).blades_per_m2, 100);
+}
+
+TEST(SimGeometry, ExactIntersections) {
+  // Box: a ray down onto the top face, one sideways into a wall.
+  const Convex box = make_box({0, 0, 1}, {2, 1, 1}, 0.3);
+  Span s = intersect(box, {{0, 0, 10}, {0, 0, -1}});
+  EXPECT_NEAR(s.t0, 8, 1e-12);
+  EXPECT_EQ(s.face, 4);
+  s = intersect(box, {{0, -10, 1}, {0, 1, 0}});
+  ASSERT_TRUE(s.hit());
+  EXPECT_NEAR(s.t0, 10 - 1 / std::cos(0.3), 1e-9);
+  EXPECT_FALSE(intersect(box, {{5, 5, 10}, {0, 0, -1}}).hit());
+  // Gable of rise 2 over half width 1: the slope at y = 0.5 is at z = 1.
+  s = intersect(make_gable({0, 0, 0}, 2, 1, 2, 0), {{0, 0.5, 10}, {0, 0, -1}});
+  EXPECT_NEAR(s.t0, 9, 1e-12);
+  EXPECT_EQ(s.face, 0);
+  // A tilted cylinder seen across its axis, and its cap.
+  s = intersect(Cylinder{{0, 0, 0}, normalized({1, 0, 1}), 4, 0.5}, {{1, -10, 1}, {0, 1, 0}});
+  EXPECT_NEAR(s.t0, 9.5, 1e-9);  // the ray crosses the axis at y = 0, perpendicular to it
+  s = intersect(Cylinder{{0, 0, 0}, {0, 0, 1}, 3, 0.2}, {{0.1, 0, 9}, {0, 0, -1}});
+  EXPECT_NEAR(s.t0, 6, 1e-12);
+  // Ellipsoid.
+  s = intersect(Ellipsoid{{0, 0, 5}, {3, 3, 2}}, {{0, 0, 20}, {0, 0, -1}});
+  EXPECT_NEAR(s.t0, 13, 1e-12);
+  EXPECT_NEAR(s.t1, 17, 1e-12);
+  // Height field of the plane z = 0.2 x + 1: marching + bisection to 1e-5 m.
+  HeightField hf;
+  hf.x0 = hf.y0 = -50, hf.cell = 0.5, hf.nx = hf.ny = 201;
+  for (int j = 0; j < hf.ny; ++j)
+    for (int i = 0; i < hf.nx; ++i) hf.h.push_back(float(0.2 * (hf.x0 + i * hf.cell) + 1));
+  hf.finish();
+  const Ray r{{0, 0, 30}, normalized({0.4, 0.1, -1})};
+  const double t = hf.intersect(r, 0, 200, 0.05);
+  // Analytic: 30 + t dz = 0.2 t dx + 1.
+  EXPECT_NEAR(t, 29 / (0.2 * r.d.x - r.d.z), 2e-5);
+}
+
+TEST(SimScene, PorousCanopyPassesSomePulses) {
+  Scene sc;
+  HeightField& hf = sc.terrain;
+  hf.x0 = hf.y0 = -20, hf.cell = 1, hf.nx = hf.ny = 41;
+  hf.h.assign(41 * 41, 0.f);
+  sc.add_ellipsoid({{0, 0, 8}, {4, 4, 3}}, canopy, 0.9, 0.12);
+  sc.finish();
+  Rng rng(1);
+  Return out[8];
+  int reached_ground = 0, multi = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const int n = sc.cast({{rng.uniform(-1, 1), rng.uniform(-1, 1), 40}, {0, 0, -1}}, 200, rng, PulseOptions{}, out);
+    ASSERT_GE(n, 1);
+    reached_ground += out[n - 1].label == ground;
+    multi += n > 1;
+    for (int i = 1; i < n; ++i) EXPECT_GE(out[i].t - out[i - 1].t, PulseOptions{}.min_separation);
+  }
+  EXPECT_GT(reached_ground, 100);  // porous: some pulses reach the ground
+  EXPECT_LT(reached_ground, 1900);  // but not all
+  EXPECT_GT(multi, 400);
+  // Open ground next to it: one echo, from the ground, at the right range.
+  const int n = sc.cast({{15, 15, 40}, {0, 0, -1}}, 200, rng, PulseOptions{}, out);
+  ASSERT_EQ(n, 1);
+  EXPECT_EQ(out[0].label, std::uint32_t(ground));
+  EXPECT_NEAR(out[0].t, 40, 1e-4);
+}
