@@ -31,3 +31,7 @@ endif()
 # Point-cloud readers (host/io) against a plain fread of the same ~100 MB files.
 add_executable(umwelt_bench_io io_bench.cpp)
 target_link_libraries(umwelt_bench_io PRIVATE umwelt_io benchmark::benchmark umwelt_warnings)
+
+# The scene/sensor simulator (host/sim): an aerial scan against a plain mt19937 loop and the PLY writer.
+add_executable(umwelt_bench_sim sim_bench.cpp)
+target_link_libraries(umwelt_bench_sim PRIVATE umwelt_sim benchmark::benchmark umwelt_warnings)
