@@ -107,6 +107,7 @@ LzPatch simulate_lz_patch(const LzConfig& cfg, const LzPatchParams& prm, std::ui
   PulseOptions po;
   po.max_returns = 1;
   Return ret[2];
+  std::uint64_t pulse = 0;  // time = t0 + pulse / rate (no drift from repeated sums)
   double t = t0;
   std::size_t inside = 0;
   for (int line = 0; inside < target; ++line) {
@@ -115,8 +116,8 @@ LzPatch simulate_lz_patch(const LzConfig& cfg, const LzPatchParams& prm, std::ui
     const int sweep = line / lines_per_sweep, k = line % lines_per_sweep;
     const double f = (k + std::fmod(sweep * 0.618034, 1.0)) / lines_per_sweep;
     const double el = sweep % 2 == 0 ? el0 + f * (el1 - el0) : el1 - f * (el1 - el0);
-    out.poses.push_back({t, o.x, o.y, o.z, 0, 0, 0, 1});
-    for (int p = 0; p < per_line; ++p, t += 1 / cfg.pulse_rate) {
+    out.poses.push_back({t, o.x, o.y, o.z, 0, 0, 0, 1});  // the sensor frame is the world's (no rotation)
+    for (int p = 0; p < per_line; ++p, t = t0 + double(++pulse) / cfg.pulse_rate) {
       const double a = -az + (p + 0.5) * res;
       const Ray ray{o, {std::cos(el) * std::cos(a), std::cos(el) * std::sin(a), -std::sin(el)}};
       if (sc.cast(ray, 100, rng, po, ret) == 0) continue;
