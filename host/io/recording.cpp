@@ -2,6 +2,7 @@
 #include "recording.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -71,6 +72,7 @@ double number(const std::string& s, const std::string& where) {
   if (b != e && *b == '+') ++b;
   const auto r = std::from_chars(b, e, v);
   if (r.ec != std::errc() || r.ptr != e) fail(where, "`" + s + "` is not a number");
+  if (!std::isfinite(v)) fail(where, "`" + s + "` is not finite");
   return v;
 }
 
@@ -88,8 +90,8 @@ Pose pose_of(const std::vector<std::string>& f, const std::string& where) {
   return {v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]};
 }
 
-std::vector<std::string> lines_of(const std::string& path) {
-  std::vector<std::string> l = split(slurp(path), '\n');
+std::vector<std::string> lines_of_text(const std::string& text) {
+  std::vector<std::string> l = split(text, '\n');
   if (!l.empty() && l.back().empty()) l.pop_back();
   return l;
 }
@@ -111,15 +113,17 @@ void write_poses_csv(const std::string& path, const std::vector<Pose>& poses) {
   spill(path, s);
 }
 
-std::vector<Pose> read_poses_csv(const std::string& path) {
-  const auto lines = lines_of(path);
+std::vector<Pose> parse_poses_csv(const std::string& text, const std::string& what) {
+  const auto lines = lines_of_text(text);
   if (lines.empty() || lines[0] != "t,x,y,z,qx,qy,qz,qw")
-    fail(path, "line 1: expected the header `t,x,y,z,qx,qy,qz,qw`");
+    fail(what, "line 1: expected the header `t,x,y,z,qx,qy,qz,qw`");
   std::vector<Pose> poses;
   for (std::size_t i = 1; i < lines.size(); ++i)
-    poses.push_back(pose_of(split(lines[i], ','), path + ": line " + std::to_string(i + 1)));
+    poses.push_back(pose_of(split(lines[i], ','), what + ": line " + std::to_string(i + 1)));
   return poses;
 }
+
+std::vector<Pose> read_poses_csv(const std::string& path) { return parse_poses_csv(slurp(path), path); }
 
 void write_tum(const std::string& path, const std::vector<Pose>& poses) {
   std::string s = "# timestamp tx ty tz qx qy qz qw\n";
@@ -129,15 +133,34 @@ void write_tum(const std::string& path, const std::vector<Pose>& poses) {
   spill(path, s);
 }
 
-std::vector<Pose> read_tum(const std::string& path) {
-  const auto lines = lines_of(path);
+std::vector<Pose> parse_tum(const std::string& text, const std::string& what) {
+  const auto lines = lines_of_text(text);
   std::vector<Pose> poses;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const auto w = words(lines[i]);
     if (w.empty() || w[0][0] == '#') continue;
-    poses.push_back(pose_of(w, path + ": line " + std::to_string(i + 1)));
+    poses.push_back(pose_of(w, what + ": line " + std::to_string(i + 1)));
   }
   return poses;
+}
+
+std::vector<Pose> read_tum(const std::string& path) { return parse_tum(slurp(path), path); }
+
+std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::string& what) {
+  const auto lines = lines_of_text(text);
+  if (lines.empty() || lines[0] != "index,file,t_start,t_end,points,tag")
+    fail(what, "line 1: expected the header `index,file,t_start,t_end,points,tag`");
+  std::vector<FrameInfo> frames;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::string where = what + ": line " + std::to_string(i + 1);
+    const auto f = split(lines[i], ',');
+    if (f.size() != 6) fail(where, "expected 6 fields, found " + std::to_string(f.size()));
+    if (count(f[0], where) != i - 1) fail(where, "index " + f[0] + " out of order");
+    if (f[1].empty() || f[1].find("..") != std::string::npos || f[1][0] == '/')
+      fail(where, "frame file `" + f[1] + "` is not a path inside the recording");
+    frames.push_back({f[1], number(f[2], where), number(f[3], where), count(f[4], where), f[5]});
+  }
+  return frames;
 }
 
 RecordingWriter::RecordingWriter(const std::string& dir, const std::string& scenario, std::uint64_t seed,
@@ -228,18 +251,7 @@ Recording read_recording(const std::string& dir) {
     }
     rec.poses = read_poses_csv((d / r.at("poses").get<std::string>()).string());
     const std::string fpath = (d / r.at("frames").get<std::string>()).string();
-    const auto lines = lines_of(fpath);
-    if (lines.empty() || lines[0] != "index,file,t_start,t_end,points,tag")
-      fail(fpath, "line 1: expected the header `index,file,t_start,t_end,points,tag`");
-    for (std::size_t i = 1; i < lines.size(); ++i) {
-      const std::string where = fpath + ": line " + std::to_string(i + 1);
-      const auto f = split(lines[i], ',');
-      if (f.size() != 6) fail(where, "expected 6 fields, found " + std::to_string(f.size()));
-      if (count(f[0], where) != i - 1) fail(where, "index " + f[0] + " out of order");
-      if (f[1].empty() || f[1].find("..") != std::string::npos || f[1][0] == '/')
-        fail(where, "frame file `" + f[1] + "` is not a path inside the recording");
-      rec.frames.push_back({f[1], number(f[2], where), number(f[3], where), count(f[4], where), f[5]});
-    }
+    rec.frames = parse_frames_csv(slurp(fpath), fpath);
   } catch (const json::exception& e) {
     fail(rpath, e.what());
   }

@@ -31,6 +31,9 @@ std::vector<Pose> read_poses_csv(const std::string& path);
 // TUM RGB-D trajectory format: "timestamp tx ty tz qx qy qz qw" per line, '#' comments.
 void write_tum(const std::string& path, const std::vector<Pose>& poses);
 std::vector<Pose> read_tum(const std::string& path);
+// The same from text in memory (`what` names it in errors); also the fuzz target's entry.
+std::vector<Pose> parse_poses_csv(const std::string& text, const std::string& what);
+std::vector<Pose> parse_tum(const std::string& text, const std::string& what);
 
 struct Calibration {
   std::string sensor;                                  // e.g. "nodding line lidar"
@@ -75,6 +78,9 @@ class RecordingWriter {
   Recording rec_;
   FrameFormat format_;
 };
+
+// frames.csv from text (`what` names it in errors).
+std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::string& what);
 
 // Reads the index files (not the frames); throws Error(invalid_argument) naming
 // the file, line and cause on anything malformed.
