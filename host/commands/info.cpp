@@ -3,6 +3,7 @@
 // labels). A bad file exits non-zero with the reader's error.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 
 #include "commands/commands.hpp"
@@ -58,6 +59,9 @@ int info(const std::vector<std::string>& args) {
     return 2;
   }
   if (io::is_recording(args[0])) return recording_info(args[0]);
+  std::error_code ec;
+  if (std::filesystem::is_directory(args[0], ec))
+    throw Error(ErrorCode::invalid_argument, args[0] + ": a folder, but not a recording (no recording.json)");
   const io::PointCloud c = io::read_point_cloud(args[0]);
   std::printf("%s: %zu points", args[0].c_str(), c.size());
   if (c.dropped_nonfinite) std::printf(" (%zu with NaN/Inf coordinates dropped)", c.dropped_nonfinite);

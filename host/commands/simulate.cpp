@@ -77,19 +77,22 @@ int simulate(const std::vector<std::string>& args) {
     const int scans = have_count ? int(count) : 10;
     sim::AerialSim s(cfg, seed, scans);
     io::RecordingWriter w(out, "aerial", seed, sim::aerial_calibration(cfg));
+    // The picture and the voxel statistics take the first kPictureScans scans (bounded memory).
+    constexpr int kPictureScans = 50;
     std::vector<io::PointCloud> clouds;
     for (int k = 0; k < scans; ++k) {
       std::vector<io::Pose> poses;
-      clouds.push_back(s.scan(k, &poses));
-      points += clouds.back().size();
-      w.add_frame(clouds.back());
+      io::PointCloud c = s.scan(k, &poses);
+      points += c.size();
+      w.add_frame(c);
       w.add_poses(poses);
+      if (k < kPictureScans) clouds.push_back(std::move(c));
     }
     w.finish();
     sim::write_top_down_png(picture, clouds);
     const auto f = sim::voxel_label_fractions(clouds);
-    std::printf("aerial: %d scans, %zu points, %zu primitives, %.2f s\nvoxels (0.25 m) by label:", scans, points,
-                s.scene().primitive_count(), seconds_since(t0));
+    std::printf("aerial: %d scans, %zu points, %zu primitives, %.2f s\nvoxels (0.25 m) by label%s:", scans, points,
+                s.scene().primitive_count(), seconds_since(t0), scans > kPictureScans ? " (first 50 scans)" : "");
     for (std::size_t l = 0; l < f.size(); ++l) std::printf(" %s %.2f%%", sim::kLabelNames[l], 100 * f[l]);
     std::printf("\n");
   } else {

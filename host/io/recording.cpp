@@ -27,6 +27,8 @@ std::string fmt(double v) {
 }
 
 std::string slurp(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(ErrorCode::io, path + ": not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::io, path + ": cannot open");
   std::ostringstream s;

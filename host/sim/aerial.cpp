@@ -5,6 +5,8 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "umwelt/error.hpp"
+
 namespace umwelt::sim {
 
 namespace {
@@ -41,6 +43,13 @@ AerialSim::AerialSim(const AerialConfig& cfg, std::uint64_t seed, int scans) : c
   const double length = cfg.speed * cfg.scan_seconds * std::max(scans, 1);
   const int tile0 = int(std::floor(-reach / kTile)), tile1 = int(std::ceil((length + reach) / kTile));
   const double x0 = tile0 * kTile, x1 = tile1 * kTile, y0 = -cfg.width / 2, y1 = cfg.width / 2;
+  // The terrain is a 0.5 m grid over all of it: refuse sizes that would not fit in memory.
+  const double samples = ((x1 - x0) / 0.5 + 1) * (cfg.width / 0.5 + 1);
+  if (samples > 5e7)
+    throw Error(ErrorCode::invalid_argument,
+                "aerial: a scene of " + std::to_string(int(x1 - x0)) + " m x " + std::to_string(int(cfg.width)) +
+                    " m needs " + std::to_string(std::uint64_t(samples)) +
+                    " terrain samples (at most 5e7): fly fewer scans, slower, or over a narrower width");
 
   std::vector<Zone> zones;
   std::vector<Mound> mounds;
