@@ -226,7 +226,9 @@ set_tests_properties(cli.info_bad_exit PROPERTIES WILL_FAIL TRUE)
 
 # The scene/sensor simulator (host/sim) and recordings (host/io/recording.hpp).
 add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp)
-target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io GTest::gtest_main umwelt_warnings)
+target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io opencv_core opencv_imgcodecs GTest::gtest_main umwelt_warnings)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # the picture test reads the PNGs back
+target_include_directories(umwelt_sim_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_test(NAME sim COMMAND umwelt_sim_tests)
 set_tests_properties(sim PROPERTIES TIMEOUT 300)
 # `umwelt simulate`: a small recording of each scenario, which `umwelt info` then reads; bad input is refused.

@@ -13,7 +13,10 @@
 
 #include "aerial.hpp"
 #include "lz.hpp"
+#include "picture.hpp"
 #include "scene.hpp"
+#include <opencv2/imgcodecs.hpp>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 using namespace umwelt;
@@ -246,4 +249,32 @@ TEST(SimScene, PorousCanopyPassesSomePulses) {
   ASSERT_EQ(n, 1);
   EXPECT_EQ(out[0].label, std::uint32_t(ground));
   EXPECT_NEAR(out[0].t, 40, 1e-4);
+}
+
+TEST(SimPicture, TopDownColoursThePixelsByTheirHighestPointsLabel) {
+  io::PointCloud c;
+  auto add = [&](double x, double y, double z, Label l) {
+    c.x.push_back(x), c.y.push_back(y), c.z.push_back(z), c.label.push_back(l);
+  };
+  add(0, 0, 0, ground);
+  add(0, 0, 5, roof);  // above the ground point in the same pixel: wins
+  add(10, 5, 0, paved);
+  const fs::path p = temp_dir("picture") / "top.png";
+  write_top_down_png(p.string(), {c}, 0.25);
+  const cv::Mat img = cv::imread(p.string(), cv::IMREAD_COLOR);
+  ASSERT_EQ(img.cols, 41);
+  ASSERT_EQ(img.rows, 21);
+  const cv::Vec3b roof_px = img.at<cv::Vec3b>(20, 0), paved_px = img.at<cv::Vec3b>(0, 40), empty = img.at<cv::Vec3b>(10, 20);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(roof_px[k], kLabelColours[roof][std::size_t(k)]);  // the highest point: full brightness
+    EXPECT_NEAR(paved_px[k], 0.55 * kLabelColours[paved][std::size_t(k)], 1);  // the lowest: shaded
+    EXPECT_EQ(empty[k], 0);
+  }
+  const fs::path m = temp_dir("picture") / "lz.png";
+  write_lz_mosaic_png(m.string(), {c, c, c}, {true, false, true}, 2.0, 100);
+  const cv::Mat mosaic = cv::imread(m.string(), cv::IMREAD_COLOR);
+  EXPECT_EQ(mosaic.cols, 3 * 112);
+  EXPECT_EQ(mosaic.rows, 112);
+  EXPECT_EQ(mosaic.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 200, 0));      // safe: green frame
+  EXPECT_EQ(mosaic.at<cv::Vec3b>(0, 112), cv::Vec3b(0, 0, 230));    // unsafe: red frame
 }
