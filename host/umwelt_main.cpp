@@ -20,7 +20,7 @@ commands:
                    run an ONNX model on a tensor; print the output shape, a summary and the time
   bench MODEL.onnx --batch N [--runs R] [--backend B]
                    latency percentiles of an ONNX model at batch N on every backend (or B)
-  simulate aerial|lz [--seed N] [--config FILE.json] [--out DIR] [--scans N | --patches N]
+  simulate aerial|lz|trail [--seed N] [--config FILE.json] [--out DIR] [--scans|--patches|--frames N]
                    write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
 
 options:

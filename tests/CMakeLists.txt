@@ -245,6 +245,12 @@ set_tests_properties(sim.cli_info_aerial PROPERTIES FIXTURES_REQUIRED sim_aerial
   PASS_REGULAR_EXPRESSION "scenario `aerial` \\(seed 3\\).*frames: 2, time: \\[0, .*poses: 160.*labels: ground:[0-9]+")
 set_tests_properties(sim.cli_info_lz PROPERTIES FIXTURES_REQUIRED sim_lz
   PASS_REGULAR_EXPRESSION "frames: 4.*frame tags: safe:2 unsafe:2")
+add_test(NAME sim.cli_trail COMMAND umwelt_cli simulate trail --frames 2 --out ${sim_dir}/trail)
+add_test(NAME sim.cli_info_trail COMMAND umwelt_cli info ${sim_dir}/trail)
+set_tests_properties(sim.cli_trail PROPERTIES FIXTURES_SETUP sim_trail
+  PASS_REGULAR_EXPRESSION "trail: 2 frames, [0-9]+ lidar points, 2 images of 640x480")
+set_tests_properties(sim.cli_info_trail PROPERTIES FIXTURES_REQUIRED sim_trail
+  PASS_REGULAR_EXPRESSION "frames: 2.*images: 2 \\(with label images\\).*labels: smooth_trail:")
 add_test(NAME sim.cli_bad_scenario COMMAND umwelt_cli simulate forest)
 set_tests_properties(sim.cli_bad_scenario PROPERTIES WILL_FAIL TRUE)
 add_test(NAME sim.cli_bad_scenario_message COMMAND umwelt_cli simulate forest)

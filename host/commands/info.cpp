@@ -36,6 +36,7 @@ int recording_info(const std::string& dir) {
   std::printf("frames: %zu, time: [%.17g, %.17g] (%.6g s), poses: %zu\n", r.frames.size(), t0, t1, t1 - t0,
               r.poses.size());
   std::printf("points: %zu\n", points);
+  if (!r.images.empty()) std::printf("images: %zu (with label images)\n", r.images.size());
   if (!h.empty()) {
     std::printf("labels:");
     for (const auto& [l, n] : h) {

@@ -1,5 +1,6 @@
 // `umwelt simulate aerial|lz`: writes a simulated recording (docs/RECORDINGS.md)
 // and a PNG picture of it coloured by label (DIR/picture.png).
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -11,15 +12,18 @@
 #include "lz.hpp"
 #include "picture.hpp"
 #include "recording.hpp"
+#include "trail.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt::cli {
 namespace {
 
 constexpr const char* kSimUsage =
-    "usage: umwelt simulate aerial|lz [--seed N] [--config FILE.json] [--out DIR] [--scans N | --patches N]\n"
+    "usage: umwelt simulate aerial|lz|trail [--seed N] [--config FILE.json] [--out DIR]\n"
+    "                       [--scans N | --patches N | --frames N]\n"
     "  aerial: --scans N one-second scans of the helicopter lidar (default 10)\n"
     "  lz:     --patches N landing-zone patches sweeping Table 4.1 (default 8)\n"
+    "  trail:  --frames N lidar revolutions with a camera image each (default 10)\n"
     "  writes the recording into DIR (default sim-<scenario>) and DIR/picture.png\n";
 
 std::uint64_t parse_u64(const std::string& flag, const std::string& v, std::uint64_t lo, std::uint64_t hi) {
@@ -43,8 +47,8 @@ int simulate(const std::vector<std::string>& args) {
     return args.empty() ? 2 : 0;
   }
   const std::string scenario = args[0];
-  if (scenario != "aerial" && scenario != "lz") {
-    std::fprintf(stderr, "umwelt simulate: unknown scenario `%s` (aerial or lz; trail and scout are not built yet)\n%s",
+  if (scenario != "aerial" && scenario != "lz" && scenario != "trail") {
+    std::fprintf(stderr, "umwelt simulate: unknown scenario `%s` (aerial, lz or trail; scout is not built yet)\n%s",
                  scenario.c_str(), kSimUsage);
     return 2;
   }
@@ -61,7 +65,8 @@ int simulate(const std::vector<std::string>& args) {
     if (a == "--seed") seed = parse_u64(a, v, 0, ~0ull);
     else if (a == "--config") config = v;
     else if (a == "--out") out = v;
-    else if ((a == "--scans" && scenario == "aerial") || (a == "--patches" && scenario == "lz")) {
+    else if ((a == "--scans" && scenario == "aerial") || (a == "--patches" && scenario == "lz") ||
+             (a == "--frames" && scenario == "trail")) {
       count = parse_u64(a, v, 1, 100000);
       have_count = true;
     } else {
@@ -95,6 +100,29 @@ int simulate(const std::vector<std::string>& args) {
                 s.scene().primitive_count(), seconds_since(t0), scans > kPictureScans ? " (first 50 scans)" : "");
     for (std::size_t l = 0; l < f.size(); ++l) std::printf(" %s %.2f%%", sim::kLabelNames[l], 100 * f[l]);
     std::printf("\n");
+  } else if (scenario == "trail") {
+    const sim::TrailConfig cfg = sim::load_trail_config(config);
+    const int frames = have_count ? int(count) : 10;
+    sim::TrailSim s(cfg, seed, frames);
+    io::RecordingWriter w(out, "trail", seed, sim::trail_calibration(cfg));
+    std::filesystem::create_directories(std::filesystem::path(out) / "images");
+    const std::vector<std::array<std::uint8_t, 3>> palette(sim::kTrailLabelColours.begin(), sim::kTrailLabelColours.end());
+    for (int k = 0; k < frames; ++k) {
+      const sim::TrailFrame f = s.frame(k);
+      points += f.cloud.size();
+      w.add_frame(f.cloud);
+      w.add_poses({f.pose});
+      char name[64], label_name[64];
+      std::snprintf(name, sizeof name, "images/%06d.png", k);
+      std::snprintf(label_name, sizeof label_name, "images/%06d_labels.png", k);
+      sim::write_png((std::filesystem::path(out) / name).string(), f.rgb, cfg.image_width, cfg.image_height, 3);
+      sim::write_png((std::filesystem::path(out) / label_name).string(), f.labels, cfg.image_width, cfg.image_height, 1);
+      w.add_image({f.pose.t, name, label_name});
+      if (k == 0) sim::write_image_and_labels_png(picture, f.rgb, f.labels, cfg.image_width, cfg.image_height, palette);
+    }
+    w.finish();
+    std::printf("trail: %d frames, %zu lidar points, %d images of %dx%d, %zu primitives, %.2f s\n", frames, points,
+                frames, cfg.image_width, cfg.image_height, s.scene().primitive_count(), seconds_since(t0));
   } else {
     const sim::LzConfig cfg = sim::load_lz_config(config);
     const std::size_t n = have_count ? count : 8;

@@ -148,6 +148,29 @@ std::vector<Pose> parse_tum(const std::string& text, const std::string& what) {
 
 std::vector<Pose> read_tum(const std::string& path) { return parse_tum(slurp(path), path); }
 
+namespace {
+void check_inside(const std::string& file, const std::string& where) {
+  if (file.empty() || file.find("..") != std::string::npos || file[0] == '/')
+    fail(where, "file `" + file + "` is not a path inside the recording");
+}
+}  // namespace
+
+std::vector<ImageInfo> parse_images_csv(const std::string& text, const std::string& what) {
+  const auto lines = lines_of_text(text);
+  if (lines.empty() || lines[0] != "t,image,label_image")
+    fail(what, "line 1: expected the header `t,image,label_image`");
+  std::vector<ImageInfo> images;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::string where = what + ": line " + std::to_string(i + 1);
+    const auto f = split(lines[i], ',');
+    if (f.size() != 3) fail(where, "expected 3 fields, found " + std::to_string(f.size()));
+    check_inside(f[1], where);
+    check_inside(f[2], where);
+    images.push_back({number(f[0], where), f[1], f[2]});
+  }
+  return images;
+}
+
 std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::string& what) {
   const auto lines = lines_of_text(text);
   if (lines.empty() || lines[0] != "index,file,t_start,t_end,points,tag")
@@ -198,6 +221,12 @@ void RecordingWriter::add_frame(const PointCloud& cloud, const std::string& tag)
   rec_.frames.push_back(f);
 }
 
+void RecordingWriter::add_image(const ImageInfo& image) {
+  for (const std::string* f : {&image.file, &image.label_file})
+    if (f->find_first_of(",\n\r") != std::string::npos) fail(rec_.dir, "image file `" + *f + "` holds a comma or newline");
+  rec_.images.push_back(image);
+}
+
 void RecordingWriter::add_poses(const std::vector<Pose>& poses) {
   rec_.poses.insert(rec_.poses.end(), poses.begin(), poses.end());
 }
@@ -215,10 +244,17 @@ const Recording& RecordingWriter::finish() {
   const Calibration& c = rec_.calibration;
   json cal = {{"sensor", c.sensor}, {"sensor_to_body", c.sensor_to_body}, {"parameters", c.parameters},
               {"label_names", c.label_names}};
+  if (!c.transforms.empty()) cal["transforms"] = c.transforms;
   spill((d / "calibration.json").string(), cal.dump(2) + "\n");
   json r = {{"format", "umwelt-recording"}, {"version", 1},          {"scenario", rec_.scenario},
             {"seed", rec_.seed},            {"frames", "frames.csv"}, {"poses", "poses.csv"},
             {"calibration", "calibration.json"}};
+  if (!rec_.images.empty()) {
+    std::string images = "t,image,label_image\n";
+    for (const ImageInfo& im : rec_.images) images += fmt(im.t) + ',' + im.file + ',' + im.label_file + '\n';
+    spill((d / "images.csv").string(), images);
+    r["images"] = "images.csv";
+  }
   spill((d / "recording.json").string(), r.dump(2) + "\n");
   return rec_;
 }
@@ -248,12 +284,18 @@ Recording read_recording(const std::string& dir) {
       rec.calibration.sensor_to_body = c.at("sensor_to_body").get<std::array<double, 16>>();
       rec.calibration.parameters = c.at("parameters").get<std::map<std::string, double>>();
       rec.calibration.label_names = c.at("label_names").get<std::vector<std::string>>();
+      if (c.contains("transforms"))
+        rec.calibration.transforms = c.at("transforms").get<std::map<std::string, std::array<double, 16>>>();
     } catch (const json::exception& e) {
       fail(cpath, e.what());
     }
     rec.poses = read_poses_csv((d / r.at("poses").get<std::string>()).string());
     const std::string fpath = (d / r.at("frames").get<std::string>()).string();
     rec.frames = parse_frames_csv(slurp(fpath), fpath);
+    if (r.contains("images")) {
+      const std::string ipath = (d / r.at("images").get<std::string>()).string();
+      rec.images = parse_images_csv(slurp(ipath), ipath);
+    }
   } catch (const json::exception& e) {
     fail(rpath, e.what());
   }

@@ -7,7 +7,9 @@
 //   DIR/frames.csv       index,file,t_start,t_end,points,tag  (one row per frame)
 //   DIR/frames/NNNNNN.ply  the frames (binary little-endian PLY by default; PCD or LAS too)
 //   DIR/poses.csv        t,x,y,z,qx,qy,qz,qw  (sensor poses in the world frame)
-//   DIR/calibration.json sensor name, sensor_to_body 4x4, named parameters, label names
+//   DIR/calibration.json sensor name, sensor_to_body 4x4, named parameters, label names,
+//                        named transforms
+//   DIR/images.csv       t,image,label_image  (optional: camera images and label images)
 //
 // Numbers are written with round-trip precision, so a recording reads back
 // exactly what was written (binary frames bit for bit).
@@ -40,6 +42,8 @@ struct Calibration {
   std::array<double, 16> sensor_to_body{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // row-major
   std::map<std::string, double> parameters;            // fov_deg, range_noise, ...
   std::vector<std::string> label_names;                // label id -> name
+  // Further named rigid transforms, row-major 4x4 (e.g. "camera_from_lidar").
+  std::map<std::string, std::array<double, 16>> transforms;
   bool operator==(const Calibration&) const = default;
 };
 
@@ -51,6 +55,13 @@ struct FrameInfo {
   bool operator==(const FrameInfo&) const = default;
 };
 
+// A camera image and its per-pixel label image (8-bit label ids), both PNG.
+struct ImageInfo {
+  double t = 0;
+  std::string file, label_file;  // relative to the recording folder
+  bool operator==(const ImageInfo&) const = default;
+};
+
 struct Recording {
   std::string dir;        // where it was read from / written to
   std::string scenario;   // e.g. "aerial", "lz", or anything for real data
@@ -58,6 +69,7 @@ struct Recording {
   Calibration calibration;
   std::vector<Pose> poses;
   std::vector<FrameInfo> frames;
+  std::vector<ImageInfo> images;  // optional (images.csv)
 };
 
 enum class FrameFormat { ply, pcd, las };
@@ -72,6 +84,9 @@ class RecordingWriter {
   // t_start / t_end: the frame's time span (defaults: the cloud's timestamp range).
   void add_frame(const PointCloud& cloud, const std::string& tag = "");
   void add_poses(const std::vector<Pose>& poses);
+  // Registers an image the caller wrote into the folder (paths relative to it).
+  void add_image(const ImageInfo& image);
+  const std::string& dir() const { return rec_.dir; }
   const Recording& finish();
 
  private:
@@ -79,8 +94,9 @@ class RecordingWriter {
   FrameFormat format_;
 };
 
-// frames.csv from text (`what` names it in errors).
+// frames.csv / images.csv from text (`what` names it in errors).
 std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::string& what);
+std::vector<ImageInfo> parse_images_csv(const std::string& text, const std::string& what);
 
 // Reads the index files (not the frames); throws Error(invalid_argument) naming
 // the file, line and cause on anything malformed.

@@ -133,6 +133,38 @@ LzConfig parse_lz_config(const std::string& text, const std::string& what) {
   return c;
 }
 
+TrailConfig parse_trail_config(const std::string& text, const std::string& what) {
+  TrailConfig c;
+  const std::vector<Key> keys = {
+      {"speed", &c.speed, 0, 30},
+      {"frame_seconds", &c.frame_seconds, 0.01, 10},
+      {"trail_half_width", &c.trail_half_width, 0.5, 10},
+      {"rough_fraction", &c.rough_fraction, 0, 1},
+      {"puddles_per_100m", &c.puddles_per_100m, 0, 100},
+      {"trees_per_hectare", &c.trees_per_hectare, 0, 2000},
+      {"shrubs_per_hectare", &c.shrubs_per_hectare, 0, 5000},
+      {"obstacles_per_100m", &c.obstacles_per_100m, 0, 200},
+      {"beams", nullptr, 1, 256, &c.beams},
+      {"elevation_min_deg", &c.elevation_min_deg, -90, 90},
+      {"elevation_max_deg", &c.elevation_max_deg, -90, 90},
+      {"azimuth_steps", nullptr, 16, 8192, &c.azimuth_steps},
+      {"lidar_height", &c.lidar_height, 0.2, 10},
+      {"lidar_range_max", &c.lidar_range_max, 5, 500},
+      {"lidar_range_noise", &c.lidar_range_noise, 0, 1},
+      {"image_width", nullptr, 16, 8192, &c.image_width},
+      {"image_height", nullptr, 16, 8192, &c.image_height},
+      {"camera_hfov_deg", &c.camera_hfov_deg, 10, 150},
+      {"camera_pitch_deg", &c.camera_pitch_deg, -45, 45},
+      {"camera_height", &c.camera_height, 0.2, 10},
+      {"light_min", &c.light_min, 0, 3},
+      {"light_max", &c.light_max, 0, 3},
+  };
+  apply(text, what, keys);
+  if (c.elevation_min_deg > c.elevation_max_deg) fail(what, "`elevation_min_deg` is above `elevation_max_deg`");
+  if (c.light_min > c.light_max) fail(what, "`light_min` is above `light_max`");
+  return c;
+}
+
 AerialConfig load_aerial_config(const std::string& path) {
   return path.empty() ? AerialConfig{} : parse_aerial_config(read_text(path), path);
 }
@@ -140,4 +172,10 @@ LzConfig load_lz_config(const std::string& path) {
   return path.empty() ? LzConfig{} : parse_lz_config(read_text(path), path);
 }
 
+}  // namespace umwelt::sim
+
+namespace umwelt::sim {
+TrailConfig load_trail_config(const std::string& path) {
+  return path.empty() ? TrailConfig{} : parse_trail_config(read_text(path), path);
+}
 }  // namespace umwelt::sim

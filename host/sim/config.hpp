@@ -7,14 +7,17 @@
 
 #include "aerial.hpp"
 #include "lz.hpp"
+#include "trail.hpp"
 
 namespace umwelt::sim {
 
 // `what` names the source in errors (a path).
 AerialConfig parse_aerial_config(const std::string& json_text, const std::string& what);
 LzConfig parse_lz_config(const std::string& json_text, const std::string& what);
+TrailConfig parse_trail_config(const std::string& json_text, const std::string& what);
 // Reads the file; an empty path gives the defaults.
 AerialConfig load_aerial_config(const std::string& path);
 LzConfig load_lz_config(const std::string& path);
+TrailConfig load_trail_config(const std::string& path);
 
 }  // namespace umwelt::sim

@@ -124,7 +124,7 @@ void HeightField::finish() {
   gradient_bound = std::sqrt(2.0) * d / cell;
 }
 
-double HeightField::intersect(const Ray& r, double t_begin, double t_end, double step) const {
+double HeightField::intersect(const Ray& r, double t_begin, double t_end, double step, double step_per_metre) const {
   // The largest slope bounds how fast the gap to the surface can close, so a step
   // of gap / closing-rate cannot jump over the surface; `step` is the smallest step.
   const double closing = std::max(0.0, -r.d.z) + gradient_bound * std::hypot(r.d.x, r.d.y);
@@ -133,7 +133,9 @@ double HeightField::intersect(const Ray& r, double t_begin, double t_end, double
   double f = p.z - height(p.x, p.y);
   if (f <= 0) return t;
   while (t < t_end) {
-    const double dt = std::max(step, closing > 0 ? f / closing : step);
+    if (r.d.z >= 0 && p.z > zmax) return kNoHit;  // rising above everything
+    const double min_step = step + step_per_metre * t;
+    const double dt = std::max(min_step, closing > 0 ? f / closing : min_step);
     const double tn = std::min(t + dt, t_end);
     p = r.at(tn);
     const double fn = p.z - height(p.x, p.y);

@@ -78,8 +78,11 @@ struct HeightField {
   void finish();
   double height(double x, double y) const;
   // First t in [t_begin, t_end] where the ray goes below the surface: marching in
-  // steps of `step`, then bisection to 1e-5 m. kNoHit if none.
-  double intersect(const Ray& r, double t_begin, double t_end, double step) const;
+  // steps that cannot jump over the surface (gap / the largest closing rate the
+  // slope allows), at least `step` + `step_per_metre` * t, then bisection to 1e-5 m.
+  // step_per_metre > 0 lets far, grazing rays (a camera's) skip features thinner
+  // than their footprint instead of creeping up to the surface. kNoHit if none.
+  double intersect(const Ray& r, double t_begin, double t_end, double step, double step_per_metre = 0) const;
 };
 
 }  // namespace umwelt::sim

@@ -75,4 +75,25 @@ void write_lz_mosaic_png(const std::string& path, const std::vector<io::PointClo
   save(path, img);
 }
 
+void write_png(const std::string& path, const std::vector<std::uint8_t>& pixels, int width, int height, int channels) {
+  if (pixels.size() != std::size_t(width) * std::size_t(height) * std::size_t(channels))
+    throw Error(ErrorCode::invalid_argument, path + ": pixel buffer does not match the image size");
+  const cv::Mat img(height, width, channels == 3 ? CV_8UC3 : CV_8UC1, const_cast<std::uint8_t*>(pixels.data()));
+  save(path, img);
+}
+
+void write_image_and_labels_png(const std::string& path, const std::vector<std::uint8_t>& bgr,
+                                const std::vector<std::uint8_t>& labels, int width, int height,
+                                const std::vector<std::array<std::uint8_t, 3>>& palette) {
+  cv::Mat img(height, 2 * width, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat(height, width, CV_8UC3, const_cast<std::uint8_t*>(bgr.data())).copyTo(img(cv::Rect(0, 0, width, height)));
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      const std::uint8_t l = labels[std::size_t(v) * std::size_t(width) + std::size_t(u)];
+      const auto c = l < palette.size() ? palette[l] : std::array<std::uint8_t, 3>{255, 255, 255};
+      img.at<cv::Vec3b>(v, width + u) = cv::Vec3b(c[0], c[1], c[2]);
+    }
+  save(path, img);
+}
+
 }  // namespace umwelt::sim

@@ -129,7 +129,7 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
   if (t_top >= t_max) return 0;
   double t_terrain_begin = t_top;
   if (ray.o.z > terrain.zmax && ray.d.z < 0) t_terrain_begin = std::max(t_top, (ray.o.z - terrain.zmax) / -ray.d.z);
-  const double t_ground = terrain.intersect(ray, t_terrain_begin, t_max, 0.05);
+  const double t_ground = terrain.intersect(ray, t_terrain_begin, t_max, 0.05, opt.terrain_step_per_metre);
   const double t_end = std::min(t_ground, t_max);
 
   // Walk the grid cells the ray crosses between t_top and t_end (2-D DDA).
@@ -142,10 +142,10 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
   if (t_ground != kNoHit) {
     const Vec3 g = ray.at(t_ground);
     solid_label = surface_at(g.x, g.y);
-    if (solid_label == low_vegetation) {
+    if (solid_label == opt.grass_label) {
       // Meadow: the pulse returns from the grass above the soil with grass_cover, else from the soil.
       if (rng.chance(opt.grass_cover) && ray.d.z < -0.1) t_solid -= rng.uniform(0.1, 1.0) * opt.grass_height / -ray.d.z;
-      else solid_label = ground;
+      else solid_label = opt.soil_label;
     }
   }
   struct Porous {
@@ -154,6 +154,7 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
   };
   Porous porous[16];
   int n_porous = 0;
+  double t_first_leaf = kNoHit;
   const Vec3 p0 = ray.at(t_top);
   const double tx_end = std::isfinite(t_end) ? t_end : t_max;
   int cx = int(std::floor((p0.x - gx0_) / gcell_)), cy = int(std::floor((p0.y - gy0_) / gcell_));
@@ -179,8 +180,12 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
         else s = intersect(ellipsoids_[p.index], ray);
         if (!s.hit() || s.t0 >= t_solid) continue;
         if (p.density > 0) {
-          if (n_porous < 16) porous[n_porous++] = {s.t0, s.t1, s.t0 + rng.exponential(p.density), p.density,
-                                                   p.block_probability, p.label};
+          if (n_porous < 16) {
+            porous[n_porous] = {s.t0, s.t1, s.t0 + rng.exponential(p.density), p.density, p.block_probability, p.label};
+            // With one echo wanted, a leaf hit inside its span ends the search as a solid would.
+            if (opt.max_returns == 1 && porous[n_porous].next < s.t1) t_first_leaf = std::min(t_first_leaf, porous[n_porous].next);
+            ++n_porous;
+          }
         } else {
           t_solid = s.t0;
           solid_label = p.per_face && s.face >= 0 ? p.face_labels[std::size_t(s.face)] : p.label;
@@ -188,7 +193,7 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
       }
     }
     const double t_next = std::min(tnx, tny);
-    if (t_next > tx_end || t_next > t_solid) break;
+    if (t_next > tx_end || t_next > t_solid || t_next > t_first_leaf) break;
     if (tnx < tny) {
       cx += sx;
       tnx += dtx;

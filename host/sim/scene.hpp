@@ -30,6 +30,9 @@ struct PulseOptions {
   double min_separation = 1.0;  // m: echoes closer than this merge (the earlier one is kept)
   double grass_cover = 0.8;     // chance that a pulse onto a meadow returns from the grass
   double grass_height = 0.3;    // m
+  std::uint32_t grass_label = low_vegetation;  // the surface class that is grass over soil
+  std::uint32_t soil_label = ground;           // what a pulse through the grass returns from
+  double terrain_step_per_metre = 0;           // see HeightField::intersect
 };
 
 struct Return {

@@ -11,6 +11,7 @@
 #include "config.hpp"
 #include "lz.hpp"
 #include "recording.hpp"
+#include "trail.hpp"
 #include "umwelt/error.hpp"
 
 namespace fs = std::filesystem;
@@ -158,6 +159,23 @@ TEST(Recording, BadRecordingsNameFileAndCause) {
   EXPECT_NE(error_of([&] { io::read_frame(r, 7); }).find("frame 7 out of range"), std::string::npos);
 }
 
+TEST(Recording, ImagesAndTransformsRoundTrip) {
+  const fs::path d = temp_dir("images");
+  io::Calibration cal = trail_calibration(TrailConfig{});
+  io::RecordingWriter w(d.string(), "trail", 2, cal);
+  w.add_frame(io::PointCloud{});
+  w.add_image({0.25, "images/000000.png", "images/000000_labels.png"});
+  const io::Recording written = w.finish();
+  const io::Recording r = io::read_recording(d.string());
+  EXPECT_TRUE(r.calibration == cal);
+  ASSERT_EQ(r.calibration.transforms.count("camera_from_lidar"), 1u);
+  ASSERT_EQ(r.images.size(), 1u);
+  EXPECT_TRUE(r.images[0] == written.images[0]);
+  put(d / "images.csv", "t,image,label_image\n0.5,images/a.png\n");
+  EXPECT_NE(error_of([&] { io::read_recording(d.string()); }).find("images.csv: line 2: expected 3 fields"),
+            std::string::npos);
+}
+
 TEST(SimConfig, DefaultsAndBadInput) {
   const AerialConfig d = parse_aerial_config("{}", "c.json");
   EXPECT_EQ(d.altitude, AerialConfig{}.altitude);
@@ -181,5 +199,8 @@ TEST(SimConfig, DefaultsAndBadInput) {
   EXPECT_NE(error_of([&] { load_aerial_config("/nonexistent/c.json"); }).find("/nonexistent/c.json: cannot open"),
             std::string::npos);
   EXPECT_NE(error_of([&] { parse_lz_config(R"({"rock_min": 0.3, "rock_max": 0.2})", "l.json"); }).find("rock_min"),
+            std::string::npos);
+  EXPECT_EQ(parse_trail_config(R"({"image_width": 320, "beams": 32})", "t.json").image_width, 320);
+  EXPECT_NE(error_of([&] { parse_trail_config(R"({"beams": 0})", "t.json"); }).find("`beams` = 0 is outside [1, 256]"),
             std::string::npos);
 }

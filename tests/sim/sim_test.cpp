@@ -15,6 +15,7 @@
 #include "lz.hpp"
 #include "picture.hpp"
 #include "scene.hpp"
+#include "trail.hpp"
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -277,4 +278,32 @@ TEST(SimPicture, TopDownColoursThePixelsByTheirHighestPointsLabel) {
   EXPECT_EQ(mosaic.rows, 112);
   EXPECT_EQ(mosaic.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 200, 0));      // safe: green frame
   EXPECT_EQ(mosaic.at<cv::Vec3b>(0, 112), cv::Vec3b(0, 0, 230));    // unsafe: red frame
+}
+
+TEST(SimTrail, ImagesAreTheRequestedSizeWithALabelOnEveryPixel) {
+  TrailConfig c;
+  c.image_width = 160, c.image_height = 120, c.azimuth_steps = 256;  // small: the properties do not need more
+  TrailSim s(c, 4, 2);
+  const TrailFrame f = s.frame(1);
+  ASSERT_EQ(f.rgb.size(), 160u * 120u * 3u);
+  ASSERT_EQ(f.labels.size(), 160u * 120u);
+  std::vector<std::size_t> hist(256, 0);
+  for (auto l : f.labels) ++hist[l];
+  std::size_t labelled = 0;
+  for (std::size_t l = 0; l < trail_label_count; ++l) labelled += hist[l];
+  EXPECT_EQ(labelled, f.labels.size());  // no pixel left at the renderer's "unset" 255
+  EXPECT_GT(hist[sky], 0u);
+  EXPECT_GT(hist[smooth_trail] + hist[rough_trail] + hist[puddle], 0u);
+  // The top row looks up at sky or trees; the bottom centre pixel down at the trail.
+  EXPECT_TRUE(f.labels[80] == sky || f.labels[80] == high_veg) << int(f.labels[80]);
+  const std::uint8_t below = f.labels[119 * 160 + 80];
+  EXPECT_TRUE(below == smooth_trail || below == rough_trail || below == puddle) << int(below);
+  // The lidar: 64 beams x 256 steps, most returning, never from the sky.
+  EXPECT_GT(f.cloud.size(), 64u * 256u / 2);
+  EXPECT_LE(f.cloud.size(), 64u * 256u);
+  for (auto l : f.cloud.label) ASSERT_LT(l, std::uint32_t(sky));
+  // Same seed, same image; another seed, another.
+  TrailSim again(c, 4, 2), other(c, 5, 2);
+  EXPECT_EQ(again.frame(1).rgb, f.rgb);
+  EXPECT_NE(other.frame(1).rgb, f.rgb);
 }
