@@ -34,4 +34,6 @@ target_link_libraries(umwelt_bench_io PRIVATE umwelt_io benchmark::benchmark umw
 
 # The scene/sensor simulator (host/sim): an aerial scan against a plain mt19937 loop and the PLY writer.
 add_executable(umwelt_bench_sim sim_bench.cpp)
-target_link_libraries(umwelt_bench_sim PRIVATE umwelt_sim benchmark::benchmark umwelt_warnings)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+target_link_libraries(umwelt_bench_sim PRIVATE umwelt_sim opencv_core opencv_imgcodecs benchmark::benchmark umwelt_warnings)
+target_include_directories(umwelt_bench_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,5 +1,6 @@
 // Simulator speed: one 1-s aerial scan of the default scene (~20 000 points, the
-// issue's goal: < 50 ms on one core) and one landing-zone patch, next to two
+// issue's goal: < 50 ms on one core), one landing-zone patch and one 640x480
+// labelled trail image (goal < 200 ms; peer: OpenCV's PNG encoder), next to two
 // peers in the same run: a plain loop that fills the same columns for the same
 // number of points from std::mt19937 noise (the cost of merely producing that
 // many points), and the binary PLY writer writing the scan. Prints medians and
@@ -20,6 +21,8 @@
 #include "aerial.hpp"
 #include "lz.hpp"
 #include "support.hpp"
+#include "trail.hpp"
+#include <opencv2/imgcodecs.hpp>
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -107,6 +110,37 @@ void bench_lz(benchmark::State& state) {
   state.counters["points"] = double(points) / double(state.iterations());
 }
 
+sim::TrailSim& trail() {
+  static sim::TrailSim s(sim::TrailConfig{}, 1, 10);
+  return s;
+}
+
+// One 640x480 labelled camera image of the trail scene (goal < 200 ms).
+void bench_image(benchmark::State& state) {
+  sim::TrailFrame f;
+  int k = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    const double c0 = thread_cpu();
+    trail().render(0.1 * (k++ % 10), f);
+    seconds()["image_cpu"].push_back(thread_cpu() - c0);
+    seconds()["image"].push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+}
+
+// The peer: OpenCV encoding the same image as PNG.
+void bench_png(benchmark::State& state) {
+  sim::TrailFrame f;
+  trail().render(0, f);
+  const cv::Mat img(trail().config().image_height, trail().config().image_width, CV_8UC3, f.rgb.data());
+  std::vector<unsigned char> out;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    cv::imencode(".png", img, out);
+    seconds()["png"].push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,24 +151,40 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("peer/mt19937_loop", bench_loop)->Iterations(20)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::RegisterBenchmark("peer/ply_write", bench_ply)->Iterations(20)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::RegisterBenchmark("sim/lz_patch", bench_lz)->Iterations(8)->Unit(benchmark::kMillisecond)->UseRealTime();
+  benchmark::RegisterBenchmark("sim/trail_image_640x480", bench_image)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+  benchmark::RegisterBenchmark("peer/opencv_png_encode", bench_png)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
 
   using umwelt::bench::median;
-  const double scan = median(seconds()["scan"]), loop = median(seconds()["loop"]), ply = median(seconds()["ply"]);
+  auto ran = [](const char* name) { return !seconds()[name].empty(); };  // --benchmark_filter may skip some
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   std::printf("\n== simulator, one core (%s); medians ==\n", umwelt::bench::cpu_name().c_str());
   std::printf("aerial scene: %zu primitives, built in %.1f ms; peak host memory %.1f MB\n",
               aerial().scene().primitive_count(), build_s * 1e3, double(ru.ru_maxrss) / 1024);
-  std::printf("aerial 1-s scan: %zu points in %.2f ms (goal < 50 ms) = %.2f us/point\n", g_points, scan * 1e3,
-              scan * 1e6 / double(std::max<std::size_t>(g_points, 1)));
-  const double scan_cpu = median(seconds()["scan_cpu"]), loop_cpu = median(seconds()["loop_cpu"]);
-  std::printf("  thread CPU time: %.2f ms\n", scan_cpu * 1e3);
-  std::printf("peer mt19937 loop, same points and columns: %.2f ms -> scan / loop = %.2f (CPU time: %.2f ms, %.2f)\n",
-              loop * 1e3, scan / loop, loop_cpu * 1e3, scan_cpu / loop_cpu);
-  std::printf("peer binary PLY write of the scan: %.2f ms -> scan / write = %.2f\n", ply * 1e3, scan / ply);
-  std::printf("lz patch (Table 4.1 sweep, 3000 points/m^2 over 4 m^2): %.2f ms\n", median(seconds()["lz"]) * 1e3);
+  if (ran("scan")) {
+    const double scan = median(seconds()["scan"]), scan_cpu = median(seconds()["scan_cpu"]);
+    std::printf("aerial 1-s scan: %zu points in %.2f ms (goal < 50 ms; thread CPU %.2f ms) = %.2f us/point\n", g_points,
+                scan * 1e3, scan_cpu * 1e3, scan * 1e6 / double(std::max<std::size_t>(g_points, 1)));
+    if (ran("loop"))
+      std::printf("peer mt19937 loop, same points and columns: %.2f ms -> scan / loop = %.2f (CPU time: %.2f ms, %.2f)\n",
+                  median(seconds()["loop"]) * 1e3, scan / median(seconds()["loop"]), median(seconds()["loop_cpu"]) * 1e3,
+                  scan_cpu / median(seconds()["loop_cpu"]));
+    if (ran("ply"))
+      std::printf("peer binary PLY write of the scan: %.2f ms -> scan / write = %.2f\n", median(seconds()["ply"]) * 1e3,
+                  scan / median(seconds()["ply"]));
+  }
+  if (ran("lz"))
+    std::printf("lz patch (Table 4.1 sweep, 3000 points/m^2 over 4 m^2): %.2f ms\n", median(seconds()["lz"]) * 1e3);
+  if (ran("image")) {
+    const double image = median(seconds()["image"]);
+    std::printf("trail camera image 640x480 with labels: %.2f ms (goal < 200 ms; thread CPU %.2f ms)\n", image * 1e3,
+                median(seconds()["image_cpu"]) * 1e3);
+    if (ran("png"))
+      std::printf("peer OpenCV PNG encode of it: %.2f ms -> image / encode = %.2f\n", median(seconds()["png"]) * 1e3,
+                  image / median(seconds()["png"]));
+  }
   benchmark::Shutdown();
   return 0;
 }

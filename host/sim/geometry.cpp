@@ -114,37 +114,83 @@ double HeightField::height(double x, double y) const {
 void HeightField::finish() {
   zmin = *std::min_element(h.begin(), h.end());
   zmax = *std::max_element(h.begin(), h.end());
+  bnx = (nx + kBlock - 1) / kBlock, bny = (ny + kBlock - 1) / kBlock;
+  std::vector<float> own(std::size_t(bnx) * std::size_t(bny), 0.f);
   double d = 0;
   for (int y = 0; y < ny; ++y)
     for (int x = 0; x < nx; ++x) {
+      // An edge between two samples bounds the slope of the (up to two) cells it borders;
+      // each cell counts in the block of its lower corner.
       const std::size_t i = std::size_t(y) * std::size_t(nx) + std::size_t(x);
-      if (x + 1 < nx) d = std::max(d, double(std::abs(h[i + 1] - h[i])));
-      if (y + 1 < ny) d = std::max(d, double(std::abs(h[i + std::size_t(nx)] - h[i])));
+      auto count = [&](int cx, int cy, float m) {
+        float& b = own[std::size_t(cy / kBlock) * std::size_t(bnx) + std::size_t(cx / kBlock)];
+        b = std::max(b, m);
+        d = std::max(d, double(m));
+      };
+      if (x + 1 < nx) {
+        const float m = std::abs(h[i + 1] - h[i]);
+        count(x, y, m);
+        if (y > 0) count(x, y - 1, m);
+      }
+      if (y + 1 < ny) {
+        const float m = std::abs(h[i + std::size_t(nx)] - h[i]);
+        count(x, y, m);
+        if (x > 0) count(x - 1, y, m);
+      }
     }
   gradient_bound = std::sqrt(2.0) * d / cell;
+  block_gradient.assign(own.size(), 0.f);
+  for (int by = 0; by < bny; ++by)
+    for (int bx = 0; bx < bnx; ++bx) {
+      float m = 0;
+      for (int j = std::max(0, by - 1); j <= std::min(bny - 1, by + 1); ++j)
+        for (int i = std::max(0, bx - 1); i <= std::min(bnx - 1, bx + 1); ++i)
+          m = std::max(m, own[std::size_t(j) * std::size_t(bnx) + std::size_t(i)]);
+      // sqrt 2: the gradient of a bilinear cell, at most each axis's largest edge difference.
+      block_gradient[std::size_t(by) * std::size_t(bnx) + std::size_t(bx)] = float(std::sqrt(2.0) * m / cell) * 1.0001f;
+    }
 }
 
 double HeightField::intersect(const Ray& r, double t_begin, double t_end, double step, double step_per_metre) const {
-  // The largest slope bounds how fast the gap to the surface can close, so a step
-  // of gap / closing-rate cannot jump over the surface; `step` is the smallest step.
-  const double closing = std::max(0.0, -r.d.z) + gradient_bound * std::hypot(r.d.x, r.d.y);
+  // The slope bounds how fast the gap to the surface can close, so a step of
+  // gap / closing-rate cannot jump over the surface. The bound is the local one
+  // (per block and its neighbours), and a step moves at most one block sideways.
+  const double hxy = std::hypot(r.d.x, r.d.y), down = std::max(0.0, -r.d.z);
+  const double max_side_step = hxy > 1e-12 ? kBlock * cell / hxy : kNoHit;
   double t = t_begin;
   Vec3 p = r.at(t);
   double f = p.z - height(p.x, p.y);
   if (f <= 0) return t;
   while (t < t_end) {
     if (r.d.z >= 0 && p.z > zmax) return kNoHit;  // rising above everything
+    const int bx = std::clamp(int((p.x - x0) / cell) / kBlock, 0, bnx - 1);
+    const int by = std::clamp(int((p.y - y0) / cell) / kBlock, 0, bny - 1);
+    const double closing = down + block_gradient[std::size_t(by) * std::size_t(bnx) + std::size_t(bx)] * hxy;
     const double min_step = step + step_per_metre * t;
-    const double dt = std::max(min_step, closing > 0 ? f / closing : min_step);
+    const double dt = std::min(max_side_step, std::max(min_step, closing > 0 ? f / closing : max_side_step));
     const double tn = std::min(t + dt, t_end);
     p = r.at(tn);
     const double fn = p.z - height(p.x, p.y);
     if (fn <= 0) {
-      double a = t, b = tn;
-      while (b - a > 1e-5) {
-        const double m = 0.5 * (a + b);
+      // The crossing is bracketed: refine by regula falsi with the Illinois fix
+      // (a few height look-ups on a bilinear surface), falling back to bisection.
+      double a = t, b = tn, fa = f, fb = fn;
+      int side = 0;
+      for (int it = 0; it < 60 && b - a > 1e-5; ++it) {
+        double m = fa - fb > 0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+        if (!(m > a && m < b) || it % 8 == 7) m = 0.5 * (a + b);
         const Vec3 q = r.at(m);
-        (q.z - height(q.x, q.y) > 0 ? a : b) = m;
+        const double fm = q.z - height(q.x, q.y);
+        if (std::abs(fm) < 1e-7) return m;
+        if (fm > 0) {
+          a = m, fa = fm;
+          if (side == 1) fb *= 0.5;
+          side = 1;
+        } else {
+          b = m, fb = fm;
+          if (side == -1) fa *= 0.5;
+          side = -1;
+        }
       }
       return b;
     }

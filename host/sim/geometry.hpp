@@ -74,12 +74,17 @@ struct HeightField {
   std::vector<float> h;
   double zmin = 0, zmax = 0;
   double gradient_bound = 0;  // max |grad h| of the bilinear surface
-  // Fills zmin, zmax, gradient_bound from h.
+  // The same bound per block of kBlock x kBlock cells, taken over the block and its
+  // eight neighbours: a step that moves at most one block sideways stays inside them.
+  static constexpr int kBlock = 16;
+  int bnx = 0, bny = 0;
+  std::vector<float> block_gradient;
+  // Fills zmin, zmax and the gradient bounds from h.
   void finish();
   double height(double x, double y) const;
   // First t in [t_begin, t_end] where the ray goes below the surface: marching in
   // steps that cannot jump over the surface (gap / the largest closing rate the
-  // slope allows), at least `step` + `step_per_metre` * t, then bisection to 1e-5 m.
+  // slope allows), at least `step` + `step_per_metre` * t, then regula falsi to 1e-5 m.
   // step_per_metre > 0 lets far, grazing rays (a camera's) skip features thinner
   // than their footprint instead of creeping up to the surface. kNoHit if none.
   double intersect(const Ray& r, double t_begin, double t_end, double step, double step_per_metre = 0) const;

@@ -194,6 +194,7 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
     }
     const double t_next = std::min(tnx, tny);
     if (t_next > tx_end || t_next > t_solid || t_next > t_first_leaf) break;
+    if (ray.d.z > 0 && ray.o.z + t_next * ray.d.z > top_) break;  // rising above everything
     if (tnx < tny) {
       cx += sx;
       tnx += dtx;
