@@ -12,15 +12,15 @@ namespace {
 constexpr const char* kUsage = R"(usage: umwelt <command> [options]
 
 commands:
-  info PATH        what a point cloud (PLY, PCD, LAS) or a recording folder holds: points, fields,
-                   bounds, labels; frames and time span
+  info PATH        what a point cloud (PLY, PCD, LAS), a DEM (GeoTIFF) or a recording folder holds:
+                   points, fields, bounds, labels; DEM size and resolution; frames and time span
   devices          list every backend and device, what `auto` picks, and why a backend is missing
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
                    run an ONNX model on a tensor; print the output shape, a summary and the time
   bench MODEL.onnx --batch N [--runs R] [--backend B]
                    latency percentiles of an ONNX model at batch N on every backend (or B)
-  simulate aerial|lz|trail [--seed N] [--config FILE.json] [--out DIR] [--scans|--patches|--frames N]
+  simulate aerial|lz|trail|scout [--seed N] [--config FILE.json] [--out DIR] [--scans|--patches|--frames N]
                    write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
 
 options:

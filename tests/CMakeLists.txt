@@ -251,6 +251,15 @@ set_tests_properties(sim.cli_trail PROPERTIES FIXTURES_SETUP sim_trail
   PASS_REGULAR_EXPRESSION "trail: 2 frames, [0-9]+ lidar points, 2 images of 640x480")
 set_tests_properties(sim.cli_info_trail PROPERTIES FIXTURES_REQUIRED sim_trail
   PASS_REGULAR_EXPRESSION "frames: 2.*images: 2 \\(with label images\\).*labels: smooth_trail:")
+add_test(NAME sim.cli_scout COMMAND umwelt_cli simulate scout --frames 2 --out ${sim_dir}/scout)
+add_test(NAME sim.cli_info_scout COMMAND umwelt_cli info ${sim_dir}/scout)
+add_test(NAME sim.cli_info_dem COMMAND umwelt_cli info ${sim_dir}/scout/dem.tif)
+set_tests_properties(sim.cli_scout PROPERTIES FIXTURES_SETUP sim_scout
+  PASS_REGULAR_EXPRESSION "scout: 2 images of 640x480")
+set_tests_properties(sim.cli_info_scout PROPERTIES FIXTURES_REQUIRED sim_scout
+  PASS_REGULAR_EXPRESSION "scenario `scout`.*poses: 2.*images: 2")
+set_tests_properties(sim.cli_info_dem PROPERTIES FIXTURES_REQUIRED sim_scout
+  PASS_REGULAR_EXPRESSION "DEM 481 x 481 samples, resolution 1 m.*UTM zone 17N")
 add_test(NAME sim.cli_bad_scenario COMMAND umwelt_cli simulate forest)
 set_tests_properties(sim.cli_bad_scenario PROPERTIES WILL_FAIL TRUE)
 add_test(NAME sim.cli_bad_scenario_message COMMAND umwelt_cli simulate forest)

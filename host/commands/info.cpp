@@ -7,6 +7,7 @@
 #include <map>
 
 #include "commands/commands.hpp"
+#include "dem.hpp"
 #include "point_cloud.hpp"
 #include "recording.hpp"
 #include "umwelt/error.hpp"
@@ -33,6 +34,17 @@ int recording_info(const std::string& dir) {
     for (auto l : c.label) ++h[l];
     if (!f.tag.empty()) ++tags[f.tag.substr(0, f.tag.find(';'))];
   }
+  // The time span of whatever the recording holds: frames, else images, else poses.
+  auto span = [&](double t) {
+    t0 = std::min(t0, t), t1 = std::max(t1, t);
+  };
+  if (r.frames.empty()) {
+    t0 = 1e300, t1 = -1e300;
+    for (const auto& im : r.images) span(im.t);
+    if (r.images.empty())
+      for (const auto& p : r.poses) span(p.t);
+    if (t0 > t1) t0 = t1 = 0;
+  }
   std::printf("frames: %zu, time: [%.17g, %.17g] (%.6g s), poses: %zu\n", r.frames.size(), t0, t1, t1 - t0,
               r.poses.size());
   std::printf("points: %zu\n", points);
@@ -52,15 +64,29 @@ int recording_info(const std::string& dir) {
   }
   return 0;
 }
+// A DEM (any raster GDAL reads): size, resolution, bounds, height range.
+int dem_info(const std::string& path) {
+  const io::Dem d = io::read_dem(path);
+  const auto [lo, hi] = std::minmax_element(d.z.begin(), d.z.end());
+  std::printf("%s: DEM %d x %d samples, resolution %g m\n", path.c_str(), d.width, d.height, d.resolution);
+  std::printf("bounds: x [%.3f, %.3f] y [%.3f, %.3f]\n", d.west, d.west + d.width * d.resolution,
+              d.north - d.height * d.resolution, d.north);
+  std::printf("heights: [%.3f, %.3f]\n", double(*lo), double(*hi));
+  const std::string srs = d.srs.substr(0, d.srs.find(','));
+  std::printf("spatial reference: %s\n", srs.empty() ? "(none)" : srs.c_str());
+  return 0;
+}
 }  // namespace
 
 int info(const std::vector<std::string>& args) {
   if (args.size() != 1 || args[0].empty() || args[0][0] == '-') {
-    std::fputs("usage: umwelt info FILE.{ply,pcd,las} | RECORDING_DIR\n", stderr);
+    std::fputs("usage: umwelt info FILE.{ply,pcd,las,tif} | RECORDING_DIR\n", stderr);
     return 2;
   }
   if (io::is_recording(args[0])) return recording_info(args[0]);
   std::error_code ec;
+  const std::string ext = std::filesystem::path(args[0]).extension().string();
+  if (ext == ".tif" || ext == ".tiff" || ext == ".TIF" || ext == ".dem" || ext == ".img") return dem_info(args[0]);
   if (std::filesystem::is_directory(args[0], ec))
     throw Error(ErrorCode::invalid_argument, args[0] + ": a folder, but not a recording (no recording.json)");
   const io::PointCloud c = io::read_point_cloud(args[0]);

@@ -11,7 +11,9 @@
 #include "config.hpp"
 #include "lz.hpp"
 #include "picture.hpp"
+#include "dem.hpp"
 #include "recording.hpp"
+#include "scout.hpp"
 #include "trail.hpp"
 #include "umwelt/error.hpp"
 
@@ -19,11 +21,12 @@ namespace umwelt::cli {
 namespace {
 
 constexpr const char* kSimUsage =
-    "usage: umwelt simulate aerial|lz|trail [--seed N] [--config FILE.json] [--out DIR]\n"
+    "usage: umwelt simulate aerial|lz|trail|scout [--seed N] [--config FILE.json] [--out DIR]\n"
     "                       [--scans N | --patches N | --frames N]\n"
     "  aerial: --scans N one-second scans of the helicopter lidar (default 10)\n"
     "  lz:     --patches N landing-zone patches sweeping Table 4.1 (default 8)\n"
     "  trail:  --frames N lidar revolutions with a camera image each (default 10)\n"
+    "  scout:  --frames N camera images from the MAV, GPS-INS poses, DIR/dem.tif (default 10)\n"
     "  writes the recording into DIR (default sim-<scenario>) and DIR/picture.png\n";
 
 std::uint64_t parse_u64(const std::string& flag, const std::string& v, std::uint64_t lo, std::uint64_t hi) {
@@ -47,8 +50,8 @@ int simulate(const std::vector<std::string>& args) {
     return args.empty() ? 2 : 0;
   }
   const std::string scenario = args[0];
-  if (scenario != "aerial" && scenario != "lz" && scenario != "trail") {
-    std::fprintf(stderr, "umwelt simulate: unknown scenario `%s` (aerial, lz or trail; scout is not built yet)\n%s",
+  if (scenario != "aerial" && scenario != "lz" && scenario != "trail" && scenario != "scout") {
+    std::fprintf(stderr, "umwelt simulate: unknown scenario `%s` (aerial, lz, trail or scout)\n%s",
                  scenario.c_str(), kSimUsage);
     return 2;
   }
@@ -66,7 +69,7 @@ int simulate(const std::vector<std::string>& args) {
     else if (a == "--config") config = v;
     else if (a == "--out") out = v;
     else if ((a == "--scans" && scenario == "aerial") || (a == "--patches" && scenario == "lz") ||
-             (a == "--frames" && scenario == "trail")) {
+             (a == "--frames" && (scenario == "trail" || scenario == "scout"))) {
       count = parse_u64(a, v, 1, 100000);
       have_count = true;
     } else {
@@ -123,6 +126,33 @@ int simulate(const std::vector<std::string>& args) {
     w.finish();
     std::printf("trail: %d frames, %zu lidar points, %d images of %dx%d, %zu primitives, %.2f s\n", frames, points,
                 frames, cfg.image_width, cfg.image_height, s.scene().primitive_count(), seconds_since(t0));
+  } else if (scenario == "scout") {
+    const sim::ScoutConfig cfg = sim::load_scout_config(config);
+    const int frames = have_count ? int(count) : 10;
+    sim::ScoutSim s(cfg, seed);
+    io::RecordingWriter w(out, "scout", seed, sim::scout_calibration(cfg));
+    const std::filesystem::path dir(out);
+    std::filesystem::create_directories(dir / "images");
+    const std::vector<std::array<std::uint8_t, 3>> palette(sim::kScoutLabelColours.begin(), sim::kScoutLabelColours.end());
+    std::vector<io::Pose> truth;
+    for (int k = 0; k < frames; ++k) {
+      const sim::ScoutFrame f = s.frame(k);
+      truth.push_back(f.truth);
+      char name[64], label_name[64];
+      std::snprintf(name, sizeof name, "images/%06d.png", k);
+      std::snprintf(label_name, sizeof label_name, "images/%06d_labels.png", k);
+      sim::write_png((dir / name).string(), f.bgr, cfg.image_width, cfg.image_height, 3);
+      sim::write_png((dir / label_name).string(), f.labels, cfg.image_width, cfg.image_height, 1);
+      w.add_image({f.truth.t, name, label_name});
+      if (k == 0) sim::write_image_and_labels_png(picture, f.bgr, f.labels, cfg.image_width, cfg.image_height, palette);
+    }
+    w.add_poses(s.measured_poses(frames));  // what the GPS-INS reports
+    io::write_tum((dir / "ground_truth.tum").string(), truth);
+    io::write_geotiff((dir / "dem.tif").string(), s.dem());
+    w.finish();
+    std::printf("scout: %d images of %dx%d, %zu primitives, DEM %s (height error sigma %g m), %.2f s\n", frames,
+                cfg.image_width, cfg.image_height, s.scene().primitive_count(), (dir / "dem.tif").c_str(),
+                cfg.dem_error_sigma, seconds_since(t0));
   } else {
     const sim::LzConfig cfg = sim::load_lz_config(config);
     const std::size_t n = have_count ? count : 8;

@@ -165,6 +165,32 @@ TrailConfig parse_trail_config(const std::string& text, const std::string& what)
   return c;
 }
 
+ScoutConfig parse_scout_config(const std::string& text, const std::string& what) {
+  ScoutConfig c;
+  const std::vector<Key> keys = {
+      {"size", &c.size, 100, 4000},
+      {"dem_resolution", &c.dem_resolution, 0.25, 30},
+      {"hills", &c.hills, 0, 200},
+      {"road_spacing", &c.road_spacing, 20, 2000},
+      {"cars_per_100m_road", &c.cars_per_100m_road, 0, 50},
+      {"building_probability", &c.building_probability, 0, 1},
+      {"trees_per_hectare", &c.trees_per_hectare, 0, 1000},
+      {"altitude", &c.altitude, 10, 40},
+      {"speed", &c.speed, 0, 40},
+      {"frame_seconds", &c.frame_seconds, 0.01, 60},
+      {"camera_hfov_deg", &c.camera_hfov_deg, 10, 150},
+      {"camera_tilt_deg", &c.camera_tilt_deg, 0, 90},
+      {"image_width", nullptr, 16, 8192, &c.image_width},
+      {"image_height", nullptr, 16, 8192, &c.image_height},
+      {"gps_sigma", &c.gps_sigma, 0, 100},
+      {"gps_bias_sigma", &c.gps_bias_sigma, 0, 100},
+      {"yaw_sigma_deg", &c.yaw_sigma_deg, 0, 30},
+      {"dem_error_sigma", &c.dem_error_sigma, 0, 100},
+  };
+  apply(text, what, keys);
+  return c;
+}
+
 AerialConfig load_aerial_config(const std::string& path) {
   return path.empty() ? AerialConfig{} : parse_aerial_config(read_text(path), path);
 }
@@ -177,5 +203,8 @@ LzConfig load_lz_config(const std::string& path) {
 namespace umwelt::sim {
 TrailConfig load_trail_config(const std::string& path) {
   return path.empty() ? TrailConfig{} : parse_trail_config(read_text(path), path);
+}
+ScoutConfig load_scout_config(const std::string& path) {
+  return path.empty() ? ScoutConfig{} : parse_scout_config(read_text(path), path);
 }
 }  // namespace umwelt::sim

@@ -7,6 +7,7 @@
 
 #include "aerial.hpp"
 #include "lz.hpp"
+#include "scout.hpp"
 #include "trail.hpp"
 
 namespace umwelt::sim {
@@ -15,9 +16,11 @@ namespace umwelt::sim {
 AerialConfig parse_aerial_config(const std::string& json_text, const std::string& what);
 LzConfig parse_lz_config(const std::string& json_text, const std::string& what);
 TrailConfig parse_trail_config(const std::string& json_text, const std::string& what);
+ScoutConfig parse_scout_config(const std::string& json_text, const std::string& what);
 // Reads the file; an empty path gives the defaults.
 AerialConfig load_aerial_config(const std::string& path);
 LzConfig load_lz_config(const std::string& path);
 TrailConfig load_trail_config(const std::string& path);
+ScoutConfig load_scout_config(const std::string& path);
 
 }  // namespace umwelt::sim

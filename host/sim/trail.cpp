@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "camera.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt::sim {
@@ -158,47 +159,19 @@ void TrailSim::render(double t, TrailFrame& f) {
   const TrailConfig& c = cfg_;
   const io::Pose p = pose_at(t);
   Rng rng(mix_seed(seed_, 0x1ea0000ull + std::uint64_t(std::llround(t * 1000))));
-  const double light = rng.uniform(c.light_min, c.light_max);
-  const double yaw = 2 * std::atan2(p.qz, p.qw), cy = std::cos(yaw), sy = std::sin(yaw);
-  const double pitch = c.camera_pitch_deg * kPi / 180;
-  // Camera axes (OpenCV: x right, y down, z forward) in the vehicle frame (x forward, y left, z up).
-  const Vec3 right{0, -1, 0}, down{-std::sin(pitch), 0, -std::cos(pitch)}, fwd{std::cos(pitch), 0, -std::sin(pitch)};
-  auto to_world = [&](Vec3 v) { return Vec3{cy * v.x - sy * v.y, sy * v.x + cy * v.y, v.z}; };
-  const Vec3 o{p.x + 0.3 * cy, p.y + 0.3 * sy, p.z + c.camera_height - c.lidar_height};
-  const int w = c.image_width, h = c.image_height;
-  const double fx = w / (2 * std::tan(c.camera_hfov_deg * kPi / 360)), cx = w / 2.0, cyy = h / 2.0;
-  f.rgb.assign(std::size_t(w) * std::size_t(h) * 3, 0);
-  f.labels.assign(std::size_t(w) * std::size_t(h), 255);
+  Camera cam;
+  cam.width = c.image_width, cam.height = c.image_height, cam.hfov_deg = c.camera_hfov_deg;
+  cam.yaw = 2 * std::atan2(p.qz, p.qw);
+  cam.pitch = c.camera_pitch_deg * kPi / 180;
+  cam.position = {p.x + 0.3 * std::cos(cam.yaw), p.y + 0.3 * std::sin(cam.yaw), p.z + c.camera_height - c.lidar_height};
+  Appearance look;
+  look.albedo.assign(kAlbedo.begin(), kAlbedo.end());
+  look.sky_label = sky;
+  look.light = rng.uniform(c.light_min, c.light_max);  // lighting varies per frame
+  look.texture_seed = mix_seed(seed_, 0x7e8);
   PulseOptions po;
-  po.max_returns = 1;
   po.grass_label = grass, po.soil_label = grass, po.grass_height = 0.25;
-  po.terrain_step_per_metre = 0.5 / fx;  // half a pixel's footprint
-  Return ret[2];
-  const std::uint64_t tex = mix_seed(seed_, 0x7e8);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const double xc = (u + 0.5 - cx) / fx, yc = (v + 0.5 - cyy) / fx;
-      const Vec3 d = to_world(normalized(xc * right + yc * down + fwd));
-      const Ray ray{o, d};
-      std::uint32_t label = sky;
-      double shade = 1, haze = 1;
-      if (scene_->cast(ray, 200, rng, po, ret) > 0) {  // beyond 200 m the haze is 74 % sky anyway
-        label = ret[0].label;
-        const Vec3 q = ray.at(ret[0].t);
-        // Texture: value noise at two scales on the surface; light varies per frame.
-        shade = light * (0.7 + 0.3 * value_noise(tex, q.x * 2.1, q.y * 2.1 + q.z) +
-                         0.15 * value_noise(tex + 1, q.x * 9, q.y * 9 + q.z * 3));
-        haze = 1 - std::exp(-ret[0].t / 150);
-      } else {
-        shade = 0.9 + 0.25 * std::clamp(1 - d.z * 3, 0.0, 1.0);  // brighter towards the horizon
-      }
-      const std::size_t k = std::size_t(v) * std::size_t(w) + std::size_t(u);
-      f.labels[k] = std::uint8_t(label);
-      for (int ch = 0; ch < 3; ++ch) {
-        const double col = kAlbedo[label][std::size_t(ch)] * shade, s = kAlbedo[sky][std::size_t(ch)];
-        f.rgb[3 * k + std::size_t(ch)] = std::uint8_t(std::clamp(label == sky ? col : col * (1 - haze) + s * haze, 0.0, 255.0));
-      }
-    }
+  render_camera(*scene_, cam, look, po, rng, f.rgb, f.labels);
 }
 
 io::Calibration trail_calibration(const TrailConfig& c) {

@@ -37,5 +37,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   });
   expect_clean([&] { sim::parse_lz_config(text, "fuzz.json"); });
   expect_clean([&] { sim::parse_trail_config(text, "fuzz.json"); });
+  expect_clean([&] { sim::parse_scout_config(text, "fuzz.json"); });
   return 0;
 }

@@ -15,7 +15,9 @@
 #include "lz.hpp"
 #include "picture.hpp"
 #include "scene.hpp"
+#include "scout.hpp"
 #include "trail.hpp"
+#include "umwelt/error.hpp"
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -306,4 +308,62 @@ TEST(SimTrail, ImagesAreTheRequestedSizeWithALabelOnEveryPixel) {
   TrailSim again(c, 4, 2), other(c, 5, 2);
   EXPECT_EQ(again.frame(1).rgb, f.rgb);
   EXPECT_NE(other.frame(1).rgb, f.rgb);
+}
+
+TEST(SimScout, ImagesLabelledCarsSeenDemAndGpsNoise) {
+  ScoutConfig c;
+  c.image_width = 160, c.image_height = 120;
+  ScoutSim s(c, 2);
+  std::size_t car_pixels = 0;
+  for (int k = 0; k < 3; ++k) {
+    const ScoutFrame f = s.frame(k);
+    ASSERT_EQ(f.bgr.size(), 160u * 120u * 3u);
+    ASSERT_EQ(f.labels.size(), 160u * 120u);
+    for (auto l : f.labels) ASSERT_LT(l, std::uint8_t(scout_label_count));  // every pixel labelled
+    for (auto l : f.labels) car_pixels += l == car;
+    EXPECT_EQ(f.labels[0], std::uint8_t(scout_sky));  // tilted 15 deg down, 60 deg wide: sky at the top
+    // Flown 10-40 m over the terrain.
+    const double above = f.truth.z - s.scene().terrain.height(f.truth.x, f.truth.y);
+    EXPECT_NEAR(above, c.altitude, 1e-9);
+  }
+  EXPECT_GT(car_pixels, 0u);
+  // GPS-INS: white noise of gps_sigma plus a slow random-walk bias.
+  ScoutConfig q = c;
+  q.gps_bias_sigma = 0;
+  ScoutSim noisy(q, 3);
+  const auto m = noisy.measured_poses(2000);
+  double sum = 0, sum2 = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const double e = m[std::size_t(i)].x - noisy.true_pose(i * q.frame_seconds).x;
+    sum += e, sum2 += e * e;
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / 2000 - (sum / 2000) * (sum / 2000)), q.gps_sigma, 0.05 * q.gps_sigma);
+  // The DEM: the terrain plus the configured height error, north up, read back exactly.
+  const io::Dem d = s.dem();
+  const fs::path p = temp_dir("dem") / "dem.tif";
+  io::write_geotiff(p.string(), d);
+  const io::Dem back = io::read_dem(p.string());
+  EXPECT_EQ(back.width, d.width);
+  EXPECT_EQ(back.height, d.height);
+  EXPECT_EQ(back.resolution, d.resolution);
+  EXPECT_EQ(back.west, d.west);
+  EXPECT_EQ(back.north, d.north);
+  EXPECT_TRUE(back.z == d.z);
+  EXPECT_NE(back.srs.find("UTM zone 17N"), std::string::npos);
+  const HeightField& hf = s.scene().terrain;
+  double e2 = 0;
+  for (int row = 0; row < d.height; ++row)
+    for (int col = 0; col < d.width; ++col) {
+      const double e = d.at(col, row) - hf.h[std::size_t(d.height - 1 - row) * std::size_t(hf.nx) + std::size_t(col)];
+      e2 += e * e;
+    }
+  EXPECT_NEAR(std::sqrt(e2 / double(d.z.size())), c.dem_error_sigma, 0.02);
+  // A file that is not a raster: a clear error naming it.
+  std::ofstream(temp_dir("dem") / "bad.tif") << "not a tiff";
+  try {
+    io::read_dem((temp_dir("dem") / "bad.tif").string());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.tif: not a raster GDAL reads"), std::string::npos) << e.what();
+  }
 }
