@@ -1,6 +1,7 @@
 // Simulator speed: one 1-s aerial scan of the default scene (~20 000 points, the
 // issue's goal: < 50 ms on one core), one landing-zone patch and one 640x480
-// labelled trail image (goal < 200 ms; peer: OpenCV's PNG encoder), next to two
+// labelled trail image and one scout image (goal < 200 ms; peer: OpenCV's PNG
+// encoder), next to two
 // peers in the same run: a plain loop that fills the same columns for the same
 // number of points from std::mt19937 noise (the cost of merely producing that
 // many points), and the binary PLY writer writing the scan. Prints medians and
@@ -20,6 +21,7 @@
 
 #include "aerial.hpp"
 #include "lz.hpp"
+#include "scout.hpp"
 #include "support.hpp"
 #include "trail.hpp"
 #include <opencv2/imgcodecs.hpp>
@@ -128,6 +130,20 @@ void bench_image(benchmark::State& state) {
   }
 }
 
+// One 640x480 labelled scout image from the MAV.
+void bench_scout(benchmark::State& state) {
+  static sim::ScoutSim s(sim::ScoutConfig{}, 1);
+  int k = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    const double c0 = thread_cpu();
+    const sim::ScoutFrame f = s.frame(k++ % 10);
+    benchmark::DoNotOptimize(f.bgr.data());
+    seconds()["scout_cpu"].push_back(thread_cpu() - c0);
+    seconds()["scout"].push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+}
+
 // The peer: OpenCV encoding the same image as PNG.
 void bench_png(benchmark::State& state) {
   sim::TrailFrame f;
@@ -152,6 +168,7 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("peer/ply_write", bench_ply)->Iterations(20)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::RegisterBenchmark("sim/lz_patch", bench_lz)->Iterations(8)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::RegisterBenchmark("sim/trail_image_640x480", bench_image)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+  benchmark::RegisterBenchmark("sim/scout_image_640x480", bench_scout)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::RegisterBenchmark("peer/opencv_png_encode", bench_png)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
@@ -185,6 +202,9 @@ int main(int argc, char** argv) {
       std::printf("peer OpenCV PNG encode of it: %.2f ms -> image / encode = %.2f\n", median(seconds()["png"]) * 1e3,
                   image / median(seconds()["png"]));
   }
+  if (ran("scout"))
+    std::printf("scout camera image 640x480 with labels: %.2f ms (goal < 200 ms; thread CPU %.2f ms)\n",
+                median(seconds()["scout"]) * 1e3, median(seconds()["scout_cpu"]) * 1e3);
   benchmark::Shutdown();
   return 0;
 }
