@@ -62,7 +62,7 @@ AerialSim::AerialSim(const AerialConfig& cfg, std::uint64_t seed, int scans) : c
   };
 
   struct Deferred {  // objects placed before the terrain exists; stood on it afterwards
-    enum Kind { house, tree, shrub, car, person, pole } kind;
+    enum Kind { house, tree, shrub, car, person } kind;
     double x, y, a, b, c, d, yaw;
     bool flag;
   };
@@ -210,8 +210,6 @@ AerialSim::AerialSim(const AerialConfig& cfg, std::uint64_t seed, int scans) : c
         sc.add_cylinder({{o.x, o.y, g - 0.05}, {0, 0, 1}, o.b, o.a}, obstacle);
         break;
       }
-      case Deferred::pole:
-        break;
     }
   }
   // Utility poles with three wires to the next pole, each a catenary of thin cylinders.
