@@ -152,6 +152,8 @@ int Scene::cast(const Ray& ray, double t_max, Rng& rng, const PulseOptions& opt,
     double t0, t1, next, density, block;
     std::uint32_t label;
   };
+  // At most 16 porous volumes per pulse (more would be a pulse through a forest's
+  // depth; it stops at a leaf long before).
   Porous porous[16];
   int n_porous = 0;
   double t_first_leaf = kNoHit;
