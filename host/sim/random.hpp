@@ -3,7 +3,8 @@
 // <random>'s: std::uniform_real_distribution and std::normal_distribution are
 // not specified bit for bit, so libstdc++ and libc++ would give different scenes
 // from the same seed. SplitMix64 (Steele et al. 2014) is small, fast and passes
-// BigCrush; the same seed gives the same scene on every standard library.
+// BigCrush; the same seed gives the same scene on every standard library (given
+// the same libm: Box-Muller and the geometry call std::log, std::cos, std::exp).
 #include <cmath>
 #include <cstdint>
 
