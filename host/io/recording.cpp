@@ -196,9 +196,20 @@ RecordingWriter::RecordingWriter(const std::string& dir, const std::string& scen
   rec_.seed = seed;
   rec_.calibration = calibration;
   std::error_code ec;
+  // Into a new or empty folder, or over an earlier recording (whose files go first, so
+  // no stale frame is left); never into a folder of other files.
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) fail(dir, "exists and is not a folder");
+    if (is_recording(dir)) {
+      fs::remove(fs::path(dir) / "recording.json", ec);  // first: a half-removed folder is no recording
+      for (const char* f : {"frames", "images", "frames.csv", "poses.csv", "calibration.json", "images.csv"})
+        fs::remove_all(fs::path(dir) / f, ec);
+    } else if (!fs::is_empty(dir, ec)) {
+      fail(dir, "exists, is not empty and is not a recording: choose a new or empty folder");
+    }
+  }
   fs::create_directories(fs::path(dir) / "frames", ec);
   if (ec) throw Error(ErrorCode::io, dir + ": cannot create the folder: " + ec.message());
-  fs::remove(fs::path(dir) / "recording.json", ec);
 }
 
 void RecordingWriter::add_frame(const PointCloud& cloud, const std::string& tag) {

@@ -74,9 +74,10 @@ struct Recording {
 
 enum class FrameFormat { ply, pcd, las };
 
-// Writes a recording frame by frame. finish() writes the index files; a writer
-// destroyed without finish() leaves no recording.json (so a half-written folder
-// is not mistaken for a recording).
+// Writes a recording frame by frame into a new or empty folder, or over an earlier
+// recording (its files are removed first); a folder of other files is refused.
+// finish() writes the index files; a writer destroyed without finish() leaves no
+// recording.json (so a half-written folder is not mistaken for a recording).
 class RecordingWriter {
  public:
   RecordingWriter(const std::string& dir, const std::string& scenario, std::uint64_t seed,

@@ -127,6 +127,19 @@ TEST(Recording, SameSeedSameFilesOtherSeedOther) {
   EXPECT_NE(bytes_of(a / "frames/000002.ply"), bytes_of(c / "frames/000002.ply"));
 }
 
+TEST(Recording, WritesOverARecordingButNotIntoOtherFolders) {
+  const fs::path d = temp_dir("overwrite");
+  write_aerial(d, 1);
+  put(d / "frames" / "000099.ply", "stale");
+  write_aerial(d, 2);  // over the earlier recording: its frames go first
+  EXPECT_FALSE(fs::exists(d / "frames" / "000099.ply"));
+  EXPECT_EQ(io::read_recording(d.string()).seed, 2u);
+  const fs::path other = temp_dir("other");
+  put(other / "notes.txt", "mine");
+  EXPECT_NE(error_of([&] { write_aerial(other, 1); }).find("is not empty and is not a recording"), std::string::npos);
+  EXPECT_TRUE(fs::exists(other / "notes.txt"));
+}
+
 TEST(Recording, TumAndCsvPosesRoundTripExactly) {
   const fs::path d = temp_dir("tum");
   fs::create_directories(d);
