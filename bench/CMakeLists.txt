@@ -42,3 +42,8 @@ endif()
 include(${PROJECT_SOURCE_DIR}/cmake/octomap.cmake)
 add_executable(umwelt_bench_raycast raycast_bench.cpp)
 target_link_libraries(umwelt_bench_raycast PRIVATE umwelt::umwelt benchmark::benchmark umwelt_octomap umwelt_warnings)
+# The scene/sensor simulator (host/sim): an aerial scan against a plain mt19937 loop and the PLY writer.
+add_executable(umwelt_bench_sim sim_bench.cpp)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+target_link_libraries(umwelt_bench_sim PRIVATE umwelt_sim opencv_core opencv_imgcodecs benchmark::benchmark umwelt_warnings)
+target_include_directories(umwelt_bench_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

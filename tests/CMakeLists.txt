@@ -250,3 +250,48 @@ if(TARGET umwelt_maps)
   add_test(NAME maps.vdb COMMAND umwelt_maps_tests --gtest_filter=VdbStore.*)
   set_tests_properties(maps.vdb PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 300 LABELS maps)
 endif()
+# The scene/sensor simulator (host/sim) and recordings (host/io/recording.hpp).
+add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp)
+target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io opencv_core opencv_imgcodecs GTest::gtest_main umwelt_warnings)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # the picture test reads the PNGs back
+target_include_directories(umwelt_sim_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_test(NAME sim COMMAND umwelt_sim_tests)
+set_tests_properties(sim PROPERTIES TIMEOUT 300)
+# `umwelt simulate`: a small recording of each scenario, which `umwelt info` then reads; bad input is refused.
+set(sim_dir ${CMAKE_CURRENT_BINARY_DIR}/simulate)
+add_test(NAME sim.cli_aerial COMMAND umwelt_cli simulate aerial --scans 2 --seed 3 --out ${sim_dir}/aerial)
+add_test(NAME sim.cli_lz COMMAND umwelt_cli simulate lz --patches 4 --out ${sim_dir}/lz)
+add_test(NAME sim.cli_info_aerial COMMAND umwelt_cli info ${sim_dir}/aerial)
+add_test(NAME sim.cli_info_lz COMMAND umwelt_cli info ${sim_dir}/lz)
+set_tests_properties(sim.cli_aerial PROPERTIES FIXTURES_SETUP sim_aerial
+  PASS_REGULAR_EXPRESSION "aerial: 2 scans, [0-9]+ points.*picture: .*aerial/picture.png")
+set_tests_properties(sim.cli_lz PROPERTIES FIXTURES_SETUP sim_lz
+  PASS_REGULAR_EXPRESSION "lz: 4 patches \\(2 unsafe\\)")
+set_tests_properties(sim.cli_info_aerial PROPERTIES FIXTURES_REQUIRED sim_aerial
+  PASS_REGULAR_EXPRESSION "scenario `aerial` \\(seed 3\\).*frames: 2, time: \\[0, .*poses: 160.*labels: ground:[0-9]+")
+set_tests_properties(sim.cli_info_lz PROPERTIES FIXTURES_REQUIRED sim_lz
+  PASS_REGULAR_EXPRESSION "frames: 4.*frame tags: safe:2 unsafe:2")
+add_test(NAME sim.cli_trail COMMAND umwelt_cli simulate trail --frames 2 --out ${sim_dir}/trail)
+add_test(NAME sim.cli_info_trail COMMAND umwelt_cli info ${sim_dir}/trail)
+set_tests_properties(sim.cli_trail PROPERTIES FIXTURES_SETUP sim_trail
+  PASS_REGULAR_EXPRESSION "trail: 2 frames, [0-9]+ lidar points, 2 images of 640x480")
+set_tests_properties(sim.cli_info_trail PROPERTIES FIXTURES_REQUIRED sim_trail
+  PASS_REGULAR_EXPRESSION "frames: 2.*images: 2 \\(with label images\\).*labels: smooth_trail:")
+add_test(NAME sim.cli_scout COMMAND umwelt_cli simulate scout --frames 2 --out ${sim_dir}/scout)
+add_test(NAME sim.cli_info_scout COMMAND umwelt_cli info ${sim_dir}/scout)
+add_test(NAME sim.cli_info_dem COMMAND umwelt_cli info ${sim_dir}/scout/dem.tif)
+set_tests_properties(sim.cli_scout PROPERTIES FIXTURES_SETUP sim_scout
+  PASS_REGULAR_EXPRESSION "scout: 2 images of 640x480")
+set_tests_properties(sim.cli_info_scout PROPERTIES FIXTURES_REQUIRED sim_scout
+  PASS_REGULAR_EXPRESSION "scenario `scout`.*poses: 2.*images: 2")
+set_tests_properties(sim.cli_info_dem PROPERTIES FIXTURES_REQUIRED sim_scout
+  PASS_REGULAR_EXPRESSION "DEM 481 x 481 samples, resolution 1 m.*UTM zone 17N")
+add_test(NAME sim.cli_bad_scenario COMMAND umwelt_cli simulate forest)
+set_tests_properties(sim.cli_bad_scenario PROPERTIES WILL_FAIL TRUE)
+add_test(NAME sim.cli_bad_scenario_message COMMAND umwelt_cli simulate forest)
+set_tests_properties(sim.cli_bad_scenario_message PROPERTIES PASS_REGULAR_EXPRESSION "unknown scenario `forest`")
+add_test(NAME sim.cli_bad_count COMMAND umwelt_cli simulate aerial --scans 0 --out ${sim_dir}/bad)
+set_tests_properties(sim.cli_bad_count PROPERTIES PASS_REGULAR_EXPRESSION "--scans `0`: expected an integer in \\[1, 100000\\]")
+add_test(NAME sim.cli_bad_config COMMAND umwelt_cli simulate aerial --config ${CMAKE_CURRENT_SOURCE_DIR}/sim/bad_config.json
+                                         --out ${sim_dir}/bad)
+set_tests_properties(sim.cli_bad_config PROPERTIES PASS_REGULAR_EXPRESSION "bad_config.json: unknown key `altitud`")
