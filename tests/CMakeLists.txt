@@ -239,7 +239,7 @@ if(TARGET umwelt_maps)
   if(NOT UMWELT_VDB_PRINT)
     set(UMWELT_VDB_PRINT "")
   endif()
-  add_executable(umwelt_maps_tests maps/voxel_grid_test.cpp maps/vdb_store_test.cpp)
+  add_executable(umwelt_maps_tests maps/voxel_grid_test.cpp maps/elevation_map_test.cpp maps/vdb_store_test.cpp)
   target_link_libraries(umwelt_maps_tests PRIVATE umwelt_test_support umwelt_maps GTest::gtest_main)
   target_compile_definitions(umwelt_maps_tests PRIVATE UMWELT_MAPS_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/maps-scratch"
                                                        UMWELT_VDB_PRINT="${UMWELT_VDB_PRINT}")

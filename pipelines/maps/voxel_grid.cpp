@@ -1,6 +1,7 @@
 #include "maps/voxel_grid.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -26,14 +27,14 @@ ops::GridCoord to_roi(const VoxelCoord& global, const VoxelCoord& origin) {
   return c;
 }
 
-// All bits zero (ops::fill takes a value of the tensor's dtype).
-void zero(Context& ctx, const Tensor& t) {
+// Every element = `bits` (ops::fill takes a value of the tensor's dtype).
+void fill_bits(Context& ctx, const Tensor& t, std::uint32_t bits) {
   if (t.dtype() == DType::f32)
-    ops::fill(ctx, t, 0.f);
+    ops::fill(ctx, t, std::bit_cast<float>(bits));
   else if (t.dtype() == DType::i32)
-    ops::fill(ctx, t, std::int32_t(0));
+    ops::fill(ctx, t, std::bit_cast<std::int32_t>(bits));
   else
-    ops::fill(ctx, t, 0u);
+    ops::fill(ctx, t, bits);
 }
 
 }  // namespace
@@ -80,7 +81,7 @@ void VoxelGrid::init(std::vector<ChannelSpec> channels) {
   specs_ = std::move(channels);
   for (const ChannelSpec& s : specs_) {
     tensors_.push_back(ctx_->tensor(s.dtype, {geom_.storage_size()}));
-    zero(*ctx_, tensors_.back());
+    fill_bits(*ctx_, tensors_.back(), s.empty_bits);
   }
 }
 
@@ -128,14 +129,14 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
   const std::vector<VoxelBox> entered = box_minus(new_roi, old_roi);
   for (std::size_t i = 0; i < specs_.size(); ++i) {
     if (everything) {
-      zero(*ctx_, tensors_[i]);
+      fill_bits(*ctx_, tensors_[i], specs_[i].empty_bits);
       continue;
     }
     for (const VoxelBox& b : entered) {
       const ops::GridCoord lo = to_roi(b.lo, origin_);
       const ops::GridCoord hi{lo[0] + static_cast<std::int32_t>(b.size[0]), lo[1] + static_cast<std::int32_t>(b.size[1]),
                               lo[2] + static_cast<std::int32_t>(b.size[2])};
-      ops::grid_fill(*ctx_, geom_, tensors_[i], lo, hi, 0u);
+      ops::grid_fill(*ctx_, geom_, tensors_[i], lo, hi, specs_[i].empty_bits);
     }
   }
   if (store_)
@@ -194,7 +195,14 @@ void VoxelGrid::write(const std::string& name, const DenseBlock& block) {
 }
 
 void VoxelGrid::clear() {
-  for (Tensor& t : tensors_) zero(*ctx_, t);
+  for (std::size_t i = 0; i < tensors_.size(); ++i) fill_bits(*ctx_, tensors_[i], specs_[i].empty_bits);
+}
+
+void VoxelGrid::set_store(VdbStore* store) {
+  if (store)
+    for (const ChannelSpec& s : specs_)
+      if (s.empty_bits != 0u) fail("channel `" + s.name + "` has a nonzero empty value; the VDB store keeps zero-background channels only");
+  store_ = store;
 }
 
 std::uint64_t VoxelGrid::bytes() const {
@@ -249,7 +257,7 @@ VoxelGrid::ScanStats VoxelGrid::insert_scan(const Tensor& points, const Tensor& 
     if (!touched_.buffer().valid())
       touched_ = ctx_->tensor(DType::u32, {std::min<std::size_t>(geom_.storage_size(), std::size_t{8} << 20)});
     if (scan_mark_ >= (1u << 30)) {  // marks hold 2 * scan + 1 < 2^31: start the numbering again
-      zero(*ctx_, channel("marks"));
+      fill_bits(*ctx_, channel("marks"), 0u);
       scan_mark_ = 0;
     }
     const ops::ScanMarks marks{channel("marks"), touched_, ++scan_mark_};

@@ -25,6 +25,11 @@ class VdbStore;
 struct ChannelSpec {
   std::string name;
   DType dtype = DType::u32;
+  // The bits of a voxel nothing has touched: what a new grid, clear() and the
+  // voxels a scroll brings in hold. 0 for counters and log-odds; an elevation
+  // map's heights use +inf / -inf (unknown). The VDB store keeps only
+  // channels whose empty value is 0.
+  std::uint32_t empty_bits = 0;
 };
 
 // hits (u32), passes (u32), optionally log_odds (f32) and marks (u32, the
@@ -66,14 +71,14 @@ class VoxelGrid {
   Tensor read_tensor(const std::string& channel, const VoxelBox& box) const;  // [D, H, W], the channel's dtype
   // Writes the block's voxels that lie inside the ROI (the rest is ignored).
   void write(const std::string& channel, const DenseBlock& block);
-  void clear();  // every channel zero (nothing is written to the store)
+  void clear();  // every channel to its empty value (nothing is written to the store)
 
   // Device bytes of the channels, and what a grid of this geometry would need.
   std::uint64_t bytes() const;
   static std::uint64_t bytes_for(const GridGeometry& geometry, const std::vector<ChannelSpec>& channels);
 
   // Spill store (not owned; nullptr detaches). Attaching loads nothing.
-  void set_store(VdbStore* store) { store_ = store; }
+  void set_store(VdbStore* store);
   VdbStore* store() const { return store_; }
   void spill();              // every ROI voxel of every channel into the store
   void load_from_store();    // every ROI voxel of every channel from the store

@@ -87,7 +87,7 @@ Event elevation_map_clear(Context& ctx, const Tensor& min_z, const Tensor& max_z
   return ev;
 }
 
-Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& origins, const Tensor& points,
+Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& origins,
                      const Tensor& scan, const Tensor& stats, const ElevationRayOptions& o) {
   const std::string name = "elevation_rays";
   check_geometry(g, name);

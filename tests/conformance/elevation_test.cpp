@@ -57,7 +57,7 @@ class Elevation : public BackendTest {
     Tensor to = ctx().tensor(DType::f32, {r.size(), 3}), tp = ctx().tensor(DType::f32, {r.size(), 3});
     to.upload(r.org);
     tp.upload(r.pts);
-    ops::elevation_rays(ctx(), s.geo, to, tp, scan, stats, o);
+    ops::elevation_rays(ctx(), s.geo, tp, to, scan, stats, o);
   }
 
   static naive::ElevScan oracle(const Setup& s, const Rays& r, const ops::ElevationRayOptions& o = {}) {
@@ -320,10 +320,10 @@ TEST_P(Elevation, SameMapWhateverTheRayOrder) {
     tp.upload(rays.pts);
     if (split) {  // the scan in two calls
       const std::size_t h = rays.size() / 3;
-      ops::elevation_rays(ctx(), s.geo, to.slice(0, h, rays.size()), tp.slice(0, h, rays.size()), scan, stats);
-      ops::elevation_rays(ctx(), s.geo, to.slice(0, 0, h), tp.slice(0, 0, h), scan, stats);
+      ops::elevation_rays(ctx(), s.geo, tp.slice(0, h, rays.size()), to.slice(0, h, rays.size()), scan, stats);
+      ops::elevation_rays(ctx(), s.geo, tp.slice(0, 0, h), to.slice(0, 0, h), scan, stats);
     } else {
-      ops::elevation_rays(ctx(), s.geo, to, tp, scan, stats);
+      ops::elevation_rays(ctx(), s.geo, tp, to, scan, stats);
     }
     ops::elevation_merge(ctx(), s.geo, scan, tmin, tmax);
     std::vector<float> m = tmin.download<float>(), x = tmax.download<float>();
@@ -375,10 +375,10 @@ TEST_P(Elevation, OneOriginForAllRays) {
   tp.upload(r.pts);
   ops::elevation_scan_clear(ctx(), scan);
   ops::fill(ctx(), stats, 0u);
-  ops::elevation_rays(ctx(), s.geo, to, tp, scan, stats);
+  ops::elevation_rays(ctx(), s.geo, tp, to, scan, stats);
   EXPECT_TRUE(all_equal(scan.download<std::int32_t>(), want.agg));
   // No points: nothing to do.
-  EXPECT_NO_THROW(ops::elevation_rays(ctx(), s.geo, to, ctx().tensor(DType::f32, {0, 3}), scan, stats));
+  EXPECT_NO_THROW(ops::elevation_rays(ctx(), s.geo, ctx().tensor(DType::f32, {0, 3}), to, scan, stats));
   EXPECT_TRUE(all_equal(scan.download<std::int32_t>(), want.agg));
 }
 
@@ -441,20 +441,20 @@ TEST_P(Elevation, RejectsBadArguments) {
   Tensor m = ctx().tensor(DType::f32, {n});
   ops::fill(ctx(), pts, 0.f);
   ops::fill(ctx(), org, 0.f);
-  EXPECT_NO_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats));
+  EXPECT_NO_THROW(ops::elevation_rays(ctx(), s.geo, pts, org, scan, stats));
   GridGeometry g3 = s.geo;
   g3.dims[2] = 2;
-  EXPECT_THROW(ops::elevation_rays(ctx(), g3, org, pts, scan, stats), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), g3, pts, org, scan, stats), Error);
   GridGeometry gr = s.geo;
   gr.ring[0] = 8;
-  EXPECT_THROW(ops::elevation_rays(ctx(), gr, org, pts, scan, stats), Error);
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, ctx().tensor(DType::f32, {2, 3}), pts, scan, stats), Error);
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, ctx().tensor(DType::f32, {5, 2}), scan, stats), Error);
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, ctx().tensor(DType::i32, {3, n + 1}), stats), Error);
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, ctx().tensor(DType::u32, {3})), Error);
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats, {2.f, 1.f}), Error);
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats, {1e9f, 0.f}), Error);  // beyond any ray
-  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, org, pts, scan, stats, {kNaN, 0.f}), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), gr, pts, org, scan, stats), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, pts, ctx().tensor(DType::f32, {2, 3}), scan, stats), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, ctx().tensor(DType::f32, {5, 2}), org, scan, stats), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, pts, org, ctx().tensor(DType::i32, {3, n + 1}), stats), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, pts, org, scan, ctx().tensor(DType::u32, {3})), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, pts, org, scan, stats, {2.f, 1.f}), Error);
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, pts, org, scan, stats, {1e9f, 0.f}), Error);  // beyond any ray
+  EXPECT_THROW(ops::elevation_rays(ctx(), s.geo, pts, org, scan, stats, {kNaN, 0.f}), Error);
   EXPECT_THROW(ops::elevation_merge(ctx(), s.geo, scan, m, ctx().tensor(DType::f32, {n - 1})), Error);
   EXPECT_THROW(ops::elevation_merge(ctx(), s.geo, scan, ctx().tensor(DType::i32, {n}), m), Error);
 }

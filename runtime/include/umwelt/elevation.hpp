@@ -41,7 +41,7 @@ Event elevation_map_clear(Context& ctx, const Tensor& min_z, const Tensor& max_z
 // One ray per point: from origins[i] (or origins[0] when origins is [1, 3])
 // to points[i], f32 [N, 3] world coordinates, through the 2-D grid `g`
 // (g.dims[2] == 1; cells g.resolution square, heights relative to g.roi_min[2]).
-Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& origins, const Tensor& points,
+Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& origins,
                      const Tensor& scan, const Tensor& stats, const ElevationRayOptions& options = {});
 
 // Folds the scan into min_z / max_z (f32, storage_size() each, storage order

@@ -1,0 +1,55 @@
+#include "maps/elevation_map.hpp"
+
+#include <bit>
+#include <limits>
+#include <string>
+
+#include "umwelt/error.hpp"
+#include "umwelt/ops.hpp"
+
+namespace umwelt::maps {
+namespace {
+
+std::vector<ChannelSpec> height_channels() {
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  return {{"min_z", DType::f32, std::bit_cast<std::uint32_t>(inf)},
+          {"max_z", DType::f32, std::bit_cast<std::uint32_t>(-inf)}};
+}
+
+}  // namespace
+
+ElevationMap::ElevationMap(Context& ctx, const std::array<float, 3>& center, float resolution, std::uint32_t cells_x,
+                           std::uint32_t cells_y)
+    : grid_(ctx, center, resolution, {cells_x, cells_y, 1u}, height_channels()) {
+  scan_ = ctx.tensor(DType::i32, {ops::kElevationScanChannels, grid_.geometry().storage_size()});
+  stats_ = ctx.tensor(DType::u32, {ops::kElevationStats});
+  ops::elevation_scan_clear(ctx, scan_);
+}
+
+ElevationMap::ScanStats ElevationMap::insert_scan(const Tensor& points, const Tensor& origins,
+                                                  const ops::ElevationRayOptions& options) {
+  Context& ctx = grid_.context();
+  ops::fill(ctx, stats_, 0u);
+  ops::elevation_rays(ctx, geometry(), points, origins, scan_, stats_, options);
+  ops::elevation_merge(ctx, geometry(), scan_, grid_.channel("min_z"), grid_.channel("max_z"));
+  const auto v = stats_.download<std::uint32_t>();
+  ScanStats out{};
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = v[i];
+  return out;
+}
+
+ElevationMap::ScanStats ElevationMap::insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+                                                  const ops::ElevationRayOptions& options) {
+  if (points.size() % 3 != 0 || origins.size() % 3 != 0 || origins.empty())
+    throw Error(ErrorCode::invalid_argument, "ElevationMap: insert_scan takes x, y, z triples: " +
+                                                 std::to_string(points.size()) + " point and " +
+                                                 std::to_string(origins.size()) + " origin values");
+  if (points.empty()) return ScanStats{};
+  Context& ctx = grid_.context();
+  Tensor p = ctx.tensor(DType::f32, {points.size() / 3, 3}), o = ctx.tensor(DType::f32, {origins.size() / 3, 3});
+  p.upload(points);
+  o.upload(origins);
+  return insert_scan(p, o, options);
+}
+
+}  // namespace umwelt::maps

@@ -1,0 +1,51 @@
+#pragma once
+// A scrolling 2.5-D elevation map (thesis 5.3.3): per 2-D cell the running
+// minimum and maximum height that lidar rays support, folded in scan by scan
+// by the elevation kernels (ops::elevation_rays / elevation_merge; the rules:
+// docs/ELEVATION.md), on a 2-D VoxelGrid whose ROI follows the vehicle. Cells
+// that scroll in are unknown (+inf / -inf).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "maps/voxel_grid.hpp"
+#include "umwelt/elevation.hpp"
+
+namespace umwelt::maps {
+
+class ElevationMap {
+ public:
+  using ScanStats = std::array<std::uint32_t, ops::kElevationStats>;
+
+  // cells_x * cells_y cells of `resolution` metres, centred on `center`;
+  // heights are world z (center's z only sets the fixed-point reference).
+  ElevationMap(Context& ctx, const std::array<float, 3>& center, float resolution, std::uint32_t cells_x,
+               std::uint32_t cells_y);
+
+  const VoxelGrid& grid() const { return grid_; }
+  const GridGeometry& geometry() const { return grid_.geometry(); }
+
+  // One scan: rays from origins ([n, 3] or [1, 3]) to points ([n, 3], f32 world),
+  // folded into the map by one merge. Blocks; returns the scan's ray counters.
+  ScanStats insert_scan(const Tensor& points, const Tensor& origins, const ops::ElevationRayOptions& options = {});
+  ScanStats insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+                        const ops::ElevationRayOptions& options = {});
+
+  // Keeps `position` near the centre cell (never moves in z); between scans.
+  bool scroll_to(const std::array<float, 3>& position, std::uint32_t slack = 0) {
+    return grid_.scroll_to(position, slack);
+  }
+  void scroll(std::int32_t dx, std::int32_t dy) { grid_.scroll(dx, dy, 0); }
+
+  // Heights of the cells of a global box inside roi() (one z layer), x
+  // fastest; min +inf / max -inf where a cell is unknown.
+  VoxelBox roi() const { return grid_.roi(); }
+  std::vector<float> min_z(const VoxelBox& box) const { return grid_.read("min_z", box).as_f32(); }
+  std::vector<float> max_z(const VoxelBox& box) const { return grid_.read("max_z", box).as_f32(); }
+
+ private:
+  VoxelGrid grid_;
+  Tensor scan_, stats_;
+};
+
+}  // namespace umwelt::maps
