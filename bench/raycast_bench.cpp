@@ -172,7 +172,7 @@ void bench_umwelt(benchmark::State& state, const umwelt::bench::Device* dev, boo
   }
   Tensor stats = ctx.tensor(DType::u32, {ops::kRayStats});
   ctx.finish();
-  Result& r = results()[dev->label + (per_scan ? " per scan (log-odds)" : " per ray (counters)")];
+  Result& r = results()[dev->label + (per_scan ? " per scan (log-odds only)" : " per ray (counters)")];
   std::uint32_t scan = 0;
   for (auto _ : state) {
     const std::size_t k = scan % kScans;
@@ -180,8 +180,9 @@ void bench_umwelt(benchmark::State& state, const umwelt::bench::Device* dev, boo
     ctx.finish();
     const auto t0 = Clock::now();
     if (per_scan) {
+      // Like OctoMap: only the per-scan log-odds, no counters.
       ops::ScanMarks m{marks, touched, ++scan};
-      ops::ray_count(ctx, g, points[k], origins[k], {}, hits, passes, stats, &m);
+      ops::ray_count(ctx, g, points[k], origins[k], {}, Tensor(), Tensor(), stats, &m);
       ops::scan_logodds(ctx, g, m, stats, logodds, {});
     } else {
       ++scan;
@@ -230,12 +231,14 @@ int main(int argc, char** argv) {
   const double plain = median(results()["plain loop (1 thread)"].seconds);
   const double plain_vps = plain > 0 ? results()["plain loop (1 thread)"].visits / plain : 0;
   const double octo = median(results()["OctoMap insertPointCloud"].seconds);
-  std::printf("%-36s %10s %12s %14s %12s %12s\n", "", "ms/scan", "Mrays/s", "Mvisits/s", "x OctoMap", "x plain");
+  std::printf("%-36s %5s %10s %12s %14s %12s %12s\n", "", "runs", "ms/scan", "Mrays/s", "Mvisits/s", "x OctoMap",
+              "x plain");
   for (const auto& [name, r] : results()) {
     const double t = median(r.seconds);
     if (t <= 0) continue;
     const double vps = r.visits / t;
-    std::printf("%-36s %10.2f %12.3f %14.1f %12.1f %12.2f\n", name.c_str(), t * 1e3, double(scans()[0].size()) / t / 1e6,
+    std::printf("%-36s %5zu %10.2f %12.3f %14.1f %12.1f %12.2f\n", name.c_str(), r.seconds.size(), t * 1e3,
+                double(scans()[0].size()) / t / 1e6,
                 vps / 1e6, octo > 0 ? octo / t : 0.0, plain_vps > 0 ? vps / plain_vps : 0.0);
   }
   std::printf("(x OctoMap: OctoMap's time per scan / this one's; x plain: voxel visits/s over the plain loop's."

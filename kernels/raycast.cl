@@ -208,15 +208,13 @@ void scan_logodds(__global const uint* marks, __global const uint* touched, __gl
   const uint i = p.base + (uint)get_global_id(0);
   if (i >= p.items) return;
   const uint overflow = stats[p.stats_off + UMW_STAT_OVERFLOW];
-  uint cell = i;
-  if (p.full == 0u) {
-    if (overflow != 0u || i >= stats[p.stats_off + UMW_STAT_TOUCHED]) return;
-    cell = touched[p.touched_off + i];
-  } else if (overflow == 0u) {
-    return;
+  if ((overflow != 0u) != (p.full != 0u)) return; /* the other pass does the work */
+  const uint limit = p.full != 0u ? p.size : min(stats[p.stats_off + UMW_STAT_TOUCHED], p.touched_cap);
+  for (uint k = i; k < limit; k += p.items) {
+    const uint cell = p.full != 0u ? k : touched[p.touched_off + k];
+    const uint m = marks[p.marks_off + cell];
+    if (m != p.scan2 && m != p.scan2 + 1u) continue;
+    logodds[p.logodds_off + cell] = umw_scan_logodds(logodds[p.logodds_off + cell], m == p.scan2 + 1u, p.l_occ,
+                                                     p.l_free, p.l_min, p.l_max);
   }
-  const uint m = marks[p.marks_off + cell];
-  if (m != p.scan2 && m != p.scan2 + 1u) return;
-  logodds[p.logodds_off + cell] = umw_scan_logodds(logodds[p.logodds_off + cell], m == p.scan2 + 1u, p.l_occ,
-                                                   p.l_free, p.l_min, p.l_max);
 }

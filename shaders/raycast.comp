@@ -36,23 +36,22 @@ layout(push_constant) uniform Params {
   uint base, items, full, scan2;
   uint marks_off, touched_off, stats_off, logodds_off, touched_cap;
   float l_occ, l_free, l_min, l_max;
+  uint size;
 } p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
   const uint overflow = Uints(p.stats_addr).v[p.stats_off + UMW_STAT_OVERFLOW];
-  uint cell = i;
-  if (p.full == 0u) {
-    if (overflow != 0u || i >= Uints(p.stats_addr).v[p.stats_off + UMW_STAT_TOUCHED]) return;
-    cell = Uints(p.touched_addr).v[p.touched_off + i];
-  } else if (overflow == 0u) {
-    return;
+  if ((overflow != 0u) != (p.full != 0u)) return;  // the other pass does the work
+  const uint limit = p.full != 0u ? p.size : min(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_TOUCHED], p.touched_cap);
+  for (uint k = i; k < limit; k += p.items) {
+    const uint cell = p.full != 0u ? k : Uints(p.touched_addr).v[p.touched_off + k];
+    const uint m = Uints(p.marks_addr).v[p.marks_off + cell];
+    if (m != p.scan2 && m != p.scan2 + 1u) continue;
+    const uint at = p.logodds_off + cell;
+    Floats(p.logodds_addr).v[at] =
+        umw_scan_logodds(Floats(p.logodds_addr).v[at], m == p.scan2 + 1u, p.l_occ, p.l_free, p.l_min, p.l_max);
   }
-  const uint m = Uints(p.marks_addr).v[p.marks_off + cell];
-  if (m != p.scan2 && m != p.scan2 + 1u) return;
-  const uint at = p.logodds_off + cell;
-  Floats(p.logodds_addr).v[at] =
-      umw_scan_logodds(Floats(p.logodds_addr).v[at], m == p.scan2 + 1u, p.l_occ, p.l_free, p.l_min, p.l_max);
 }
 #else
 

@@ -220,12 +220,17 @@ typedef struct RayParams {
   uint r_min, r_max, flags;
   uint a_off, b_off, c_off, stats_off, extra;
 } RayParams;
-/* scan_logodds: one item per touched-list slot (full = 0) or per storage
- * element (full = 1); see docs/RAYCAST.md. */
+/* scan_logodds: a grid-stride loop of `items` invocations (at most
+ * UMW_LOGODDS_ITEMS) over the touched list (full = 0: its first
+ * min(stats[TOUCHED], touched_cap) slots) or over the storage elements
+ * (full = 1: `size` of them), so that the pass that has nothing to do costs
+ * `items` early returns rather than one per slot; see docs/RAYCAST.md. */
+#define UMW_LOGODDS_ITEMS 65536u
 typedef struct ScanLogoddsParams {
   uint base, items, full, scan2;
   uint marks_off, touched_off, stats_off, logodds_off, touched_cap;
   float l_occ, l_free, l_min, l_max;
+  uint size;
 } ScanLogoddsParams;
 #endif
 

@@ -213,10 +213,11 @@ Event scan_logodds(Context& ctx, const GridGeometry& g, const ScanMarks& marks, 
                                                      &logodds.buffer()};
   // The list pass does the work unless the list overflowed; then the full
   // pass does (each item of the other pass returns at once).
+  p.size = u32(g.storage_size(), name, "grid storage size");
   p.full = 0;
-  launch(ctx, "scan_logodds", bufs, p, p.touched_cap);
+  launch(ctx, "scan_logodds", bufs, p, std::max(1u, std::min(p.touched_cap, UMW_LOGODDS_ITEMS)));
   p.full = 1;
-  return launch(ctx, "scan_logodds", bufs, p, u32(g.storage_size(), name, "grid storage size"));
+  return launch(ctx, "scan_logodds", bufs, p, std::min(p.size, UMW_LOGODDS_ITEMS));
 }
 
 Event point_count(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& hits, const Tensor& stats) {

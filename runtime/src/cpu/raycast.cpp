@@ -258,14 +258,25 @@ void ray_mark(const CpuCall& c) {
   const std::vector<std::uint32_t> order = ray_order(p, pts, org, c.begin, c.end);
   parallel_range(0, c.end - c.begin, kGrainRays, [&](std::uint32_t b, std::uint32_t e) {
     LocalStats s;
+    // First touches are claimed in blocks: one shared counter bumped per
+    // voxel made both threads fight over its cache line (6x slower). The
+    // list's order does not matter (one update per listed voxel).
+    constexpr std::size_t kBlock = 1024;
+    std::uint32_t pending[kBlock];
+    std::size_t npending = 0;
+    auto claim = [&]() {
+      const std::uint32_t n = static_cast<std::uint32_t>(npending);
+      const std::uint32_t slot =
+          std::atomic_ref<std::uint32_t>(stats[UMW_STAT_TOUCHED]).fetch_add(n, std::memory_order_relaxed);
+      const std::uint32_t fit = slot >= cap ? 0u : std::min(n, cap - slot);
+      std::copy(pending, pending + fit, touched + slot);
+      s.c[UMW_STAT_OVERFLOW] += n - fit;
+      npending = 0;
+    };
     auto mark = [&](std::uint32_t cell, std::uint32_t value) {
       if (atomic_max(marks[cell], value) >= scan2) return;  // already touched in this scan
-      const std::uint32_t slot =
-          std::atomic_ref<std::uint32_t>(stats[UMW_STAT_TOUCHED]).fetch_add(1u, std::memory_order_relaxed);
-      if (slot < cap)
-        touched[slot] = cell;
-      else
-        ++s.c[UMW_STAT_OVERFLOW];
+      pending[npending++] = cell;
+      if (npending == kBlock) claim();
     };
     auto mark_pass = [&](std::uint32_t cell) { mark(cell, scan2); };
     PassBuffer<decltype(mark_pass)> buf(marks, mark_pass);
@@ -277,6 +288,7 @@ void ray_mark(const CpuCall& c) {
         buf.add(cell);
     });
     buf.flush();
+    if (npending) claim();
     s.flush(stats, (p.flags & UMW_RAYF_STATS) != 0u);
   });
 }
@@ -351,9 +363,11 @@ void scan_logodds(const CpuCall& c) {
   float* logodds = buffer<float>(c, 3) + p.logodds_off;
   const bool overflow = stats[UMW_STAT_OVERFLOW] != 0u;
   if (overflow != (p.full != 0u)) return;  // exactly one of the two passes does the work
-  std::uint32_t end = c.end;
-  if (!p.full) end = std::min(end, stats[UMW_STAT_TOUCHED]);
-  parallel_range(c.begin, std::max(c.begin, end), kGrainElements, [&](std::uint32_t b, std::uint32_t e) {
+  // The devices' grid-stride loop of p.items invocations covers [0, limit);
+  // here the first part of a launch does it all, in contiguous chunks.
+  if (c.begin != 0) return;
+  const std::uint32_t limit = p.full ? p.size : std::min(stats[UMW_STAT_TOUCHED], p.touched_cap);
+  parallel_range(0, limit, kGrainElements, [&](std::uint32_t b, std::uint32_t e) {
     for (std::uint32_t i = b; i < e; ++i) {
       const std::uint32_t cell = p.full ? i : touched[i];
       const std::uint32_t m = marks[cell];
