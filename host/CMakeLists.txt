@@ -13,3 +13,11 @@ target_sources(umwelt_cli PRIVATE commands/info.cpp)
 # `umwelt simulate aerial|lz`: the scene/sensor simulator (host/sim).
 target_sources(umwelt_cli PRIVATE commands/simulate.cpp)
 target_link_libraries(umwelt_cli PRIVATE umwelt_sim)
+# `umwelt map RECORDING`: rays of a recording into a scrolling VoxelGrid + VDB store (pipelines/maps).
+if(TARGET umwelt_maps)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  target_sources(umwelt_cli PRIVATE commands/map.cpp)
+  target_link_libraries(umwelt_cli PRIVATE umwelt_maps opencv_core opencv_imgproc opencv_imgcodecs)
+  target_include_directories(umwelt_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(umwelt_cli PRIVATE UMWELT_HAVE_MAPS=1)
+endif()

@@ -22,6 +22,9 @@ commands:
                    latency percentiles of an ONNX model at batch N on every backend (or B)
   simulate aerial|lz|trail|scout [--seed N] [--config FILE.json] [--out DIR] [--scans|--patches|--frames N]
                    write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
+  map RECORDING [--out DIR] [--backend B] [--resolution M] [--size X,Y,Z] [--max-range M]
+                   cast a recording's rays into a scrolling voxel ROI spilled to OpenVDB;
+                   write DIR/map.vdb and DIR/map.png (docs/MAPS.md)
 
 options:
   --help           this text
@@ -57,6 +60,11 @@ int main(int argc, char** argv) {
     if (cmd == "demo") return umwelt::cli::demo(args);
     if (cmd == "infer") return umwelt::cli::infer(args);
     if (cmd == "bench") return umwelt::cli::bench(args);
+#if UMWELT_HAVE_MAPS
+    if (cmd == "map") return umwelt::cli::map(args);
+#else
+    if (cmd == "map") throw umwelt::Error(umwelt::ErrorCode::invalid_argument, "this build has no maps (OpenVDB was not found)");
+#endif
     if (cmd == "simulate") return umwelt::cli::simulate(args);
   } catch (const umwelt::Error& e) {
     std::fprintf(stderr, "umwelt %s: %s\n", cmd.c_str(), e.what());

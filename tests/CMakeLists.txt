@@ -295,3 +295,15 @@ set_tests_properties(sim.cli_bad_count PROPERTIES PASS_REGULAR_EXPRESSION "--sca
 add_test(NAME sim.cli_bad_config COMMAND umwelt_cli simulate aerial --config ${CMAKE_CURRENT_SOURCE_DIR}/sim/bad_config.json
                                          --out ${sim_dir}/bad)
 set_tests_properties(sim.cli_bad_config PROPERTIES PASS_REGULAR_EXPRESSION "bad_config.json: unknown key `altitud`")
+
+# `umwelt map`: the simulated aerial recording's rays into a scrolling ROI spilled to
+# OpenVDB; every ray lands, the map and its picture are written. Bad input is refused.
+if(TARGET umwelt_maps)
+  add_test(NAME map.cli_aerial COMMAND umwelt_cli map ${sim_dir}/aerial --out ${sim_dir}/aerial-map --size 160,160,96)
+  set_tests_properties(map.cli_aerial PROPERTIES FIXTURES_REQUIRED sim_aerial ENVIRONMENT "${test_env}"
+    PASS_REGULAR_EXPRESSION "map: 2 frames, [1-9][0-9]+ rays, [1-9][0-9]+ voxel visits on [a-z]+ .*; 0 rays dropped.*vdb: [^\n]*aerial-map/map.vdb.*picture: [^\n]*aerial-map/map.png")
+  add_test(NAME map.cli_not_a_recording COMMAND umwelt_cli map ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(map.cli_not_a_recording PROPERTIES PASS_REGULAR_EXPRESSION "is not a recording")
+  add_test(NAME map.cli_bad_size COMMAND umwelt_cli map ${sim_dir}/aerial --size 10,x,3)
+  set_tests_properties(map.cli_bad_size PROPERTIES FIXTURES_REQUIRED sim_aerial PASS_REGULAR_EXPRESSION "--size `x`")
+endif()

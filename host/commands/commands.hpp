@@ -10,4 +10,5 @@ int demo(const std::vector<std::string>& args);
 int infer(const std::vector<std::string>& args);
 int bench(const std::vector<std::string>& args);
 int simulate(const std::vector<std::string>& args);
+int map(const std::vector<std::string>& args);
 }  // namespace umwelt::cli

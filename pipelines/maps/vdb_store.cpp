@@ -159,6 +159,23 @@ std::size_t VdbStore::active_voxels(const std::string& channel) const {
   return static_cast<std::size_t>(it->second.base()->activeVoxelCount());
 }
 
+void VdbStore::for_each_active(const std::string& channel,
+                               const std::function<void(const VoxelCoord&, std::uint32_t)>& fn) const {
+  auto it = impl_->channels.find(channel);
+  if (it == impl_->channels.end()) return;
+  auto visit = [&](const auto& grid) {
+    for (auto v = grid->cbeginValueOn(); v; ++v) {
+      if (!v.isVoxelValue()) continue;  // tiles: the store writes voxels only
+      const openvdb::Coord c = v.getCoord();
+      fn(VoxelCoord{c.x(), c.y(), c.z()}, std::bit_cast<std::uint32_t>(*v));
+    }
+  };
+  if (it->second.ints)
+    visit(it->second.ints);
+  else
+    visit(it->second.floats);
+}
+
 std::uint64_t VdbStore::bytes() const {
   std::uint64_t n = 0;
   for (const auto& [name, c] : impl_->channels) n += static_cast<std::uint64_t>(c.base()->memUsage());

@@ -10,6 +10,7 @@
 // and write()), so only what was seen costs memory. Values round-trip bit for bit. OpenVDB itself
 // is hidden here (only vdb_store.cpp includes it).
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,6 +44,9 @@ class VdbStore {
                            std::uint32_t size = 32) const;
 
   std::size_t active_voxels(const std::string& channel) const;
+  // Calls fn(voxel, bits) for every active voxel of a channel (none when the
+  // channel does not exist), in OpenVDB's tree order.
+  void for_each_active(const std::string& channel, const std::function<void(const VoxelCoord&, std::uint32_t)>& fn) const;
   // Memory of every grid (openvdb memUsage()), bytes.
   std::uint64_t bytes() const;
   // Frees the nodes that hold no active voxel (after zeros were stored); values

@@ -1,0 +1,195 @@
+// `umwelt map RECORDING`: the volumetric map of a lidar recording (thesis 3.3.4,
+// 4.3.1). Every frame's rays (ray origin -> point) are cast on the device into
+// a dense scrolling ROI of hit / pass counters that follows the sensor; voxels
+// that leave the ROI go to an OpenVDB store, so nothing seen is lost. Writes
+// DIR/map.vdb (channels hits, passes) and DIR/map.png: a top view with the
+// height of the highest occupied voxel per column (left) and how many voxels
+// of the column are occupied (right: canopy and walls are tall, ground is one).
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "commands/commands.hpp"
+#include "maps/vdb_store.hpp"
+#include "maps/voxel_grid.hpp"
+#include "recording.hpp"
+#include "umwelt/umwelt.hpp"
+
+namespace umwelt::cli {
+namespace {
+
+constexpr const char* kMapUsage =
+    "usage: umwelt map RECORDING [--out DIR] [--backend B] [--resolution M] [--size X,Y,Z] [--max-range M]\n"
+    "  casts every frame's rays into a scrolling ROI (default 400,240,160 voxels of 0.25 m) that\n"
+    "  follows the sensor, keeps what leaves it in an OpenVDB store, and writes DIR/map.vdb and\n"
+    "  DIR/map.png (default DIR: the recording's folder)\n";
+
+[[noreturn]] void bad(const std::string& why) { throw Error(ErrorCode::invalid_argument, why + "\n" + kMapUsage); }
+
+double parse_double(const std::string& flag, const std::string& v, double lo, double hi) {
+  double x = 0;
+  const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+  if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !(x >= lo && x <= hi))
+    bad(flag + " `" + v + "`: expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+std::array<std::uint32_t, 3> parse_size(const std::string& v) {
+  std::array<std::uint32_t, 3> s{};
+  std::size_t at = 0;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::size_t end = a < 2 ? v.find(',', at) : v.size();
+    if (end == std::string::npos) bad("--size `" + v + "`: expected X,Y,Z");
+    s[a] = static_cast<std::uint32_t>(parse_double("--size", v.substr(at, end - at), 8, 2048));
+    at = end + 1;
+  }
+  return s;
+}
+
+struct Column {
+  std::int32_t top = std::numeric_limits<std::int32_t>::min();
+  std::uint32_t occupied = 0;
+};
+
+// The two panels of map.png from the store's hit voxels.
+void write_picture(const maps::VdbStore& store, float res, const std::string& path) {
+  std::map<std::pair<std::int32_t, std::int32_t>, Column> cols;
+  std::int32_t lo[2] = {std::numeric_limits<std::int32_t>::max(), std::numeric_limits<std::int32_t>::max()};
+  std::int32_t hi[2] = {std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::min()};
+  std::int32_t zlo = std::numeric_limits<std::int32_t>::max(), zhi = std::numeric_limits<std::int32_t>::min();
+  store.for_each_active("hits", [&](const maps::VoxelCoord& v, std::uint32_t hits) {
+    if (hits == 0) return;
+    Column& c = cols[{v[0], v[1]}];
+    c.top = std::max(c.top, v[2]);
+    ++c.occupied;
+    for (int a = 0; a < 2; ++a) {
+      lo[a] = std::min(lo[a], v[static_cast<std::size_t>(a)]);
+      hi[a] = std::max(hi[a], v[static_cast<std::size_t>(a)]);
+    }
+    zlo = std::min(zlo, v[2]);
+    zhi = std::max(zhi, v[2]);
+  });
+  if (cols.empty()) throw Error(ErrorCode::invalid_argument, "map: no ray hit anything inside the ROI; nothing to draw");
+  const int w = hi[0] - lo[0] + 1, h = hi[1] - lo[1] + 1;
+  cv::Mat height(h, w, CV_8UC1, cv::Scalar(0)), spread(h, w, CV_8UC1, cv::Scalar(0)), seen(h, w, CV_8UC1, cv::Scalar(0));
+  const double zspan = std::max(1, zhi - zlo);
+  for (const auto& [xy, c] : cols) {
+    const int x = xy.first - lo[0], y = hi[1] - xy.second;  // north up
+    height.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(std::lround(255.0 * (c.top - zlo) / zspan));
+    spread.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(std::min<std::uint32_t>(255, c.occupied * 16));
+    seen.at<std::uint8_t>(y, x) = 255;
+  }
+  cv::Mat a, b, out;
+  cv::applyColorMap(height, a, cv::COLORMAP_TURBO);
+  cv::applyColorMap(spread, b, cv::COLORMAP_VIRIDIS);
+  a.setTo(cv::Scalar(0, 0, 0), seen == 0);
+  b.setTo(cv::Scalar(0, 0, 0), seen == 0);
+  cv::hconcat(a, cv::Mat(h, 4, CV_8UC3, cv::Scalar(255, 255, 255)), out);
+  cv::hconcat(out, b, out);
+  if (!cv::imwrite(path, out)) throw Error(ErrorCode::invalid_argument, "map: cannot write `" + path + "`");
+  std::printf("picture: %s (%d x %d columns of %.2f m; left: top height %.1f..%.1f m, right: occupied voxels per column)\n",
+              path.c_str(), w, h, double(res), zlo * double(res), (zhi + 1) * double(res));
+}
+
+}  // namespace
+
+int map(const std::vector<std::string>& args) {
+  std::string dir, out, backend = "auto";
+  float res = 0.25f, max_range = 0.f;
+  std::array<std::uint32_t, 3> size{400, 240, 160};
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) bad(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--out") out = value();
+    else if (a == "--backend") backend = value();
+    else if (a == "--resolution") res = static_cast<float>(parse_double(a, value(), 0.01, 10));
+    else if (a == "--size") size = parse_size(value());
+    else if (a == "--max-range") max_range = static_cast<float>(parse_double(a, value(), 0, 1e4));
+    else if (a == "--help") { std::fputs(kMapUsage, stdout); return 0; }
+    else if (!a.empty() && a[0] == '-') bad("unknown option `" + a + "`");
+    else if (dir.empty()) dir = a;
+    else bad("one recording only (got `" + dir + "` and `" + a + "`)");
+  }
+  if (dir.empty()) bad("which recording?");
+  if (!io::is_recording(dir)) bad("`" + dir + "` is not a recording (no recording.json; see docs/RECORDINGS.md)");
+  if (out.empty()) out = dir;
+  std::filesystem::create_directories(out);
+  const io::Recording rec = io::read_recording(dir);
+  if (rec.frames.empty()) bad("recording `" + dir + "` has no frames");
+
+  ContextOptions opt;
+  opt.backend = backend;
+  Context ctx(opt);
+  std::unique_ptr<maps::VoxelGrid> grid;
+  maps::VdbStore store(res);
+  ops::RayOptions ray_opt;
+  ray_opt.max_range = max_range;
+  float centre_z = 0;
+  std::uint64_t points = 0, visits = 0, dropped = 0, missed = 0;
+  double cast_s = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < rec.frames.size(); ++f) {
+    const io::PointCloud cloud = io::read_frame(rec, f);
+    if (!cloud.has_origin())
+      bad("frame " + std::to_string(f) + " (" + rec.frames[f].file + ") has no ray origins (origin_x/y/z)");
+    std::vector<float> pts(3 * cloud.size()), org(3 * cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      pts[3 * i] = static_cast<float>(cloud.x[i]);
+      pts[3 * i + 1] = static_cast<float>(cloud.y[i]);
+      pts[3 * i + 2] = static_cast<float>(cloud.z[i]);
+      org[3 * i] = static_cast<float>(cloud.origin_x[i]);
+      org[3 * i + 1] = static_cast<float>(cloud.origin_y[i]);
+      org[3 * i + 2] = static_cast<float>(cloud.origin_z[i]);
+    }
+    if (cloud.size() == 0) continue;
+    const std::array<float, 3> sensor{org[0], org[1], org[2]};
+    if (!grid) {
+      // The ROI's lowest fifth lies below the frame's lowest tenth of points (the ground).
+      std::vector<float> z(cloud.z.begin(), cloud.z.end());
+      std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 10), z.end());
+      centre_z = z[z.size() / 10] + 0.3f * float(size[2]) * res;
+      grid = std::make_unique<maps::VoxelGrid>(ctx, std::array<float, 3>{sensor[0], sensor[1], centre_z}, res, size);
+      grid->set_store(&store);
+    }
+    grid->scroll_to({sensor[0], sensor[1], centre_z}, size[0] / 8);
+    const auto c0 = std::chrono::steady_clock::now();
+    const auto st = grid->insert_scan(pts, org, ray_opt);
+    cast_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+    points += cloud.size();
+    visits += std::uint64_t{st[ops::kPassVisits]} + st[ops::kHitVisits];
+    dropped += std::uint64_t{st[ops::kDroppedNonFinite]} + st[ops::kDroppedFar] + st[ops::kDroppedZero];
+    missed += st[ops::kMissedRoi];
+  }
+  if (!grid) bad("recording `" + dir + "` has no points");
+  grid->spill();
+  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string vdb = (std::filesystem::path(out) / "map.vdb").string();
+  store.write(vdb);
+  std::printf("map: %zu frames, %llu rays, %llu voxel visits on %s (%s); %llu rays dropped, %llu outside the ROI\n",
+              rec.frames.size(), static_cast<unsigned long long>(points), static_cast<unsigned long long>(visits),
+              std::string(to_string(ctx.backend())).c_str(), ctx.device().name.c_str(),
+              static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(missed));
+  std::printf("time: %.1f ms per frame casting rays, %.2f s in all (reading, scrolling, spilling to VDB)\n",
+              1e3 * cast_s / double(rec.frames.size()), total_s);
+  std::printf("ROI %ux%ux%u voxels of %.2f m, %.1f MiB on the device; store %zu occupied voxels, %.1f MiB\n", size[0],
+              size[1], size[2], double(res), double(grid->bytes()) / (1 << 20), store.active_voxels("hits"),
+              double(store.bytes()) / (1 << 20));
+  std::printf("vdb: %s\n", vdb.c_str());
+  write_picture(store, res, (std::filesystem::path(out) / "map.png").string());
+  return 0;
+}
+
+}  // namespace umwelt::cli
