@@ -7,6 +7,7 @@
 #include <string>
 
 #include "backend.hpp"
+#include "ops_support.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/grid_ops.hpp"
 #include "umwelt_abi.h"
@@ -15,9 +16,9 @@ namespace umwelt::ops {
 namespace {
 namespace abi = umwelt::abi;
 
-[[noreturn]] void fail(const std::string& op, const std::string& why) {
-  throw Error(ErrorCode::invalid_argument, op + ": " + why);
-}
+using support::fail;
+using support::launch;
+using support::u32;
 
 std::string coord(const GridCoord& c) {
   std::string s = "(";
@@ -64,27 +65,6 @@ abi::GridBoxParams geometry_params(Context& ctx, const GridGeometry& g, const Te
   return p;
 }
 
-Event launch(Context& ctx, std::string_view entry_name, std::initializer_list<const Buffer*> buffers,
-             abi::GridBoxParams params, std::uint64_t items) {
-  const detail::KernelEntry& entry = detail::kernel_entry(entry_name);
-  detail::BackendImpl& impl = ctx.impl();
-  params.items = static_cast<std::uint32_t>(items);
-  detail::Launch l;
-  l.entry = &entry;
-  for (const Buffer* b : buffers) l.buffers.push_back(b->shared_impl());
-  const std::uint64_t wg = impl.work_group_size();
-  const std::uint64_t per_dispatch = std::max<std::uint64_t>(wg, std::uint64_t(impl.info().max_group_count[0]) * wg);
-  std::vector<std::shared_ptr<detail::DispatchRecord>> records;
-  for (std::uint64_t first = 0; first < items; first += per_dispatch) {
-    params.base = static_cast<std::uint32_t>(first);
-    l.params.resize(sizeof(params));
-    std::memcpy(l.params.data(), &params, sizeof(params));
-    l.first = static_cast<std::uint32_t>(first);
-    l.count = static_cast<std::uint32_t>(std::min<std::uint64_t>(per_dispatch, items - first));
-    records.push_back(impl.dispatch(l));
-  }
-  return ctx.make_event(std::move(records));
-}
 
 // The box of a dense block: [D, H, W] or [1, D, H, W] -> extents (x, y, z).
 std::array<std::uint32_t, 3> block_extent(const Tensor& t, const Tensor& channel,
@@ -125,7 +105,7 @@ Event box_io(Context& ctx, const GridGeometry& geom, const Tensor& channel, cons
   p.ext_z = ext[2];
   p.dense_off = static_cast<std::uint32_t>(dense.offset());
   if (dense.numel() == 0) return Event();
-  return launch(ctx, op, {&channel.buffer(), &dense.buffer()}, p, dense.numel());
+  return launch(ctx, op, {&channel.buffer(), &dense.buffer()}, p, u32(dense.numel(), op, "box voxels"));
 }
 
 }  // namespace
@@ -147,7 +127,7 @@ Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, c
   p.ext_y = static_cast<std::uint32_t>(b[1] - a[1]);
   p.ext_z = static_cast<std::uint32_t>(b[2] - a[2]);
   p.value = value;
-  return launch(ctx, op, {&channel.buffer()}, p, std::uint64_t{p.ext_x} * p.ext_y * p.ext_z);
+  return launch(ctx, op, {&channel.buffer()}, p, u32(std::size_t{p.ext_x} * p.ext_y * p.ext_z, op, "box voxels"));
 }
 
 Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo, const GridCoord& hi,

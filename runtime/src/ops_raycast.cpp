@@ -9,6 +9,7 @@
 #include <string>
 
 #include "backend.hpp"
+#include "ops_support.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt_abi.h"
 #include "umwelt_ray.h"
@@ -21,15 +22,9 @@ namespace abi = umwelt::abi;
 static_assert(kRayStats == UMW_STAT_COUNT && kTouchedOverflow == UMW_STAT_OVERFLOW && kPassVisits == UMW_STAT_PASSES);
 static_assert(kRayHit == UMW_RAY_HIT && kRayTruncated == UMW_RAY_TRUNCATED && kRayMissed == UMW_RAY_MISSED);
 
-[[noreturn]] void fail(const std::string& op, const std::string& why) {
-  throw Error(ErrorCode::invalid_argument, op + ": " + why);
-}
-
-std::uint32_t u32(std::size_t v, const std::string& op, const char* what) {
-  if (v > std::numeric_limits<std::uint32_t>::max())
-    fail(op, std::string(what) + " " + std::to_string(v) + " exceeds the 2^32 elements a kernel indexes");
-  return static_cast<std::uint32_t>(v);
-}
+using support::fail;
+using support::launch;
+using support::u32;
 
 // A contiguous view of this context with one of the dtypes.
 void check_view(Context& ctx, const Tensor& t, DType dtype, const std::string& op, const char* name) {
@@ -108,31 +103,6 @@ abi::RayParams ray_params(const GridGeometry& g, const Tensor& points, const Ten
   return p;
 }
 
-// Enqueues `entry` over `items` invocations, split to the device's group count
-// limit (as ops.cpp does for every family). P starts with base, items.
-template <class P>
-Event launch(Context& ctx, std::string_view entry_name, std::initializer_list<const Buffer*> buffers, P params,
-             std::uint32_t items) {
-  const detail::KernelEntry& entry = detail::kernel_entry(entry_name);
-  detail::BackendImpl& impl = ctx.impl();
-  params.base = 0;
-  params.items = items;
-  detail::Launch l;
-  l.entry = &entry;
-  for (const Buffer* b : buffers) l.buffers.push_back(b->shared_impl());
-  const std::uint64_t wg = impl.work_group_size();
-  const std::uint64_t per_dispatch = std::max<std::uint64_t>(wg, std::uint64_t(impl.info().max_group_count[0]) * wg);
-  std::vector<std::shared_ptr<detail::DispatchRecord>> records;
-  for (std::uint64_t first = 0; first < items; first += per_dispatch) {
-    params.base = static_cast<std::uint32_t>(first);
-    l.params.resize(sizeof(P));
-    std::memcpy(l.params.data(), &params, sizeof(P));
-    l.first = static_cast<std::uint32_t>(first);
-    l.count = static_cast<std::uint32_t>(std::min<std::uint64_t>(per_dispatch, items - first));
-    records.push_back(impl.dispatch(l));
-  }
-  return ctx.make_event(std::move(records));
-}
 
 }  // namespace
 

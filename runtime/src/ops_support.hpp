@@ -1,5 +1,5 @@
 #pragma once
-// Helpers of the kernel calls (ops.cpp, ops_elevation.cpp): argument checks
+// Helpers of the kernel calls (ops*.cpp): argument checks
 // and the dispatch split to the device's limits.
 #include <cstdint>
 #include <cstring>

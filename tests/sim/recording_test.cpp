@@ -13,37 +13,15 @@
 #include "recording.hpp"
 #include "trail.hpp"
 #include "umwelt/error.hpp"
+#include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace umwelt;
 using namespace umwelt::sim;
 
 namespace {
-// Scratch folders under the temporary directory, removed when the test program exits.
-fs::path temp_dir(const std::string& name) {
-  struct Cleanup {
-    std::vector<fs::path> dirs;
-    ~Cleanup() {
-      std::error_code ec;
-      for (const auto& d : dirs) fs::remove_all(d, ec);
-    }
-  };
-  static Cleanup cleanup;
-  const fs::path d = fs::temp_directory_path() / ("umwelt_rec_test_" + std::to_string(::getpid()) + "_" + name);
-  if (std::find(cleanup.dirs.begin(), cleanup.dirs.end(), d) == cleanup.dirs.end()) {
-    fs::remove_all(d);
-    cleanup.dirs.push_back(d);
-  }
-  fs::create_directories(d);
-  return d;
-}
-
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::bytes_of;
+using test::temp_dir;
 
 void put(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary | std::ios::trunc) << text;

@@ -18,6 +18,7 @@
 #include "scout.hpp"
 #include "trail.hpp"
 #include "umwelt/error.hpp"
+#include "scratch.hpp"
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -27,31 +28,8 @@ using namespace umwelt::sim;
 
 namespace {
 
-// Scratch folders under the temporary directory, removed when the test program exits.
-fs::path temp_dir(const std::string& name) {
-  struct Cleanup {
-    std::vector<fs::path> dirs;
-    ~Cleanup() {
-      std::error_code ec;
-      for (const auto& d : dirs) fs::remove_all(d, ec);
-    }
-  };
-  static Cleanup cleanup;
-  const fs::path d = fs::temp_directory_path() / ("umwelt_sim_test_" + std::to_string(::getpid()) + "_" + name);
-  if (std::find(cleanup.dirs.begin(), cleanup.dirs.end(), d) == cleanup.dirs.end()) {
-    fs::remove_all(d);
-    cleanup.dirs.push_back(d);
-  }
-  fs::create_directories(d);
-  return d;
-}
-
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::bytes_of;
+using test::temp_dir;
 
 std::string ply_bytes(const io::PointCloud& c, const std::string& name) {
   const fs::path p = temp_dir("ply") / name;
