@@ -12,8 +12,9 @@ namespace {
 constexpr const char* kUsage = R"(usage: umwelt <command> [options]
 
 commands:
-  info PATH        what a point cloud (PLY, PCD, LAS), a DEM (GeoTIFF) or a recording folder holds:
-                   points, fields, bounds, labels; DEM size and resolution; frames and time span
+  info PATH        what a point cloud (PLY, PCD, LAS), an image (PNG, JPEG), a DEM (GeoTIFF) or a
+                   recording folder holds: points, fields, bounds, labels; image size and label ids;
+                   DEM size and resolution; frames and time span
   devices          list every backend and device, what `auto` picks, and why a backend is missing
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]

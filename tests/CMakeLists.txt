@@ -307,3 +307,10 @@ if(TARGET umwelt_maps)
   add_test(NAME map.cli_bad_size COMMAND umwelt_cli map ${sim_dir}/aerial --size 10,x,3)
   set_tests_properties(map.cli_bad_size PROPERTIES FIXTURES_REQUIRED sim_aerial PASS_REGULAR_EXPRESSION "--size `x`")
 endif()
+# `umwelt info` on a label image of the trail recording (size and label ids) and on a broken image.
+add_test(NAME sim.cli_info_label_image COMMAND umwelt_cli info ${sim_dir}/trail/images/000000_labels.png)
+set_tests_properties(sim.cli_info_label_image PROPERTIES FIXTURES_REQUIRED sim_trail
+  PASS_REGULAR_EXPRESSION "image 640 x 480, 1 channel, 8-bit\nvalues \\(label ids\\): [0-9]+:[0-9]+ [0-9]+:[0-9]+")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png "PNG? no: text")
+add_test(NAME sim.cli_info_bad_image COMMAND umwelt_cli info ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png)
+set_tests_properties(sim.cli_info_bad_image PROPERTIES PASS_REGULAR_EXPRESSION "not an image OpenCV can read")

@@ -1,6 +1,9 @@
 // `umwelt info PATH`: what a point-cloud file holds (points, fields, bounds,
-// label histogram, warnings), or a recording folder (frames, time span, points,
+// label histogram, warnings), an image (size, channels; the histogram of a
+// label image), a DEM, or a recording folder (frames, time span, points,
 // labels). A bad file exits non-zero with the reader's error.
+#include <opencv2/imgcodecs.hpp>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -76,17 +79,40 @@ int dem_info(const std::string& path) {
   std::printf("spatial reference: %s\n", srs.empty() ? "(none)" : srs.c_str());
   return 0;
 }
+// An image OpenCV reads: size, channels, depth; for an 8-bit single-channel
+// image (a label image) the histogram of its values.
+int image_info(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(ErrorCode::invalid_argument, path + ": no such file");
+  const cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (m.empty()) throw Error(ErrorCode::invalid_argument, path + ": not an image OpenCV can read (or truncated)");
+  const int depth = m.depth();
+  const char* d = depth == CV_8U ? "8-bit" : depth == CV_16U ? "16-bit" : depth == CV_32F ? "32-bit float" : "other depth";
+  std::printf("%s: image %d x %d, %d channel%s, %s\n", path.c_str(), m.cols, m.rows, m.channels(),
+              m.channels() == 1 ? "" : "s", d);
+  if (m.channels() == 1 && depth == CV_8U) {
+    std::size_t hist[256] = {};
+    for (int r = 0; r < m.rows; ++r)
+      for (int c = 0; c < m.cols; ++c) ++hist[m.at<std::uint8_t>(r, c)];
+    std::printf("values (label ids):");
+    for (int v = 0; v < 256; ++v)
+      if (hist[v]) std::printf(" %d:%zu", v, hist[v]);
+    std::printf("\n");
+  }
+  return 0;
+}
 }  // namespace
 
 int info(const std::vector<std::string>& args) {
   if (args.size() != 1 || args[0].empty() || args[0][0] == '-') {
-    std::fputs("usage: umwelt info FILE.{ply,pcd,las,tif} | RECORDING_DIR\n", stderr);
+    std::fputs("usage: umwelt info FILE.{ply,pcd,las,tif,png,jpg} | RECORDING_DIR\n", stderr);
     return 2;
   }
   if (io::is_recording(args[0])) return recording_info(args[0]);
   std::error_code ec;
   const std::string ext = std::filesystem::path(args[0]).extension().string();
   if (ext == ".tif" || ext == ".tiff" || ext == ".TIF" || ext == ".dem" || ext == ".img") return dem_info(args[0]);
+  if (ext == ".png" || ext == ".PNG" || ext == ".jpg" || ext == ".jpeg" || ext == ".JPG") return image_info(args[0]);
   if (std::filesystem::is_directory(args[0], ec))
     throw Error(ErrorCode::invalid_argument, args[0] + ": a folder, but not a recording (no recording.json)");
   const io::PointCloud c = io::read_point_cloud(args[0]);
