@@ -174,23 +174,32 @@ UMW_FN int umw_ray_setup(umw_i64 q0x, umw_i64 q0y, umw_i64 q0z, umw_i64 q1x, umw
 }
 
 /* 1 while cur lies inside the ROI; 0 inside-pending (before entry on some
- * axis, still moving in); -1 when the walk has left the ROI for good. */
+ * axis, still moving in); -1 when the walk has left the ROI for good.
+ * Written without loops, as umw_ray_next: llvmpipe (lavapipe) ends an
+ * invocation's loops after 65535 iterations in all, so a walk's per-step
+ * helpers must not spend iterations of their own. */
 UMW_FN int umw_ray_inside(int cx, int cy, int cz, int sx, int sy, int sz, uint dimx, uint dimy, uint dimz) {
   int state = 1;
-  int c[3];
-  int s[3];
-  int n[3];
-  c[0] = cx; c[1] = cy; c[2] = cz;
-  s[0] = sx; s[1] = sy; s[2] = sz;
-  n[0] = UMW_INT(dimx); n[1] = UMW_INT(dimy); n[2] = UMW_INT(dimz);
-  for (int i = 0; i < 3; ++i) {
-    if (c[i] < 0) {
-      if (s[i] <= 0) return -1;
-      state = 0;
-    } else if (c[i] >= n[i]) {
-      if (s[i] >= 0) return -1;
-      state = 0;
-    }
+  if (cx < 0) {
+    if (sx <= 0) return -1;
+    state = 0;
+  } else if (cx >= UMW_INT(dimx)) {
+    if (sx >= 0) return -1;
+    state = 0;
+  }
+  if (cy < 0) {
+    if (sy <= 0) return -1;
+    state = 0;
+  } else if (cy >= UMW_INT(dimy)) {
+    if (sy >= 0) return -1;
+    state = 0;
+  }
+  if (cz < 0) {
+    if (sz <= 0) return -1;
+    state = 0;
+  } else if (cz >= UMW_INT(dimz)) {
+    if (sz >= 0) return -1;
+    state = 0;
   }
   return state;
 }
@@ -199,10 +208,9 @@ UMW_FN int umw_ray_inside(int cx, int cy, int cz, int sx, int sy, int sz, uint d
  * every axis is done (cur is the end voxel). */
 UMW_FN int umw_ray_next(umw_i64 num[3], umw_i64 den[3], int left[3]) {
   int best = -1;
-  for (int i = 2; i >= 0; --i) {
-    if (left[i] <= 0) continue;
-    if (best < 0 || num[i] * den[best] < num[best] * den[i]) best = i;
-  }
+  if (left[2] > 0) best = 2;
+  if (left[1] > 0 && (best < 0 || num[1] * den[best] < num[best] * den[1])) best = 1;
+  if (left[0] > 0 && (best < 0 || num[0] * den[best] < num[best] * den[0])) best = 0;
   return best;
 }
 
