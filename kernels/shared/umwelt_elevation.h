@@ -85,34 +85,6 @@ UMW_FN uint umw_elev_cell(int cx, int cy, uint dimx, uint dimy, uint ringx, uint
                         nby, 0u);
 }
 
-/* umw_ray_inside for the x-y axes, without a loop. */
-UMW_FN int umw_elev_inside(int cx, int cy, int sx, int sy, uint dimx, uint dimy) {
-  int state = 1;
-  if (cx < 0) {
-    if (sx <= 0) return -1;
-    state = 0;
-  } else if (cx >= UMW_INT(dimx)) {
-    if (sx >= 0) return -1;
-    state = 0;
-  }
-  if (cy < 0) {
-    if (sy <= 0) return -1;
-    state = 0;
-  } else if (cy >= UMW_INT(dimy)) {
-    if (sy >= 0) return -1;
-    state = 0;
-  }
-  return state;
-}
-
-/* umw_ray_next for the x-y axes (z never steps), without a loop: the axis
- * whose crossing comes first, y on a tie, -1 when both are done. */
-UMW_FN int umw_elev_next(umw_i64 num[3], umw_i64 den[3], int left[3]) {
-  int best = left[1] > 0 ? 1 : -1;
-  if (left[0] > 0 && (best < 0 || num[0] * den[1] < num[1] * den[0])) best = 0;
-  return best;
-}
-
 #if defined(UMW_ELEV_SCAN) /* host code without atomics gets the rest */
 /* One ray from origin o to point p (world coordinates): traverse the 2-D grid
  * and update the scan aggregates. rx, ry, rz: the ROI's low corner; inv_res:
@@ -176,15 +148,15 @@ UMW_FN uint umw_elev_ray(float ox, float oy, float oz, float px, float py, float
   }
   umw_i64 za = q0z + umw_floordiv(tn * dz, td); /* z where the walk entered the current cell */
   bool touched = false;
-  /* One loop, and no loops inside it (umw_elev_inside / umw_elev_next are
-   * umw_ray_inside / umw_ray_next for two axes, written out): llvmpipe
+  /* One loop, and no loops inside it (umw_ray_inside / umw_ray_next are
+   * loop-free; z never steps here): llvmpipe
    * (lavapipe) ends an invocation's loops after 65535 iterations in all, so a
    * walk may take at most that many steps there; inside the ROI it takes at
    * most dims[0] + dims[1] + 1 <= 32769. */
   bool done = false;
   while (!done) {
-    const int state = umw_elev_inside(cur[0], cur[1], step[0], step[1], dimx, dimy);
-    const int axis = state < 0 ? -1 : umw_elev_next(num, den, left);
+    const int state = umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], dimx, dimy, 1u);
+    const int axis = state < 0 ? -1 : umw_ray_next(num, den, left);
     if (state < 0) {
       done = true; /* left the ROI for good */
     } else if (axis < 0 && hit) {
