@@ -22,6 +22,9 @@ option(UMWELT_WITH_VULKAN "Build the Vulkan backend" ${_vk_default})
 option(UMWELT_BUILD_TESTS "Build the tests" ON)
 option(UMWELT_BUILD_BENCH "Build the benchmarks" ON)
 option(UMWELT_WERROR "Treat warnings as errors" OFF)
+# Test fault injection (ContextOptions::fail, UMWELT_FAIL) is compiled in only when
+# asked for: scripts/run-tests and CI turn it on; a production build ignores UMWELT_FAIL.
+option(UMWELT_TEST_HOOKS "Compile in test-only fault injection" OFF)
 set(UMWELT_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
 if(UMWELT_WITH_OPENCL AND NOT OpenCL_FOUND)
@@ -47,6 +50,7 @@ endif()
 
 include(GNUInstallDirs)
 add_subdirectory(runtime)
+target_compile_definitions(umwelt PRIVATE UMWELT_TEST_HOOKS=$<BOOL:${UMWELT_TEST_HOOKS}>)
 add_subdirectory(pipelines)
 add_subdirectory(host)
 if(UMWELT_BUILD_TESTS)
@@ -66,4 +70,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/umweltConfigVersion
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/umweltConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/umweltConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
 
-message(STATUS "umwelt ${PROJECT_VERSION}: opencl=${UMWELT_WITH_OPENCL} vulkan=${UMWELT_WITH_VULKAN}")
+message(STATUS "umwelt ${PROJECT_VERSION}: opencl=${UMWELT_WITH_OPENCL} vulkan=${UMWELT_WITH_VULKAN} test_hooks=${UMWELT_TEST_HOOKS}")

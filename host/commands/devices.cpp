@@ -1,5 +1,6 @@
 // `umwelt devices`: what discovery finds, and which device `auto` would use.
 #include <cstdio>
+#include <cstdlib>
 
 #include "commands/commands.hpp"
 #include "umwelt/umwelt.hpp"
@@ -37,6 +38,12 @@ int devices(const std::vector<std::string>& args) {
   if (ctx.backend() == Backend::cpu && ctx.fallback_reason().empty())
     std::printf("  (no GPU found; software devices such as PoCL and lavapipe are used only when named, or with "
                 "UMWELT_AUTO_SOFTWARE=1)\n");
+  const char* fail = std::getenv("UMWELT_FAIL");
+  if (fault_injection_enabled())
+    std::printf("fault injection: on (a test build; UMWELT_FAIL=%s)\n", fail ? fail : "");
+  else if (fail && *fail)
+    std::printf("fault injection: off; UMWELT_FAIL is set and ignored (a production build; configure with "
+                "-DUMWELT_TEST_HOOKS=ON for tests)\n");
   return 0;
 }
 

@@ -27,16 +27,6 @@ ops::GridCoord to_roi(const VoxelCoord& global, const VoxelCoord& origin) {
   return c;
 }
 
-// Every element = `bits` (ops::fill takes a value of the tensor's dtype).
-void fill_bits(Context& ctx, const Tensor& t, std::uint32_t bits) {
-  if (t.dtype() == DType::f32)
-    ops::fill(ctx, t, std::bit_cast<float>(bits));
-  else if (t.dtype() == DType::i32)
-    ops::fill(ctx, t, std::bit_cast<std::int32_t>(bits));
-  else
-    ops::fill(ctx, t, bits);
-}
-
 }  // namespace
 
 std::vector<ChannelSpec> counter_channels(bool log_odds, bool marks) {
@@ -81,7 +71,7 @@ void VoxelGrid::init(std::vector<ChannelSpec> channels) {
   specs_ = std::move(channels);
   for (const ChannelSpec& s : specs_) {
     tensors_.push_back(ctx_->tensor(s.dtype, {geom_.storage_size()}));
-    fill_bits(*ctx_, tensors_.back(), s.empty_bits);
+    ops::fill_bits(*ctx_, tensors_.back(), s.empty_bits);
   }
 }
 
@@ -129,7 +119,7 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
   const std::vector<VoxelBox> entered = box_minus(new_roi, old_roi);
   for (std::size_t i = 0; i < specs_.size(); ++i) {
     if (everything) {
-      fill_bits(*ctx_, tensors_[i], specs_[i].empty_bits);
+      ops::fill_bits(*ctx_, tensors_[i], specs_[i].empty_bits);
       continue;
     }
     for (const VoxelBox& b : entered) {
@@ -195,7 +185,7 @@ void VoxelGrid::write(const std::string& name, const DenseBlock& block) {
 }
 
 void VoxelGrid::clear() {
-  for (std::size_t i = 0; i < tensors_.size(); ++i) fill_bits(*ctx_, tensors_[i], specs_[i].empty_bits);
+  for (std::size_t i = 0; i < tensors_.size(); ++i) ops::fill_bits(*ctx_, tensors_[i], specs_[i].empty_bits);
 }
 
 void VoxelGrid::set_store(VdbStore* store) {
@@ -257,7 +247,7 @@ VoxelGrid::ScanStats VoxelGrid::insert_scan(const Tensor& points, const Tensor& 
     if (!touched_.buffer().valid())
       touched_ = ctx_->tensor(DType::u32, {std::min<std::size_t>(geom_.storage_size(), std::size_t{8} << 20)});
     if (scan_mark_ >= (1u << 30)) {  // marks hold 2 * scan + 1 < 2^31: start the numbering again
-      fill_bits(*ctx_, channel("marks"), 0u);
+      ops::fill_bits(*ctx_, channel("marks"), 0u);
       scan_mark_ = 0;
     }
     const ops::ScanMarks marks{channel("marks"), touched_, ++scan_mark_};

@@ -113,7 +113,16 @@ Context::Context(const ContextOptions& options) {
           ? options.work_group_size
           : static_cast<std::uint32_t>(parse_u64(env_or("UMWELT_WORK_GROUP", "0"), "UMWELT_WORK_GROUP"));
   config.cache_dir = options.cache_dir;
+#if UMWELT_TEST_HOOKS
   config.faults = parse_faults(options.fail.empty() ? env_or("UMWELT_FAIL", "") : options.fail);
+#else
+  // A production build has no fault injection: UMWELT_FAIL is ignored (`umwelt devices`
+  // says so), and asking for it in code is an error rather than a silent no-op.
+  if (!options.fail.empty())
+    throw Error(ErrorCode::invalid_argument, "ContextOptions::fail (UMWELT_FAIL) `" + options.fail +
+                                                 "`: this build has no fault injection (configure with "
+                                                 "-DUMWELT_TEST_HOOKS=ON)");
+#endif
   const bool allow_software = options.allow_software_devices || env_or("UMWELT_AUTO_SOFTWARE", "0") == "1";
 
   if (requested == "auto") {
@@ -158,8 +167,7 @@ Context::~Context() {
     }
   }
 }
-Context::Context(Context&&) noexcept = default;
-Context& Context::operator=(Context&&) noexcept = default;
+bool fault_injection_enabled() { return UMWELT_TEST_HOOKS != 0; }
 
 Backend Context::backend() const { return impl_->info().backend; }
 const DeviceInfo& Context::device() const { return impl_->info(); }

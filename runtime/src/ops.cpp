@@ -3,6 +3,7 @@
 #include "umwelt/ops.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -97,6 +98,14 @@ Event elementwise(Context& ctx, std::string_view entry, std::uint32_t op, const 
   return all;
 }
 
+Tensor contiguous_f32(Context& ctx, const Tensor& in, Event& ev) {
+  if (in.is_contiguous()) return in;
+  Tensor tmp = ctx.tensor(DType::f32, in.shape());
+  ev.append(copy(ctx, in, tmp));
+  return tmp;
+}
+}  // namespace
+
 Event fill_bits(Context& ctx, const Tensor& out, std::uint32_t bits) {
   const std::string name = "fill";
   check_owner(ctx, out, name, "out");
@@ -107,27 +116,27 @@ Event fill_bits(Context& ctx, const Tensor& out, std::uint32_t bits) {
   return launch(ctx, "fill", {&out.buffer()}, p, u32(out.numel(), name, "element count"));
 }
 
-Tensor contiguous_f32(Context& ctx, const Tensor& in, Event& ev) {
-  if (in.is_contiguous()) return in;
-  Tensor tmp = ctx.tensor(DType::f32, in.shape());
-  ev.append(copy(ctx, in, tmp));
-  return tmp;
-}
-}  // namespace
-
-Event fill(Context& ctx, const Tensor& out, float value) {
-  if (out.dtype() != DType::f32) fail("fill", "a float value for " + out.describe());
-  std::uint32_t bits;
-  std::memcpy(&bits, &value, 4);
-  return fill_bits(ctx, out, bits);
-}
-Event fill(Context& ctx, const Tensor& out, std::int32_t value) {
-  if (out.dtype() != DType::i32) fail("fill", "an i32 value for " + out.describe());
-  return fill_bits(ctx, out, static_cast<std::uint32_t>(value));
-}
-Event fill(Context& ctx, const Tensor& out, std::uint32_t value) {
-  if (out.dtype() != DType::u32) fail("fill", "a u32 value for " + out.describe());
-  return fill_bits(ctx, out, value);
+Event fill(Context& ctx, const Tensor& out, double value) {
+  const std::string name = "fill";
+  auto refuse = [&](const char* why) {
+    fail(name, "value " + std::to_string(value) + " for " + out.describe() + ": " + why);
+  };
+  switch (out.dtype()) {
+    case DType::f32: {
+      const float f = static_cast<float>(value);
+      if (std::isfinite(value) && !std::isfinite(f)) refuse("beyond the range of f32");
+      return fill_bits(ctx, out, std::bit_cast<std::uint32_t>(f));
+    }
+    case DType::i32:
+      if (!(value >= -2147483648.0 && value <= 2147483647.0) || value != std::floor(value))
+        refuse("not an integer in the range of i32");
+      return fill_bits(ctx, out, static_cast<std::uint32_t>(static_cast<std::int32_t>(value)));
+    case DType::u32:
+      if (!(value >= 0.0 && value <= 4294967295.0) || value != std::floor(value))
+        refuse("not an integer in the range of u32");
+      return fill_bits(ctx, out, static_cast<std::uint32_t>(value));
+  }
+  fail(name, "unknown dtype of " + out.describe());
 }
 
 Event copy(Context& ctx, const Tensor& src, const Tensor& dst) {

@@ -208,12 +208,34 @@ TEST_P(Elementwise, StridedOutputAndOffsets) {
   EXPECT_EQ(all[3 + r * c], -1.f);
 }
 
+// One fill for every dtype: the value is converted to the tensor's dtype, and
+// values the dtype cannot hold are refused (not wrapped or truncated).
+TEST_P(Elementwise, FillConvertsTheValueToTheDtype) {
+  Tensor f = ctx().tensor(DType::f32, {5}), i = ctx().tensor(DType::i32, {5}), u = ctx().tensor(DType::u32, {5});
+  ops::fill(ctx(), f, 0);
+  EXPECT_TRUE(all_same(f.download<float>(), std::vector<float>(5, 0.f)));
+  ops::fill(ctx(), f, 1.0);
+  EXPECT_TRUE(all_same(f.download<float>(), std::vector<float>(5, 1.f)));
+  ops::fill(ctx(), f, -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(f.download<float>()[4], -std::numeric_limits<float>::infinity());
+  ops::fill(ctx(), i, -2147483648.0);
+  EXPECT_EQ(i.download<std::int32_t>()[0], std::numeric_limits<std::int32_t>::min());
+  ops::fill(ctx(), u, 4294967295u);
+  EXPECT_EQ(u.download<std::uint32_t>()[3], 4294967295u);
+  ops::fill_bits(ctx(), f, 0x7fc00123u);  // a NaN with a payload, bit for bit
+  EXPECT_EQ(Tensor(f.buffer(), DType::u32, {5}).download<std::uint32_t>()[2], 0x7fc00123u);
+  expect_invalid([&] { ops::fill(ctx(), f, 1e300); }, "f32");
+  expect_invalid([&] { ops::fill(ctx(), i, 2147483648.0); }, "i32");
+  expect_invalid([&] { ops::fill(ctx(), u, -1); }, "u32");
+  expect_invalid([&] { ops::fill(ctx(), u, std::nan("")); }, "u32");
+}
+
 TEST_P(Elementwise, RejectsBadViews) {
   Tensor a = ctx().tensor(DType::f32, {3, 4}), b = ctx().tensor(DType::f32, {5}), o = ctx().tensor(DType::f32, {3, 4});
   Tensor i = ctx().tensor(DType::i32, {3, 4});
   expect_invalid([&] { ops::add(ctx(), a, b, o); }, "broadcast");
   expect_invalid([&] { ops::add(ctx(), a, i, o); }, "dtype");
-  expect_invalid([&] { ops::fill(ctx(), a, std::int32_t(1)); }, "i32");
+  expect_invalid([&] { ops::fill(ctx(), i, 1.5); }, "i32");
   expect_invalid([&] { ops::copy(ctx(), a, b); }, "size");
   expect_invalid([&] { Tensor(a.buffer(), DType::f32, {13}); }, "reaches element");
   ContextOptions other;

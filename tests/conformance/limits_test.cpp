@@ -139,6 +139,7 @@ TEST_P(Limits, MemoryBudgetIsEnforcedAndReleased) {
 // succeeds with the right answer or reports out_of_memory, and the context
 // stays usable afterwards.
 TEST_P(Limits, InjectedAllocationFailureAtEveryStep) {
+  UMWELT_REQUIRE_FAULT_INJECTION();
   auto x = random_floats(300000, 8);
   const auto ref = naive::sum(x);
   // The reduction allocates in, s, and two temporaries (values, indices) per pass.

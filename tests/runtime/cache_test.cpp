@@ -125,19 +125,27 @@ TEST(KernelCache, OpenClBinariesAreCachedAndCorruptOnesRebuilt) {
   auto files = entries(dir / "opencl");
   const std::size_t families = detail::kernel_families().size();
   ASSERT_EQ(files.size(), families) << "one binary per kernel family";
-  std::map<fs::path, std::vector<unsigned char>> good;
+  std::map<fs::path, std::vector<unsigned char>> bad;
   for (const auto& f : files) {
-    good[f] = read_file(f);
-    auto bad = good[f];
-    for (std::size_t i = bad.size() / 2; i < bad.size() / 2 + 64 && i < bad.size(); ++i) bad[i] ^= 0x5a;
-    write_file(f, bad);
+    bad[f] = read_file(f);
+    for (std::size_t i = bad[f].size() / 2; i < bad[f].size() / 2 + 64 && i < bad[f].size(); ++i) bad[f][i] ^= 0x5a;
+    write_file(f, bad[f]);
   }
-  write_file(files[0], {'U', 'M', 'W'});  // and one truncated to nothing useful
+  bad[files[0]] = {'U', 'M', 'W'};  // and one truncated to nothing useful
+  write_file(files[0], bad[files[0]]);
   {
     Context c(options(Backend::opencl, dir));
     EXPECT_TRUE(sums_correctly(c));
   }
-  for (const auto& f : files) EXPECT_EQ(read_file(f).size(), good[f].size()) << f << " was not rebuilt";
+  // Every corrupt entry was replaced. Not by the same bytes as the first time:
+  // PoCL's program binary changes with the state of its own kernel cache.
+  for (const auto& f : files) EXPECT_NE(read_file(f), bad[f]) << f << " was not rebuilt";
+  // ... and what replaced them is a binary the driver accepts and that computes correctly.
+  {
+    Context c(options(Backend::opencl, dir));
+    EXPECT_TRUE(sums_correctly(c));
+  }
+  EXPECT_EQ(entries(dir / "opencl").size(), families);
 
   // Build options are part of the key: another work-group size is another binary.
   ContextOptions o = options(Backend::opencl, dir);

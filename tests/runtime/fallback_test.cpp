@@ -41,6 +41,7 @@ void expect_error(const ContextOptions& o, ErrorCode code, std::initializer_list
 }
 
 TEST(Fallback, ExplicitBackendThatFailsToStartIsAnError) {
+  UMWELT_REQUIRE_FAULT_INJECTION();
   for (Backend b : {Backend::opencl, Backend::vulkan}) {
     ContextOptions o;
     o.backend = std::string(to_string(b));
@@ -50,6 +51,7 @@ TEST(Fallback, ExplicitBackendThatFailsToStartIsAnError) {
 }
 
 TEST(Fallback, ExplicitBackendWithAKernelThatFailsToBuildIsAnError) {
+  UMWELT_REQUIRE_FAULT_INJECTION();
   for (Backend b : {Backend::opencl, Backend::vulkan}) {
     if (!have(b)) continue;
     ContextOptions o;
@@ -60,6 +62,7 @@ TEST(Fallback, ExplicitBackendWithAKernelThatFailsToBuildIsAnError) {
 }
 
 TEST(Fallback, AutoFallsBackToCpuWhenTheChosenBackendFailsToStart) {
+  UMWELT_REQUIRE_FAULT_INJECTION();
   REQUIRE_OR_SKIP(Backend::vulkan);
   ContextOptions o;
   o.backend = "auto";
@@ -71,6 +74,7 @@ TEST(Fallback, AutoFallsBackToCpuWhenTheChosenBackendFailsToStart) {
 }
 
 TEST(Fallback, AutoFallsBackToCpuWhenAKernelFailsToBuild) {
+  UMWELT_REQUIRE_FAULT_INJECTION();
   REQUIRE_OR_SKIP(Backend::vulkan);
   ContextOptions o;
   o.backend = "auto";
@@ -106,11 +110,30 @@ TEST(Fallback, EnvironmentChoosesTheBackend) {
   ::setenv("UMWELT_BACKEND", "cpu", 1);
   Context c;
   EXPECT_EQ(c.backend(), Backend::cpu);
+  ::unsetenv("UMWELT_BACKEND");
+  UMWELT_REQUIRE_FAULT_INJECTION();
   ::setenv("UMWELT_BACKEND", "opencl", 1);
   ::setenv("UMWELT_FAIL", "opencl", 1);
   EXPECT_THROW(Context(), Error);
   ::unsetenv("UMWELT_FAIL");
   ::unsetenv("UMWELT_BACKEND");
+}
+
+// Fault injection exists only in builds configured for tests: a production
+// build ignores UMWELT_FAIL and refuses ContextOptions::fail.
+TEST(Fallback, FaultInjectionOnlyInTestBuilds) {
+  ::setenv("UMWELT_FAIL", "cpu", 1);
+  ContextOptions o;
+  o.backend = "cpu";
+  if (fault_injection_enabled()) {
+    expect_error(o, ErrorCode::backend_unavailable, {"fault injection"});
+  } else {
+    Context c(o);
+    EXPECT_EQ(c.backend(), Backend::cpu);
+    o.fail = "alloc:1";
+    expect_error(o, ErrorCode::invalid_argument, {"no fault injection", "UMWELT_TEST_HOOKS"});
+  }
+  ::unsetenv("UMWELT_FAIL");
 }
 
 TEST(Fallback, BadOptionsAreClearErrors) {

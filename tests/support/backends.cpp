@@ -43,6 +43,11 @@ bool peers_required() {
   return env && std::string(env) == "1";
 }
 
+bool test_hooks_required() {
+  const char* env = std::getenv("UMWELT_REQUIRE_TEST_HOOKS");
+  return env && std::string(env) == "1";
+}
+
 std::string param_name(const testing::TestParamInfo<DeviceParam>& info) { return info.param.name; }
 
 }  // namespace umwelt::test

@@ -24,6 +24,9 @@ Context& context_for(const DeviceParam& p);
 std::vector<std::string> required_backends();
 // True when UMWELT_REQUIRE_PEERS=1: a missing peer fails instead of skipping.
 bool peers_required();
+// True when UMWELT_REQUIRE_TEST_HOOKS=1 (scripts/run-tests, CI): a build without
+// fault injection fails the tests that need it instead of skipping them.
+bool test_hooks_required();
 
 std::string param_name(const testing::TestParamInfo<DeviceParam>& info);
 // How gtest prints a device in failure messages.
@@ -36,6 +39,18 @@ class BackendTest : public testing::TestWithParam<DeviceParam> {
 };
 
 }  // namespace umwelt::test
+
+// For tests of the failure paths: they need ContextOptions::fail, which only
+// builds configured with -DUMWELT_TEST_HOOKS=ON have.
+#define UMWELT_REQUIRE_FAULT_INJECTION()                                                          \
+  do {                                                                                            \
+    if (!umwelt::fault_injection_enabled()) {                                                     \
+      if (umwelt::test::test_hooks_required())                                                    \
+        FAIL() << "UMWELT_REQUIRE_TEST_HOOKS=1 but this build has no fault injection "            \
+                  "(configure with -DUMWELT_TEST_HOOKS=ON)";                                      \
+      GTEST_SKIP() << "this build has no fault injection (-DUMWELT_TEST_HOOKS=ON)";               \
+    }                                                                                             \
+  } while (0)
 
 #define UMWELT_INSTANTIATE_BACKENDS(Suite) \
   INSTANTIATE_TEST_SUITE_P(Backends, Suite, testing::ValuesIn(umwelt::test::all_devices()), umwelt::test::param_name)

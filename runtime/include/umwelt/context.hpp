@@ -27,7 +27,9 @@ struct ContextOptions {
   std::string cache_dir;             // kernel caches (UMWELT_CACHE_DIR; default $XDG_CACHE_HOME/umwelt)
   // Test-only fault injection (UMWELT_FAIL), comma separated: "opencl" makes that backend
   // fail to start, "vulkan:reduce" makes that kernel family fail to build there,
-  // "alloc:3" makes the 3rd allocation of the context fail.
+  // "alloc:3" makes the 3rd allocation of the context fail. Only in builds configured
+  // with -DUMWELT_TEST_HOOKS=ON (fault_injection_enabled()); elsewhere a non-empty
+  // value is an Error and UMWELT_FAIL is ignored.
   std::string fail;
 };
 
@@ -48,12 +50,18 @@ class Event {
   std::vector<std::shared_ptr<detail::DispatchRecord>> records_;
 };
 
+// Whether this build has test fault injection (ContextOptions::fail, UMWELT_FAIL).
+bool fault_injection_enabled();
+
+// Networks, grids and maps keep a reference to the Context they were made on,
+// so a Context cannot be copied or moved: create it where it lives (or hold it
+// in a std::unique_ptr / std::optional that is never reassigned while in use).
 class Context {
  public:
   explicit Context(const ContextOptions& options = {});
   ~Context();
-  Context(Context&&) noexcept;
-  Context& operator=(Context&&) noexcept;
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
 
   Backend backend() const;
   const DeviceInfo& device() const;

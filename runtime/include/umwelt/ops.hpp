@@ -19,10 +19,15 @@ enum class BinaryOp { add, sub, mul, div, max, min, prelu };
 enum class ReduceOp { sum, max, argmax };
 
 // ---- elementwise family -------------------------------------------------
-// Sets every element of `out` (any dtype, contiguous) to `value`.
-Event fill(Context& ctx, const Tensor& out, float value);
-Event fill(Context& ctx, const Tensor& out, std::int32_t value);
-Event fill(Context& ctx, const Tensor& out, std::uint32_t value);
+// Sets every element of `out` (any dtype, contiguous) to `value` converted to
+// out's dtype: f32 takes the nearest float (a finite value beyond float's range
+// is an error), i32 and u32 only integers in their range (1.5 into i32, -1 into
+// u32 are errors). One overload, so fill(ctx, t, 0) and fill(ctx, t, 1.0) both mean
+// what they say whatever t's dtype.
+Event fill(Context& ctx, const Tensor& out, double value);
+// Sets every element of `out` (any dtype, contiguous) to the 32-bit pattern `bits`
+// (e.g. +inf as 0x7f800000 for an unknown height, or a NaN with a payload).
+Event fill_bits(Context& ctx, const Tensor& out, std::uint32_t bits);
 // dst = src. Same dtype and element count; contiguous views of any dtype, or
 // strided f32 views of the same shape.
 Event copy(Context& ctx, const Tensor& src, const Tensor& dst);
