@@ -27,6 +27,7 @@ std::uint64_t parse_u64(const std::string& text, const char* what) {
   }
 }
 
+#if UMWELT_TEST_HOOKS
 detail::FaultPlan parse_faults(const std::string& spec) {
   detail::FaultPlan plan;
   std::stringstream ss(spec);
@@ -45,6 +46,7 @@ detail::FaultPlan parse_faults(const std::string& spec) {
   }
   return plan;
 }
+#endif
 
 std::shared_ptr<BackendImpl> start_backend(Backend b, const detail::BackendConfig& config) {
   if (config.faults.backend_fails(b))
