@@ -39,6 +39,8 @@ find_package(Threads REQUIRED)
 # ONNX import (host/onnx): Debian's libonnx-dev and libprotobuf-dev.
 find_package(Protobuf REQUIRED)
 find_package(ONNX CONFIG REQUIRED)
+# Kernel-cache entries carry an HMAC-SHA256 (runtime/src/cache.cpp): Debian's libssl-dev.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 add_library(umwelt_warnings INTERFACE)
 target_compile_options(umwelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
@@ -51,6 +53,7 @@ endif()
 include(GNUInstallDirs)
 add_subdirectory(runtime)
 target_compile_definitions(umwelt PRIVATE UMWELT_TEST_HOOKS=$<BOOL:${UMWELT_TEST_HOOKS}>)
+target_link_libraries(umwelt PRIVATE OpenSSL::Crypto)
 add_subdirectory(pipelines)
 add_subdirectory(host)
 if(UMWELT_BUILD_TESTS)

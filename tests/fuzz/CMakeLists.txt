@@ -10,6 +10,8 @@ endif()
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 add_executable(fuzz_disk_cache disk_cache_fuzz.cpp ${root}/runtime/src/cache.cpp)
 target_include_directories(fuzz_disk_cache PRIVATE ${root}/runtime/src)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+target_link_libraries(fuzz_disk_cache PRIVATE OpenSSL::Crypto)
 target_compile_options(fuzz_disk_cache PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
 target_link_options(fuzz_disk_cache PRIVATE -fsanitize=fuzzer,address,undefined)
 

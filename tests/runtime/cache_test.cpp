@@ -1,7 +1,12 @@
 // The on-disk kernel caches: entries are verified on read, written
 // atomically, and a corrupt entry is rebuilt rather than trusted.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -96,6 +101,128 @@ TEST(DiskCache, ParallelWritersNeverExposeAPartialEntry) {
   for (const auto& e : entries(dir / "t")) EXPECT_EQ(e.extension(), ".bin") << "left behind: " << e;
 }
 
+// The bytes of an entry as an older or forged writer would lay them out: a
+// consistent envelope (magic, key, payload length) whose MAC the writer could
+// not compute without the owner's secret.
+std::vector<unsigned char> forged_entry(const std::string& key, const std::vector<unsigned char>& payload) {
+  std::vector<unsigned char> out = {'U', 'M', 'W', 'C', 'A', 'C', 'H', '2'};
+  auto put = [&](std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i)));
+  };
+  put(key.size());
+  out.insert(out.end(), key.begin(), key.end());
+  put(payload.size());
+  out.insert(out.end(), payload.begin(), payload.end());
+  const std::uint64_t sum = detail::fnv1a64(payload.data(), payload.size());
+  for (int i = 0; i < 32; ++i) out.push_back(static_cast<unsigned char>(sum >> (8 * (i % 8))));
+  return out;
+}
+
+TEST(DiskCache, EntriesTheLibraryDidNotWriteAreRejected) {
+  const fs::path dir = fresh_dir("forged");
+  DiskCache cache(dir.string(), "t");
+  const std::vector<unsigned char> payload(1000, 7);
+  ASSERT_TRUE(cache.write("key", payload));
+  // A consistent envelope around a truncated payload (what crashed PoCL) is not trusted.
+  write_file(cache.path_for("key"), forged_entry("key", std::vector<unsigned char>(payload.begin(), payload.begin() + 300)));
+  EXPECT_FALSE(cache.read("key").has_value());
+  // Nor is the old format with its (unkeyed) checksum.
+  auto old = forged_entry("key", payload);
+  old[7] = '1';
+  write_file(cache.path_for("key"), old);
+  EXPECT_FALSE(cache.read("key").has_value());
+  // A secret others may read is no secret: the cache is not used.
+  ASSERT_TRUE(cache.write("key", payload));
+  fs::permissions(dir / "secret", fs::perms::group_read, fs::perm_options::add);
+  EXPECT_FALSE(cache.read("key").has_value());
+  EXPECT_NE(cache.disabled_reason().find("secret"), std::string::npos) << cache.disabled_reason();
+}
+
+TEST(DiskCache, SpecialFilesAreAbsentNotAHangOrAnError) {
+  const fs::path dir = fresh_dir("special");
+  DiskCache cache(dir.string(), "t");
+  ASSERT_TRUE(cache.write("seed", {1, 2, 3}));  // directories and the secret exist
+  const std::string fifo = cache.path_for("fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_FALSE(cache.read("fifo").has_value());  // would block forever on open or read
+  fs::create_symlink("/dev/zero", cache.path_for("zero"));
+  EXPECT_FALSE(cache.read("zero").has_value());  // would read without bound
+  fs::create_directory(cache.path_for("dir"));
+  EXPECT_FALSE(cache.read("dir").has_value());  // threw basic_filebuf::underflow before
+  EXPECT_FALSE(cache.write("dir", {4}));        // cannot replace a directory
+  // A file far beyond the cap is refused from its size alone (sparse: nothing to read).
+  const std::string big = cache.path_for("big");
+  write_file(big, {'U', 'M', 'W'});
+  fs::resize_file(big, DiskCache::kMaxEntryBytes + 1);
+  EXPECT_FALSE(cache.read("big").has_value());
+  EXPECT_EQ(cache.read("seed").value(), (std::vector<unsigned char>{1, 2, 3}));
+}
+
+TEST(DiskCache, DirectoriesAndEntriesOfOtherUsersAreNotTrusted) {
+  const fs::path dir = fresh_dir("owners");
+  DiskCache cache(dir.string(), "t");
+  ASSERT_TRUE(cache.write("key", {9, 9}));
+  // An entry others may write is not read.
+  fs::permissions(cache.path_for("key"), fs::perms::others_write, fs::perm_options::add);
+  EXPECT_FALSE(cache.read("key").has_value());
+  ASSERT_TRUE(cache.write("key", {9, 9}));  // replaced by a private one
+  EXPECT_TRUE(cache.read("key").has_value());
+  // A directory others may write: the cache is off, nothing read or written.
+  fs::permissions(dir / "t", fs::perms::others_write, fs::perm_options::add);
+  EXPECT_FALSE(cache.read("key").has_value());
+  EXPECT_FALSE(cache.write("key2", {1}));
+  EXPECT_NE(cache.disabled_reason().find("writable by other users"), std::string::npos) << cache.disabled_reason();
+  fs::permissions(dir / "t", fs::perms::others_write, fs::perm_options::remove);
+  EXPECT_TRUE(cache.read("key").has_value());
+  if (::geteuid() != 0) GTEST_SKIP() << "changing owners needs root (CI runs as root)";
+  // Owned by another user (nobody): an entry, then the whole directory.
+  ASSERT_EQ(::chown(cache.path_for("key").c_str(), 65534, 65534), 0);
+  EXPECT_FALSE(cache.read("key").has_value());
+  ASSERT_TRUE(cache.write("key", {9, 9}));
+  ASSERT_EQ(::chown((dir / "t").c_str(), 65534, 65534), 0);
+  EXPECT_FALSE(cache.read("key").has_value());
+  EXPECT_NE(cache.disabled_reason().find("belongs to uid 65534"), std::string::npos) << cache.disabled_reason();
+}
+
+// Restores one environment variable when it goes out of scope.
+struct EnvGuard {
+  std::string name;
+  std::optional<std::string> old;
+  explicit EnvGuard(std::string n) : name(std::move(n)) {
+    if (const char* v = std::getenv(name.c_str())) old = v;
+  }
+  ~EnvGuard() {
+    if (old)
+      ::setenv(name.c_str(), old->c_str(), 1);
+    else
+      ::unsetenv(name.c_str());
+  }
+};
+
+TEST(DiskCache, WithoutAHomeTheDefaultIsPrivateToTheUser) {
+  EnvGuard a("UMWELT_CACHE_DIR"), b("XDG_CACHE_HOME"), c("HOME"), d("TMPDIR");
+  const fs::path tmp = fresh_dir("home");
+  ::unsetenv("UMWELT_CACHE_DIR");
+  ::unsetenv("XDG_CACHE_HOME");
+  ::unsetenv("HOME");
+  ::setenv("TMPDIR", tmp.c_str(), 1);
+  const fs::path root = tmp / ("umwelt-cache-" + std::to_string(::geteuid()));
+  DiskCache cache("", "t");
+  EXPECT_EQ(fs::path(cache.dir()), root / "t");
+  ASSERT_TRUE(cache.write("key", {5}));
+  struct stat st {};
+  ASSERT_EQ(::stat(root.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 077, 0u) << "the per-user cache directory must be private";
+  EXPECT_EQ(cache.read("key").value(), std::vector<unsigned char>{5});
+  // Someone else's directory at that name (planted before we ran) is refused.
+  fs::remove_all(root);
+  fs::create_directories(root);
+  fs::permissions(root, fs::perms::all);  // 0777, as a planted one would be
+  DiskCache planted("", "t");
+  EXPECT_FALSE(planted.write("key", {5}));
+  EXPECT_FALSE(planted.read("key").has_value());
+}
+
 ContextOptions options(Backend b, const fs::path& dir) {
   ContextOptions o;
   o.backend = std::string(to_string(b));
@@ -146,6 +273,24 @@ TEST(KernelCache, OpenClBinariesAreCachedAndCorruptOnesRebuilt) {
     EXPECT_TRUE(sums_correctly(c));
   }
   EXPECT_EQ(entries(dir / "opencl").size(), families);
+
+  // A truncated binary inside a consistent envelope crashed PoCL on load; now it
+  // never reaches the driver: the program is built from source and works.
+  for (const auto& f : files) {
+    const auto bytes = read_file(f);
+    ASSERT_GT(bytes.size(), 16u);
+    std::size_t key_len = 0;
+    for (int i = 0; i < 8; ++i) key_len |= std::size_t{bytes[8 + static_cast<std::size_t>(i)]} << (8 * i);
+    ASSERT_LT(16 + key_len + 8, bytes.size());
+    const std::string key(bytes.begin() + 16, bytes.begin() + 16 + static_cast<std::ptrdiff_t>(key_len));
+    const std::vector<unsigned char> binary(bytes.begin() + static_cast<std::ptrdiff_t>(16 + key_len + 8),
+                                            bytes.end() - 32);
+    write_file(f, forged_entry(key, std::vector<unsigned char>(binary.begin(), binary.begin() + binary.size() / 3)));
+  }
+  {
+    Context c(options(Backend::opencl, dir));
+    EXPECT_TRUE(sums_correctly(c));
+  }
 
   // Build options are part of the key: another work-group size is another binary.
   ContextOptions o = options(Backend::opencl, dir);
