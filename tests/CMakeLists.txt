@@ -20,7 +20,8 @@ add_executable(umwelt_conformance
   conformance/occupancy_input_test.cpp
   conformance/elevation_test.cpp
   conformance/grid_test.cpp
-  conformance/raycast_test.cpp)
+  conformance/raycast_test.cpp
+  runtime/threads_test.cpp)
 target_link_libraries(umwelt_conformance PRIVATE umwelt_test_support GTest::gtest_main)
 # The traversal against OctoMap's computeRayKeys / insertPointCloud (Debian
 # liboctomap-dev): without OctoMap the tests skip, or fail under UMWELT_REQUIRE_PEERS=1.

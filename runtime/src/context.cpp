@@ -1,30 +1,41 @@
 // Context creation: backend choice, fallback to cpu, and the Buffer/Event handles.
 #include "umwelt/context.hpp"
 
+#include <charconv>
 #include <cstdlib>
+#include <limits>
+#include <mutex>
 #include <sstream>
 
 #include "backend.hpp"
+#include "driver_lock.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt {
 namespace {
 using detail::BackendImpl;
 
+[[noreturn]] void fail_option(const std::string& what, const std::string& value) {
+  throw Error(ErrorCode::invalid_argument, what + " = " + value + " is out of range");
+}
+
 std::string env_or(const char* name, const std::string& fallback) {
   const char* v = std::getenv(name);
   return (v && *v) ? std::string(v) : fallback;
 }
 
-std::uint64_t parse_u64(const std::string& text, const char* what) {
-  try {
-    std::size_t used = 0;
-    const unsigned long long v = std::stoull(text, &used);
-    if (used != text.size()) throw std::invalid_argument(text);
-    return v;
-  } catch (const std::exception&) {
+// A whole decimal number in [lo, hi]: no sign, no spaces, no suffix, no wrap-around
+// (std::stoull would take "-5" as 2^64 - 5).
+std::uint64_t parse_u64(const std::string& text, const char* what, std::uint64_t lo = 0,
+                        std::uint64_t hi = std::numeric_limits<std::uint64_t>::max()) {
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || r.ec == std::errc::invalid_argument || r.ptr != text.data() + text.size())
     throw Error(ErrorCode::invalid_argument, std::string(what) + ": `" + text + "` is not a non-negative integer");
-  }
+  if (r.ec == std::errc::result_out_of_range || v < lo || v > hi)
+    throw Error(ErrorCode::invalid_argument, std::string(what) + ": `" + text + "` is outside [" + std::to_string(lo) +
+                                                 ", " + std::to_string(hi) + "]");
+  return v;
 }
 
 #if UMWELT_TEST_HOOKS
@@ -35,7 +46,7 @@ detail::FaultPlan parse_faults(const std::string& spec) {
   while (std::getline(ss, item, ',')) {
     if (item.empty()) continue;
     if (item.rfind("alloc:", 0) == 0) {
-      plan.fail_allocation = parse_u64(item.substr(6), "UMWELT_FAIL alloc");
+      plan.fail_allocation = parse_u64(item.substr(6), "UMWELT_FAIL alloc", 1);
     } else if (item.find(':') != std::string::npos) {
       plan.failing_kernels.push_back(item);
     } else if (parse_backend(item)) {
@@ -82,38 +93,46 @@ std::shared_ptr<BackendImpl> start_backend(Backend b, const detail::BackendConfi
   return impl;
 }
 
-// The device `auto` prefers: a GPU through Vulkan, then through OpenCL; then,
-// only when allowed, a software device in the same order. nullopt: use cpu.
+// The devices `auto` tries, in order: GPUs through Vulkan, then GPUs through
+// OpenCL; then, only when allowed, software devices in the same order. The first
+// that starts and builds every family wins; cpu when none does (or there is none).
 struct AutoChoice {
   Backend backend;
   int device_index;
 };
-std::optional<AutoChoice> auto_choice(bool allow_software) {
+std::vector<AutoChoice> auto_candidates(bool allow_software) {
   const auto reports = discover_devices();
+  std::vector<AutoChoice> out;
   for (bool software : {false, true}) {
     if (software && !allow_software) break;
     for (Backend b : {Backend::vulkan, Backend::opencl})
       for (const auto& report : reports)
         if (report.backend == b)
           for (const auto& d : report.devices)
-            if (software ? d.software : d.is_gpu()) return AutoChoice{b, d.index};
+            if (software ? d.software : d.is_gpu()) out.push_back({b, d.index});
   }
-  return std::nullopt;
+  return out;
 }
 }  // namespace
 
 Context::Context(const ContextOptions& options) {
+  const std::lock_guard<std::recursive_mutex> lock(detail::driver_lock());
   detail::BackendConfig config;
   const std::string requested = options.backend.empty() ? env_or("UMWELT_BACKEND", "auto") : options.backend;
+  if (options.device_index < -1) fail_option("ContextOptions::device_index", std::to_string(options.device_index));
+  if (options.threads < 0) fail_option("ContextOptions::threads", std::to_string(options.threads));
   config.device_index = options.device_index >= 0
                             ? options.device_index
-                            : static_cast<int>(parse_u64(env_or("UMWELT_DEVICE", "0"), "UMWELT_DEVICE"));
-  config.threads = options.threads > 0 ? options.threads
-                                       : static_cast<int>(parse_u64(env_or("UMWELT_THREADS", "0"), "UMWELT_THREADS"));
+                            : static_cast<int>(parse_u64(env_or("UMWELT_DEVICE", "0"), "UMWELT_DEVICE", 0, 1023));
+  // 0: every core
+  config.threads = options.threads > 0
+                       ? options.threads
+                       : static_cast<int>(parse_u64(env_or("UMWELT_THREADS", "0"), "UMWELT_THREADS", 0, 4096));
+  // 0: the device's default; a power of two (checked by the backend)
   config.work_group_size =
       options.work_group_size != 0
           ? options.work_group_size
-          : static_cast<std::uint32_t>(parse_u64(env_or("UMWELT_WORK_GROUP", "0"), "UMWELT_WORK_GROUP"));
+          : static_cast<std::uint32_t>(parse_u64(env_or("UMWELT_WORK_GROUP", "0"), "UMWELT_WORK_GROUP", 0, 65536));
   config.cache_dir = options.cache_dir;
 #if UMWELT_TEST_HOOKS
   config.faults = parse_faults(options.fail.empty() ? env_or("UMWELT_FAIL", "") : options.fail);
@@ -128,17 +147,19 @@ Context::Context(const ContextOptions& options) {
   const bool allow_software = options.allow_software_devices || env_or("UMWELT_AUTO_SOFTWARE", "0") == "1";
 
   if (requested == "auto") {
-    if (auto choice = auto_choice(allow_software)) {
+    for (const AutoChoice& choice : auto_candidates(allow_software)) {
       detail::BackendConfig device_config = config;
-      device_config.device_index = choice->device_index;
+      device_config.device_index = choice.device_index;
       try {
-        impl_ = start_backend(choice->backend, device_config);
+        impl_ = start_backend(choice.backend, device_config);
+        break;
       } catch (const Error& e) {
-        fallback_reason_ = std::string(e.what());
-        detail::log_info("auto: " + std::string(to_string(choice->backend)) +
-                         " is unusable, running everything on cpu: " + fallback_reason_);
+        fallback_reason_ += (fallback_reason_.empty() ? "" : "; ") + std::string(e.what());
+        detail::log_info("auto: " + std::string(to_string(choice.backend)) + " device " +
+                         std::to_string(choice.device_index) + " is unusable: " + e.what());
       }
     }
+    if (!impl_ && !fallback_reason_.empty()) detail::log_info("auto: running everything on cpu");
     config.device_index = 0;  // the cpu backend has one device
     if (!impl_) impl_ = start_backend(Backend::cpu, config);
   } else if (auto b = parse_backend(requested)) {
@@ -154,7 +175,7 @@ Context::Context(const ContextOptions& options) {
 
   const std::string budget_env = env_or("UMWELT_MEMORY_BUDGET", "");
   std::uint64_t budget = options.memory_budget;
-  if (budget == 0 && !budget_env.empty()) budget = parse_u64(budget_env, "UMWELT_MEMORY_BUDGET");
+  if (budget == 0 && !budget_env.empty()) budget = parse_u64(budget_env, "UMWELT_MEMORY_BUDGET", 1);
   if (budget == 0) budget = impl_->info().global_memory;
   impl_->set_budget(budget);
   impl_->set_faults(config.faults);

@@ -1,6 +1,7 @@
 #include "umwelt/device.hpp"
 
 #include "backend.hpp"
+#include "driver_lock.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt {
@@ -46,7 +47,15 @@ BackendReport report(Backend b, F&& list) {
 }
 }  // namespace
 
+namespace detail {
+std::recursive_mutex& driver_lock() {
+  static std::recursive_mutex m;
+  return m;
+}
+}  // namespace detail
+
 std::vector<BackendReport> discover_devices() {
+  const std::lock_guard<std::recursive_mutex> lock(detail::driver_lock());
   std::vector<BackendReport> out;
   out.push_back(report(Backend::cpu, detail::cpu_devices));
 #if UMWELT_HAVE_OPENCL

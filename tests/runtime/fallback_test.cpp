@@ -67,10 +67,28 @@ TEST(Fallback, AutoFallsBackToCpuWhenTheChosenBackendFailsToStart) {
   ContextOptions o;
   o.backend = "auto";
   o.allow_software_devices = true;
-  o.fail = "vulkan";
+  o.fail = "vulkan,opencl";
   Context c(o);
   EXPECT_EQ(c.backend(), Backend::cpu);
   EXPECT_NE(c.fallback_reason().find("vulkan"), std::string::npos) << c.fallback_reason();
+}
+
+// The order `auto` tries: Vulkan, then OpenCL, then cpu. Each failure is kept.
+TEST(Fallback, AutoTriesOpenClWhenVulkanFails) {
+  UMWELT_REQUIRE_FAULT_INJECTION();
+  REQUIRE_OR_SKIP(Backend::vulkan);
+  REQUIRE_OR_SKIP(Backend::opencl);
+  ContextOptions o;
+  o.backend = "auto";
+  o.allow_software_devices = true;
+  o.fail = "vulkan";
+  Context c(o);
+  EXPECT_EQ(c.backend(), Backend::opencl);
+  EXPECT_NE(c.fallback_reason().find("vulkan backend fails to start"), std::string::npos) << c.fallback_reason();
+  o.fail = "vulkan:reduce";  // a family that does not build counts the same
+  Context d(o);
+  EXPECT_EQ(d.backend(), Backend::opencl);
+  EXPECT_NE(d.fallback_reason().find("`reduce`"), std::string::npos) << d.fallback_reason();
 }
 
 TEST(Fallback, AutoFallsBackToCpuWhenAKernelFailsToBuild) {
@@ -79,7 +97,7 @@ TEST(Fallback, AutoFallsBackToCpuWhenAKernelFailsToBuild) {
   ContextOptions o;
   o.backend = "auto";
   o.allow_software_devices = true;
-  o.fail = "vulkan:scatter_add";
+  o.fail = "vulkan:scatter_add,opencl:scatter_add";
   Context c(o);
   EXPECT_EQ(c.backend(), Backend::cpu);
   EXPECT_NE(c.fallback_reason().find("scatter_add"), std::string::npos) << c.fallback_reason();
@@ -134,6 +152,35 @@ TEST(Fallback, FaultInjectionOnlyInTestBuilds) {
     expect_error(o, ErrorCode::invalid_argument, {"no fault injection", "UMWELT_TEST_HOOKS"});
   }
   ::unsetenv("UMWELT_FAIL");
+}
+
+// Numbers in the environment are whole, unsigned and in range: "-5" once wrapped to 2^64 - 5.
+TEST(Fallback, NumericEnvironmentVariablesAreParsedStrictly) {
+  const std::vector<std::pair<const char*, std::vector<const char*>>> cases = {
+      {"UMWELT_MEMORY_BUDGET", {"-5", "0x10", "12abc", " 7", "+3", "", "99999999999999999999999"}},
+      {"UMWELT_THREADS", {"-1", "1.5", "5000"}},
+      {"UMWELT_DEVICE", {"-1", "two", "100000"}},
+      {"UMWELT_WORK_GROUP", {"-64", "1e3", "131072"}},
+  };
+  for (const auto& [name, values] : cases)
+    for (const char* v : values) {
+      if (!*v && std::string(name) == "UMWELT_MEMORY_BUDGET") continue;  // empty means unset
+      ::setenv(name, v, 1);
+      ContextOptions o;
+      o.backend = "cpu";
+      expect_error(o, ErrorCode::invalid_argument, {name});
+      ::unsetenv(name);
+    }
+  ::setenv("UMWELT_THREADS", "2", 1);
+  ::setenv("UMWELT_MEMORY_BUDGET", "123456789", 1);
+  ContextOptions o;
+  o.backend = "cpu";
+  Context c(o);
+  EXPECT_EQ(c.memory_budget(), 123456789u);
+  ::unsetenv("UMWELT_THREADS");
+  ::unsetenv("UMWELT_MEMORY_BUDGET");
+  o.threads = -1;
+  expect_error(o, ErrorCode::invalid_argument, {"threads"});
 }
 
 TEST(Fallback, BadOptionsAreClearErrors) {

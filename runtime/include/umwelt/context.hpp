@@ -1,5 +1,13 @@
 #pragma once
 // A Context is one device of one backend, with its in-order work queue.
+//
+// Threads: a Context, and everything made on it (buffers, tensors, events,
+// networks, grids, maps), is used by one thread at a time; hand it to another
+// thread only with a happens-before (a mutex, a join). Separate contexts are
+// independent and may be created and used from parallel threads, on the same
+// device or on different backends (creation and discover_devices() are
+// serialised inside the library, because drivers such as PoCL do not allow
+// concurrent discovery). Error objects and DeviceInfo are plain values.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -65,7 +73,9 @@ class Context {
 
   Backend backend() const;
   const DeviceInfo& device() const;
-  // Why `auto` ran on cpu instead of the device it chose; empty otherwise.
+  // Why `auto` did not run on its first choice (each candidate that failed, in
+  // order: Vulkan GPUs, OpenCL GPUs, then software devices when allowed, then
+  // cpu); empty when the first choice started.
   const std::string& fallback_reason() const { return fallback_reason_; }
   std::uint32_t work_group_size() const;
 
