@@ -55,7 +55,7 @@ Context& cpu_context() {
 maps::VoxelGrid& grid() {
   static std::unique_ptr<maps::VoxelGrid> g;
   if (!g) {
-    g = std::make_unique<maps::VoxelGrid>(cpu_context(), std::array<float, 3>{0.f, 0.f, 40.f}, 0.25f,
+    g = std::make_unique<maps::VoxelGrid>(cpu_context(), maps::WorldPoint{0, 0, 40}, 0.25f,
                                           std::array<std::uint32_t, 3>{kDim, kDim, kDim});
     cpu_context().finish();
   }

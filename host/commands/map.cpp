@@ -1,7 +1,8 @@
 // `umwelt map RECORDING`: the volumetric map of a lidar recording (thesis 3.3.4,
 // 4.3.1). Every frame's rays (ray origin -> point) are cast on the device into
 // a dense scrolling ROI of hit / pass counters that follows the sensor; voxels
-// that leave the ROI go to an OpenVDB store, so nothing seen is lost. Writes
+// that leave the ROI go to an OpenVDB store, so nothing seen is lost. The
+// per-frame work is maps::Mapper's; this reads, feeds it and reports. Writes
 // DIR/map.vdb (channels hits, passes) and DIR/map.png: a top view with the
 // height of the highest occupied voxel per column (left) and how many voxels
 // of the column are occupied (right: canopy and walls are tall, ground is one).
@@ -20,8 +21,8 @@
 #include <vector>
 
 #include "commands/commands.hpp"
+#include "maps/mapper.hpp"
 #include "maps/vdb_store.hpp"
-#include "maps/voxel_grid.hpp"
 #include "recording.hpp"
 #include "umwelt/umwelt.hpp"
 
@@ -133,59 +134,47 @@ int map(const std::vector<std::string>& args) {
   ContextOptions opt;
   opt.backend = backend;
   Context ctx(opt);
-  std::unique_ptr<maps::VoxelGrid> grid;
-  maps::VdbStore store(res);
-  ops::RayOptions ray_opt;
-  ray_opt.max_range = max_range;
-  float centre_z = 0;
-  std::uint64_t points = 0, visits = 0, dropped = 0, missed = 0;
-  double cast_s = 0;
+  maps::MapperOptions mopt;
+  mopt.resolution = res;
+  mopt.dims = size;
+  mopt.rays.max_range = max_range;
+  maps::Mapper mapper(ctx, mopt);
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < rec.frames.size(); ++f) {
     const io::PointCloud cloud = io::read_frame(rec, f);
     if (!cloud.has_origin())
       bad("frame " + std::to_string(f) + " (" + rec.frames[f].file + ") has no ray origins (origin_x/y/z)");
-    std::vector<float> pts(3 * cloud.size()), org(3 * cloud.size());
+    // Double world coordinates: the mapper takes its world origin off in double.
+    std::vector<double> pts(3 * cloud.size()), org(3 * cloud.size());
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-      pts[3 * i] = static_cast<float>(cloud.x[i]);
-      pts[3 * i + 1] = static_cast<float>(cloud.y[i]);
-      pts[3 * i + 2] = static_cast<float>(cloud.z[i]);
-      org[3 * i] = static_cast<float>(cloud.origin_x[i]);
-      org[3 * i + 1] = static_cast<float>(cloud.origin_y[i]);
-      org[3 * i + 2] = static_cast<float>(cloud.origin_z[i]);
+      pts[3 * i] = cloud.x[i];
+      pts[3 * i + 1] = cloud.y[i];
+      pts[3 * i + 2] = cloud.z[i];
+      org[3 * i] = cloud.origin_x[i];
+      org[3 * i + 1] = cloud.origin_y[i];
+      org[3 * i + 2] = cloud.origin_z[i];
     }
-    if (cloud.size() == 0) continue;
-    const std::array<float, 3> sensor{org[0], org[1], org[2]};
-    if (!grid) {
-      // The ROI's lowest fifth lies below the frame's lowest tenth of points (the ground).
-      std::vector<float> z(cloud.z.begin(), cloud.z.end());
-      std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 10), z.end());
-      centre_z = z[z.size() / 10] + 0.3f * float(size[2]) * res;
-      grid = std::make_unique<maps::VoxelGrid>(ctx, std::array<float, 3>{sensor[0], sensor[1], centre_z}, res, size);
-      grid->set_store(&store);
-    }
-    grid->scroll_to({sensor[0], sensor[1], centre_z}, size[0] / 8);
-    const auto c0 = std::chrono::steady_clock::now();
-    const auto st = grid->insert_scan(pts, org, ray_opt);
-    cast_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
-    points += cloud.size();
-    visits += std::uint64_t{st[ops::kPassVisits]} + st[ops::kHitVisits];
-    dropped += std::uint64_t{st[ops::kDroppedNonFinite]} + st[ops::kDroppedFar] + st[ops::kDroppedZero];
-    missed += st[ops::kMissedRoi];
+    maps::MapperFrame frame;
+    frame.points = pts;
+    frame.origins = org;
+    frame.time = rec.frames[f].t_start;
+    mapper.insert(frame);
   }
-  if (!grid) bad("recording `" + dir + "` has no points");
-  grid->spill();
+  if (!mapper.started()) bad("recording `" + dir + "` has no points");
+  mapper.spill();
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string vdb = (std::filesystem::path(out) / "map.vdb").string();
+  const maps::VdbStore& store = mapper.store();
+  const maps::MapperTotals& sum = mapper.totals();
   store.write(vdb);
   std::printf("map: %zu frames, %llu rays, %llu voxel visits on %s (%s); %llu rays dropped, %llu outside the ROI\n",
-              rec.frames.size(), static_cast<unsigned long long>(points), static_cast<unsigned long long>(visits),
+              rec.frames.size(), static_cast<unsigned long long>(sum.points), static_cast<unsigned long long>(sum.visits),
               std::string(to_string(ctx.backend())).c_str(), ctx.device().name.c_str(),
-              static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(missed));
+              static_cast<unsigned long long>(sum.dropped), static_cast<unsigned long long>(sum.missed));
   std::printf("time: %.1f ms per frame casting rays, %.2f s in all (reading, scrolling, spilling to VDB)\n",
-              1e3 * cast_s / double(rec.frames.size()), total_s);
+              1e3 * sum.cast_seconds / double(rec.frames.size()), total_s);
   std::printf("ROI %ux%ux%u voxels of %.2f m, %.1f MiB on the device; store %zu occupied voxels, %.1f MiB\n", size[0],
-              size[1], size[2], double(res), double(grid->bytes()) / (1 << 20), store.active_voxels("hits"),
+              size[1], size[2], double(res), double(mapper.grid().bytes()) / (1 << 20), store.active_voxels("hits"),
               double(store.bytes()) / (1 << 20));
   std::printf("vdb: %s\n", vdb.c_str());
   write_picture(store, res, (std::filesystem::path(out) / "map.png").string());

@@ -12,7 +12,7 @@ if(NOT UMWELT_OPENVDB_INCLUDE_DIR OR NOT UMWELT_OPENVDB_LIBRARY)
 endif()
 # OpenVDB's headers use Imath's half (Debian builds it with Imath 3).
 find_package(Imath CONFIG QUIET)
-add_library(umwelt_maps STATIC voxel_box.cpp voxel_grid.cpp elevation_map.cpp vdb_store.cpp)
+add_library(umwelt_maps STATIC voxel_box.cpp voxel_grid.cpp elevation_map.cpp vdb_store.cpp mapper.cpp)
 target_include_directories(umwelt_maps PUBLIC ${PROJECT_SOURCE_DIR}/pipelines)
 # OpenVDB's headers stay inside vdb_store.cpp; only the library is linked.
 target_include_directories(umwelt_maps SYSTEM PRIVATE ${UMWELT_OPENVDB_INCLUDE_DIR})

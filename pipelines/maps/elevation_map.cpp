@@ -1,6 +1,7 @@
 #include "maps/elevation_map.hpp"
 
 #include <bit>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -16,11 +17,18 @@ std::vector<ChannelSpec> height_channels() {
           {"max_z", DType::f32, std::bit_cast<std::uint32_t>(-inf)}};
 }
 
+// The centre cell's corner at z = 0, so that heights stay world z.
+WorldPoint default_origin(const WorldPoint& center, float resolution) {
+  const double r = resolution;
+  return {std::floor(center[0] / r) * r, std::floor(center[1] / r) * r, 0.0};
+}
+
 }  // namespace
 
-ElevationMap::ElevationMap(Context& ctx, const std::array<float, 3>& center, float resolution, std::uint32_t cells_x,
-                           std::uint32_t cells_y)
-    : grid_(ctx, center, resolution, {cells_x, cells_y, 1u}, height_channels()) {
+ElevationMap::ElevationMap(Context& ctx, const WorldPoint& center, float resolution, std::uint32_t cells_x,
+                           std::uint32_t cells_y, const std::optional<WorldPoint>& world_origin)
+    : grid_(ctx, center, resolution, {cells_x, cells_y, 1u}, height_channels(),
+            world_origin ? *world_origin : default_origin(center, resolution)) {
   scan_ = ctx.tensor(DType::i32, {ops::kElevationScanChannels, grid_.geometry().storage_size()});
   stats_ = ctx.tensor(DType::u32, {ops::kElevationStats});
   ops::elevation_scan_clear(ctx, scan_);
@@ -38,7 +46,7 @@ ElevationMap::ScanStats ElevationMap::insert_scan(const Tensor& points, const Te
   return out;
 }
 
-ElevationMap::ScanStats ElevationMap::insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+ElevationMap::ScanStats ElevationMap::insert_scan(std::span<const double> points, std::span<const double> origins,
                                                   const ops::ElevationRayOptions& options) {
   if (points.size() % 3 != 0 || origins.size() % 3 != 0 || origins.empty())
     throw Error(ErrorCode::invalid_argument, "ElevationMap: insert_scan takes x, y, z triples: " +
@@ -47,8 +55,8 @@ ElevationMap::ScanStats ElevationMap::insert_scan(const std::vector<float>& poin
   if (points.empty()) return ScanStats{};
   Context& ctx = grid_.context();
   Tensor p = ctx.tensor(DType::f32, {points.size() / 3, 3}), o = ctx.tensor(DType::f32, {origins.size() / 3, 3});
-  p.upload(points);
-  o.upload(origins);
+  p.upload(local_f32(points, world_origin()));
+  o.upload(local_f32(origins, world_origin()));
   return insert_scan(p, o, options);
 }
 

@@ -6,6 +6,8 @@
 // that scroll in are unknown (+inf / -inf).
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "maps/voxel_grid.hpp"
@@ -17,28 +19,34 @@ class ElevationMap {
  public:
   using ScanStats = std::array<std::uint32_t, ops::kElevationStats>;
 
-  // cells_x * cells_y cells of `resolution` metres, centred on `center`;
-  // heights are world z (center's z only sets the fixed-point reference).
-  ElevationMap(Context& ctx, const std::array<float, 3>& center, float resolution, std::uint32_t cells_x,
-               std::uint32_t cells_y);
+  // cells_x * cells_y cells of `resolution` metres, centred on `center`
+  // (world metres, double; center's z only sets the fixed-point reference).
+  // The world origin (the grid's, see VoxelGrid) is the centre cell's corner
+  // at z = 0 unless one is given; heights are z above its z, so world z by
+  // default (float has a 1 mm step up to 8 km: heights need no shift).
+  ElevationMap(Context& ctx, const WorldPoint& center, float resolution, std::uint32_t cells_x, std::uint32_t cells_y,
+               const std::optional<WorldPoint>& world_origin = std::nullopt);
 
   const VoxelGrid& grid() const { return grid_; }
   const GridGeometry& geometry() const { return grid_.geometry(); }
+  WorldPoint world_origin() const { return grid_.world_origin(); }
 
-  // One scan: rays from origins ([n, 3] or [1, 3]) to points ([n, 3], f32 world),
-  // folded into the map by one merge. Blocks; returns the scan's ray counters.
-  ScanStats insert_scan(const Tensor& points, const Tensor& origins, const ops::ElevationRayOptions& options = {});
-  ScanStats insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+  // One scan: rays from origins ([n, 3] or [1, 3]) to points ([n, 3]), world
+  // metres as x, y, z triples in double, folded into the map by one merge.
+  // Blocks; returns the scan's ray counters.
+  ScanStats insert_scan(std::span<const double> points, std::span<const double> origins,
                         const ops::ElevationRayOptions& options = {});
+  // Device tensors, f32, relative to world_origin().
+  ScanStats insert_scan(const Tensor& points, const Tensor& origins, const ops::ElevationRayOptions& options = {});
 
-  // Keeps `position` near the centre cell (never moves in z); between scans.
-  bool scroll_to(const std::array<float, 3>& position, std::uint32_t slack = 0) {
+  // Keeps world `position` near the centre cell (never moves in z); between scans.
+  bool scroll_to(const WorldPoint& position, std::uint32_t slack = 0) {
     return grid_.scroll_to(position, slack);
   }
   void scroll(std::int32_t dx, std::int32_t dy) { grid_.scroll(dx, dy, 0); }
 
   // Heights of the cells of a global box inside roi() (one z layer), x
-  // fastest; min +inf / max -inf where a cell is unknown.
+  // fastest, above world_origin()[2]; min +inf / max -inf where a cell is unknown.
   VoxelBox roi() const { return grid_.roi(); }
   std::vector<float> min_z(const VoxelBox& box) const { return grid_.read("min_z", box).as_f32(); }
   std::vector<float> max_z(const VoxelBox& box) const { return grid_.read("max_z", box).as_f32(); }

@@ -148,7 +148,7 @@ DenseBlock VdbStore::load(const std::string& channel, const VoxelBox& box) const
   return b;
 }
 
-DenseBlock VdbStore::extract_patch(const std::string& channel, const std::array<float, 3>& world_center,
+DenseBlock VdbStore::extract_patch(const std::string& channel, const WorldPoint& world_center,
                                    std::uint32_t size) const {
   return load(channel, patch_box(world_center, impl_->resolution, size));
 }

@@ -4,7 +4,8 @@
 //
 // Each channel is one VDB grid in global integer voxel coordinates with a
 // linear transform of the resolution (index (i, j, k) = world (i, j, k) * res,
-// the voxel's low corner): u32 and i32 channels as openvdb::Int32Grid (u32
+// the voxel's low corner; global voxels do not depend on any map origin, so a
+// georeferenced map's .vdb is in true world coordinates): u32 and i32 channels as openvdb::Int32Grid (u32
 // bit-cast; metadata "umwelt_dtype" keeps which), f32 as openvdb::FloatGrid.
 // Background 0: a zero voxel is stored inactive (and pruned away by compact()
 // and write()), so only what was seen costs memory. Values round-trip bit for bit. OpenVDB itself
@@ -39,8 +40,8 @@ class VdbStore {
   // The stored voxels of `box`, zeros where nothing is stored (and for a
   // channel the store does not have, with dtype u32).
   DenseBlock load(const std::string& channel, const VoxelBox& box) const;
-  // The size^3 block around world_center (maps::patch_box).
-  DenseBlock extract_patch(const std::string& channel, const std::array<float, 3>& world_center,
+  // The size^3 block around world_center (maps::patch_box; world metres, double).
+  DenseBlock extract_patch(const std::string& channel, const WorldPoint& world_center,
                            std::uint32_t size = 32) const;
 
   std::size_t active_voxels(const std::string& channel) const;

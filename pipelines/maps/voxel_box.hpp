@@ -3,7 +3,10 @@
 // dense scrolling grid (VoxelGrid) and the OpenVDB store (VdbStore).
 //
 // Global voxel (i, j, k) covers world [i, i+1) x [j, j+1) x [k, k+1) times the
-// resolution; a world point w lies in voxel floor(w / resolution).
+// resolution; a world point w lies in voxel floor(w / resolution), computed in
+// double, so a point has the same global voxel whatever map origin is chosen
+// (world positions are double: UTM coordinates need it, float32 has a 0.5 m
+// step at 4.5e6 m).
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -15,6 +18,7 @@
 namespace umwelt::maps {
 
 using VoxelCoord = std::array<std::int32_t, 3>;  // global voxel (x, y, z)
+using WorldPoint = std::array<double, 3>;        // world position, metres
 
 struct VoxelBox {
   VoxelCoord lo{0, 0, 0};
@@ -41,15 +45,20 @@ std::vector<VoxelBox> box_minus(const VoxelBox& a, const VoxelBox& b);
 // The voxels in both (empty size when disjoint).
 VoxelBox box_intersection(const VoxelBox& a, const VoxelBox& b);
 
-inline VoxelCoord world_to_voxel(const std::array<float, 3>& w, float resolution) {
+inline VoxelCoord world_to_voxel(const WorldPoint& w, double resolution) {
   VoxelCoord v{};
   for (std::size_t a = 0; a < 3; ++a) v[a] = static_cast<std::int32_t>(std::floor(w[a] / resolution));
   return v;
 }
 
+// The world position of a global voxel's low corner.
+inline WorldPoint voxel_to_world(const VoxelCoord& v, double resolution) {
+  return {v[0] * resolution, v[1] * resolution, v[2] * resolution};
+}
+
 // The size^3 box centred on the voxel of world_center: voxels c - size/2 ..
 // c - size/2 + size - 1 per axis.
-inline VoxelBox patch_box(const std::array<float, 3>& world_center, float resolution, std::uint32_t size) {
+inline VoxelBox patch_box(const WorldPoint& world_center, double resolution, std::uint32_t size) {
   VoxelBox b;
   const VoxelCoord c = world_to_voxel(world_center, resolution);
   for (std::size_t a = 0; a < 3; ++a) b.lo[a] = c[a] - static_cast<std::int32_t>(size / 2);

@@ -46,25 +46,44 @@ std::vector<ChannelSpec> counter_channels(bool log_odds, bool marks) {
   return c;
 }
 
-VoxelGrid::VoxelGrid(Context& ctx, const GridGeometry& geometry, std::vector<ChannelSpec> channels)
+namespace {
+
+// round(world / resolution) as a voxel index, refused when not finite or beyond 10^9 voxels.
+std::int32_t whole_voxels(double world, double resolution, const char* what) {
+  const double v = std::round(world / resolution);
+  if (!(std::abs(v) < 1e9)) fail(std::string(what) + " out of range (" + std::to_string(world) + " m)");
+  return static_cast<std::int32_t>(v);
+}
+
+}  // namespace
+
+VoxelGrid::VoxelGrid(Context& ctx, const GridGeometry& geometry, std::vector<ChannelSpec> channels,
+                     const WorldPoint& world_origin)
     : ctx_(&ctx), geom_(geometry) {
   if (!(geom_.resolution > 0.f) || !std::isfinite(geom_.resolution)) fail("resolution must be positive");
   for (std::size_t a = 0; a < 3; ++a) {
-    const double v = std::round(static_cast<double>(geom_.roi_min[a]) / geom_.resolution);
-    if (!(std::abs(v) < 1e9)) fail("roi_min out of range");
-    origin_[a] = static_cast<std::int32_t>(v);
+    world_origin_[a] = whole_voxels(world_origin[a], geom_.resolution, "world origin");
+    const std::int64_t o = std::int64_t{world_origin_[a]} + whole_voxels(geom_.roi_min[a], geom_.resolution, "roi_min");
+    if (!(std::abs(o) < 1000000000)) fail("roi_min out of range");
+    origin_[a] = static_cast<std::int32_t>(o);
   }
   init(std::move(channels));
 }
 
-VoxelGrid::VoxelGrid(Context& ctx, const std::array<float, 3>& center, float resolution,
-                     const std::array<std::uint32_t, 3>& dims, std::vector<ChannelSpec> channels)
+VoxelGrid::VoxelGrid(Context& ctx, const WorldPoint& center, float resolution, const std::array<std::uint32_t, 3>& dims,
+                     std::vector<ChannelSpec> channels, const std::optional<WorldPoint>& world_origin)
     : ctx_(&ctx) {
   if (!(resolution > 0.f) || !std::isfinite(resolution)) fail("resolution must be positive");
   geom_.resolution = resolution;
   geom_.dims = dims;
-  const VoxelCoord c = world_to_voxel(center, resolution);
-  for (std::size_t a = 0; a < 3; ++a) origin_[a] = c[a] - static_cast<std::int32_t>(dims[a] / 2);
+  VoxelCoord c{};
+  for (std::size_t a = 0; a < 3; ++a) {
+    // floor, as world_to_voxel, once the range is known to fit.
+    whole_voxels(center[a], resolution, "centre");
+    c[a] = world_to_voxel(center, resolution)[a];
+    origin_[a] = c[a] - static_cast<std::int32_t>(dims[a] / 2);
+    world_origin_[a] = world_origin ? whole_voxels((*world_origin)[a], resolution, "world origin") : c[a];
+  }
   init(std::move(channels));
 }
 
@@ -72,8 +91,8 @@ void VoxelGrid::init(std::vector<ChannelSpec> channels) {
   for (std::size_t a = 0; a < 3; ++a) {
     if (geom_.dims[a] == 0) fail("dims must be positive");
     if (geom_.ring[a] >= geom_.dims[a]) fail("ring offsets must be below dims");
-    geom_.roi_min[a] = static_cast<float>(origin_[a]) * geom_.resolution;
   }
+  update_roi_min();
   if (channels.empty()) fail("a grid needs at least one channel");
   for (std::size_t i = 0; i < channels.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
@@ -83,6 +102,20 @@ void VoxelGrid::init(std::vector<ChannelSpec> channels) {
     tensors_.push_back(ctx_->tensor(s.dtype, {geom_.storage_size()}));
     fill_bits(*ctx_, tensors_.back(), s.empty_bits);
   }
+}
+
+// The device's ROI corner, relative to the world origin: an exact integer
+// difference, then one rounding to float.
+void VoxelGrid::update_roi_min() {
+  for (std::size_t a = 0; a < 3; ++a)
+    geom_.roi_min[a] =
+        static_cast<float>(static_cast<double>(std::int64_t{origin_[a]} - world_origin_[a]) * geom_.resolution);
+}
+
+std::array<float, 3> VoxelGrid::to_local(const WorldPoint& world) const {
+  const WorldPoint o = world_origin();
+  return {static_cast<float>(world[0] - o[0]), static_cast<float>(world[1] - o[1]),
+          static_cast<float>(world[2] - o[2])};
 }
 
 VoxelBox VoxelGrid::roi() const { return VoxelBox{origin_, geom_.dims}; }
@@ -123,8 +156,8 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
     const std::int64_t n = geom_.dims[a];
     geom_.ring[a] = static_cast<std::uint32_t>((((std::int64_t{geom_.ring[a]} + d[a]) % n) + n) % n);
     origin_[a] = new_roi.lo[a];
-    geom_.roi_min[a] = static_cast<float>(origin_[a]) * geom_.resolution;
   }
+  update_roi_min();
   // 3. Clear what entered, then fill it from the store.
   const std::vector<VoxelBox> entered = box_minus(new_roi, old_roi);
   for (std::size_t i = 0; i < specs_.size(); ++i) {
@@ -150,7 +183,7 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
         }
 }
 
-bool VoxelGrid::scroll_to(const std::array<float, 3>& position, std::uint32_t slack) {
+bool VoxelGrid::scroll_to(const WorldPoint& position, std::uint32_t slack) {
   const VoxelCoord p = world_to_voxel(position, geom_.resolution);
   std::int32_t d[3] = {0, 0, 0};
   bool moved = false;
@@ -230,7 +263,7 @@ void VoxelGrid::load_from_store() {
 }
 
 DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
-                         const std::array<float, 3>& world_center, std::uint32_t size) {
+                         const WorldPoint& world_center, std::uint32_t size) {
   const VoxelBox box = patch_box(world_center, grid.geometry().resolution, size);
   DenseBlock out = grid.read(channel, box);
   if (!store) return out;
@@ -273,16 +306,22 @@ VoxelGrid::ScanStats VoxelGrid::insert_scan(const Tensor& points, const Tensor& 
   return out;
 }
 
-VoxelGrid::ScanStats VoxelGrid::insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
+VoxelGrid::ScanStats VoxelGrid::insert_scan(std::span<const double> points, std::span<const double> origins,
                                             const ops::RayOptions& options, const ops::LogOddsParams& log_odds) {
   if (points.size() % 3 != 0 || origins.size() % 3 != 0 || origins.empty())
     fail("insert_scan takes x, y, z triples: " + std::to_string(points.size()) + " point and " +
          std::to_string(origins.size()) + " origin values");
   if (points.empty()) return ScanStats{};
   Tensor p = ctx_->tensor(DType::f32, {points.size() / 3, 3}), o = ctx_->tensor(DType::f32, {origins.size() / 3, 3});
-  p.upload(points);
-  o.upload(origins);
+  p.upload(local_f32(points, world_origin()));
+  o.upload(local_f32(origins, world_origin()));
   return insert_scan(p, o, options, log_odds);
+}
+
+std::vector<float> local_f32(std::span<const double> xyz, const WorldPoint& world_origin) {
+  std::vector<float> out(xyz.size());
+  for (std::size_t i = 0; i < xyz.size(); ++i) out[i] = static_cast<float>(xyz[i] - world_origin[i % 3]);
+  return out;
 }
 
 }  // namespace umwelt::maps

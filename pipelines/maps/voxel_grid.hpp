@@ -9,6 +9,8 @@
 // Semantics: docs/MAPS.md.
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,19 +38,34 @@ struct ChannelSpec {
 // per-scan update rule's scratch).
 std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = false);
 
+// World positions are double (WorldPoint). Each grid keeps a world origin, a
+// whole number of voxels in double precision; the device (GridGeometry's
+// float roi_min, the f32 points the kernels take) works relative to it, so
+// the float magnitudes stay those of the ROI even at UTM coordinates, and a
+// map at (589 000, 4 477 000) equals the same map at (0, 0). Global voxel
+// coordinates (origin(), roi(), VoxelBox, the VDB store) do not depend on it.
 class VoxelGrid {
  public:
-  // geometry.roi_min is rounded to whole voxels of the resolution (the grid is
-  // world-aligned); geometry.ring is kept.
-  VoxelGrid(Context& ctx, const GridGeometry& geometry, std::vector<ChannelSpec> channels = counter_channels());
-  // The ROI whose centre voxel (origin + dims / 2) holds `center`.
-  VoxelGrid(Context& ctx, const std::array<float, 3>& center, float resolution, const std::array<std::uint32_t, 3>& dims,
-            std::vector<ChannelSpec> channels = counter_channels());
+  // geometry.roi_min is relative to world_origin; both are rounded to whole
+  // voxels of the resolution (the grid is world-aligned); geometry.ring is kept.
+  VoxelGrid(Context& ctx, const GridGeometry& geometry, std::vector<ChannelSpec> channels = counter_channels(),
+            const WorldPoint& world_origin = {0, 0, 0});
+  // The ROI whose centre voxel (origin + dims / 2) holds `center`. The world
+  // origin is that voxel's low corner unless one is given (rounded to whole voxels).
+  VoxelGrid(Context& ctx, const WorldPoint& center, float resolution, const std::array<std::uint32_t, 3>& dims,
+            std::vector<ChannelSpec> channels = counter_channels(),
+            const std::optional<WorldPoint>& world_origin = std::nullopt);
 
   Context& context() const { return *ctx_; }
+  // What the kernels take: roi_min is relative to world_origin().
   const GridGeometry& geometry() const { return geom_; }
-  // Global voxel of ROI voxel (0, 0, 0); geometry().roi_min = origin * resolution.
+  // Global voxel of ROI voxel (0, 0, 0):
+  // geometry().roi_min = origin * resolution - world_origin().
   const VoxelCoord& origin() const { return origin_; }
+  // The double-precision origin of the device coordinates (whole voxels).
+  WorldPoint world_origin() const { return voxel_to_world(world_origin_, geom_.resolution); }
+  // A world position as the device sees it: relative to world_origin(), in float.
+  std::array<float, 3> to_local(const WorldPoint& world) const;
   VoxelBox roi() const;
   const std::vector<ChannelSpec>& channels() const { return specs_; }
   bool has_channel(const std::string& name) const;
@@ -61,10 +78,10 @@ class VoxelGrid {
   // grid size along an axis clears (or loads) everything. With a store, the
   // voxels that left are written to it first.
   void scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz);
-  // Scrolls so that `position` is in the centre voxel, along each axis where
-  // it is more than `slack` voxels away from it (never along z of a 2-D grid).
-  // Returns whether the ROI moved.
-  bool scroll_to(const std::array<float, 3>& position, std::uint32_t slack = 0);
+  // Scrolls so that world `position` is in the centre voxel, along each axis
+  // where it is more than `slack` voxels away from it (never along z of a 2-D
+  // grid). Returns whether the ROI moved.
+  bool scroll_to(const WorldPoint& position, std::uint32_t slack = 0);
 
   // Dense copy of global box `box` (zeros outside the ROI): host or device.
   DenseBlock read(const std::string& channel, const VoxelBox& box) const;
@@ -84,8 +101,8 @@ class VoxelGrid {
   void load_from_store();    // every ROI voxel of every channel from the store
 
   // ---- ray insertion -------------------------------------------------------
-  // Casts one scan into the grid (ops::ray_count, docs/RAYCAST.md): points f32
-  // [n, 3] in world metres, origins [n, 3] or one [1, 3] sensor position. The
+  // Casts one scan into the grid (ops::ray_count, docs/RAYCAST.md): points
+  // [n, 3] and origins [n, 3] or one [1, 3] sensor position, world metres. The
   // hits / passes counters get every ray (the per-ray rule: Beta density,
   // porosity); with a log_odds channel (and marks) each voxel the scan touched
   // is also updated once (the per-scan rule of OctoMap's insertPointCloud:
@@ -93,20 +110,25 @@ class VoxelGrid {
   // are clipped; bad ones are dropped and counted. Blocks until the scan is
   // in, and returns its counters (indexed by ops::RayStat).
   using ScanStats = std::array<std::uint32_t, ops::kRayStats>;
+  // World positions, x, y, z triples in double: the world origin is taken
+  // off in double on the host before they become f32 for the device.
+  ScanStats insert_scan(std::span<const double> points, std::span<const double> origins,
+                        const ops::RayOptions& options = {}, const ops::LogOddsParams& log_odds = {});
+  // Device tensors, f32, already relative to world_origin() (to_local()).
   ScanStats insert_scan(const Tensor& points, const Tensor& origins, const ops::RayOptions& options = {},
                         const ops::LogOddsParams& log_odds = {});
-  ScanStats insert_scan(const std::vector<float>& points, const std::vector<float>& origins,
-                        const ops::RayOptions& options = {}, const ops::LogOddsParams& log_odds = {});
   // Scans inserted so far.
   std::uint64_t scans() const { return scans_; }
 
  private:
   void init(std::vector<ChannelSpec> channels);
+  void update_roi_min();
   std::size_t find(const std::string& name) const;
 
   Context* ctx_;
   GridGeometry geom_;
   VoxelCoord origin_{0, 0, 0};
+  VoxelCoord world_origin_{0, 0, 0};  // in voxels
   std::vector<ChannelSpec> specs_;
   std::vector<Tensor> tensors_;
   VdbStore* store_ = nullptr;
@@ -115,10 +137,14 @@ class VoxelGrid {
   std::uint64_t scans_ = 0;
 };
 
-// A dense size^3 patch around world_center (maps::patch_box): voxels from the
+// A dense size^3 patch around world_center (maps::patch_box, world metres): voxels from the
 // dense grid where its ROI holds them, from the store elsewhere (zeros where
 // neither has them, or where store is nullptr).
 DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
-                         const std::array<float, 3>& world_center, std::uint32_t size = 32);
+                         const WorldPoint& world_center, std::uint32_t size = 32);
+
+// x, y, z triples of world positions relative to world_origin (taken off in
+// double), as the f32 the device takes.
+std::vector<float> local_f32(std::span<const double> xyz, const WorldPoint& world_origin);
 
 }  // namespace umwelt::maps

@@ -26,6 +26,9 @@ void ground_scan(std::mt19937& rng, const float lo[2], const float hi[2], std::v
   }
 }
 
+// World coordinates as the map takes them (double).
+std::vector<double> world(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+
 class ElevationMaps : public BackendTest {};
 
 TEST_P(ElevationMaps, CellsThatScrollInAreUnknownAndKeptCellsStay) {
@@ -34,7 +37,7 @@ TEST_P(ElevationMaps, CellsThatScrollInAreUnknownAndKeptCellsStay) {
   std::vector<float> pts, org;
   const float lo[2] = {-4.9f, -3.9f}, hi[2] = {4.9f, 3.9f};
   ground_scan(rng, lo, hi, pts, org);
-  const auto st = map.insert_scan(pts, org);
+  const auto st = map.insert_scan(world(pts), world(org));
   EXPECT_EQ(st[0] + st[1] + st[3], 0u) << "no ray is bad, short or outside";
   const VoxelBox before = map.roi();
   const auto max_before = map.max_z(before);
@@ -72,7 +75,7 @@ TEST_P(ElevationMaps, ScrollingWhileInsertingEqualsAFreshMapOfTheFinalRoi) {
     moving.scroll(m[0], m[1]);
     std::vector<float> pts, org;
     ground_scan(rng, lo, hi, pts, org);
-    const auto st = moving.insert_scan(pts, org);
+    const auto st = moving.insert_scan(world(pts), world(org));
     EXPECT_EQ(st[3], 0u);
     scans.push_back(pts);
     origins.push_back(org);
@@ -80,9 +83,9 @@ TEST_P(ElevationMaps, ScrollingWhileInsertingEqualsAFreshMapOfTheFinalRoi) {
   // The same ROI, fresh (ring 0): centre it on the moving map's centre cell.
   const VoxelBox r = moving.roi();
   ElevationMap fresh(ctx(), {(float(r.lo[0]) + 24.f + 0.5f) * 0.25f, (float(r.lo[1]) + 20.f + 0.5f) * 0.25f, 0.f}, 0.25f,
-                     48, 40);
+                     48, 40, maps::WorldPoint{0, 0, 0});
   ASSERT_EQ(fresh.roi().lo, r.lo);
-  for (std::size_t k = 0; k < scans.size(); ++k) fresh.insert_scan(scans[k], origins[k]);
+  for (std::size_t k = 0; k < scans.size(); ++k) fresh.insert_scan(world(scans[k]), world(origins[k]));
   EXPECT_NE(moving.geometry().ring, fresh.geometry().ring);
   const auto a = moving.max_z(r), b = fresh.max_z(r), c = moving.min_z(r), d = fresh.min_z(r);
   ASSERT_EQ(a.size(), b.size());

@@ -26,6 +26,9 @@ std::vector<std::uint32_t> random_bits(std::size_t n, std::mt19937& rng, bool sp
   return v;
 }
 
+// World coordinates as the grid takes them (double).
+std::vector<double> world(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+
 DenseBlock block(const VoxelBox& box, DType dtype, std::vector<std::uint32_t> bits) {
   DenseBlock b;
   b.box = box;
@@ -62,7 +65,7 @@ class Maps : public BackendTest {};
 TEST_P(Maps, ScrollThereAndBackKeepsTheOverlapBitExact) {
   std::mt19937 rng(1);
   for (auto k : {std::array<std::int32_t, 3>{3, -2, 1}, {5, 0, 0}, {0, 0, -4}, {-7, 6, 2}, {1, 1, 1}}) {
-    VoxelGrid g(ctx(), {1.3f, -2.f, 0.4f}, 0.25f, {21, 13, 10}, maps::counter_channels(true));
+    VoxelGrid g(ctx(), {1.3f, -2.f, 0.4f}, 0.25f, {21, 13, 10}, maps::counter_channels(true), maps::WorldPoint{0, 0, 0});
     const VoxelBox r0 = g.roi();
     const auto hits = random_bits(r0.count(), rng);
     const auto logodds = random_bits(r0.count(), rng);
@@ -135,7 +138,7 @@ TEST_P(Maps, InterleavedScrollsAndWritesEqualAFreshGridOfTheFinalRoi) {
     fresh_geom.resolution = 0.25f;
     fresh_geom.dims = dims;
     fresh_geom.roi_min = g.geometry().roi_min;
-    VoxelGrid fresh(ctx(), fresh_geom);
+    VoxelGrid fresh(ctx(), fresh_geom, maps::counter_channels(), g.world_origin());
     EXPECT_EQ(fresh.origin(), g.origin());
     fresh.write("hits", block(fresh.roi(), DType::u32, m.dense()));
     EXPECT_TRUE(all_equal(fresh.read("hits", fresh.roi()).bits, got));
@@ -203,8 +206,9 @@ TEST_P(Maps, PatchAcrossTheDenseAndVdbBoundary) {
   const auto stored = random_bits(big.count(), rng, true);
   store.store("hits", block(big, DType::u32, stored));
   for (std::array<float, 3> c : {std::array<float, 3>{4.9f, 0.f, 0.f}, {-5.f, -5.f, 3.f}, {0.f, 0.f, 0.f}, {20.f, 0.f, 0.f}}) {
-    const DenseBlock p = maps::extract_patch(g, &store, "hits", c, 32);
-    ASSERT_EQ(p.box, maps::patch_box(c, 0.25f, 32));
+    const maps::WorldPoint cw{c[0], c[1], c[2]};
+    const DenseBlock p = maps::extract_patch(g, &store, "hits", cw, 32);
+    ASSERT_EQ(p.box, maps::patch_box(cw, 0.25f, 32));
     std::size_t i = 0, from_dense = 0, from_store = 0;
     for (std::int64_t z = p.box.lo[2]; z < p.box.hi(2); ++z)
       for (std::int64_t y = p.box.lo[1]; y < p.box.hi(1); ++y)
@@ -284,7 +288,7 @@ TEST_P(Maps, ScrollingWhileInsertingEqualsAFreshGridOfTheFinalRoi) {
   std::uint64_t visits = 0;
   for (std::size_t k = 0; k < std::size(moves); ++k) {
     moving.scroll(moves[k][0], moves[k][1], moves[k][2]);
-    const auto st = moving.insert_scan(scans[k], origins[k]);
+    const auto st = moving.insert_scan(world(scans[k]), world(origins[k]));
     EXPECT_EQ(st[ops::kRaysIn], 300u);
     EXPECT_EQ(st[ops::kMissedRoi], 0u) << "every ray lies inside every ROI";
     visits += st[ops::kPassVisits] + st[ops::kHitVisits];
@@ -292,7 +296,7 @@ TEST_P(Maps, ScrollingWhileInsertingEqualsAFreshGridOfTheFinalRoi) {
   GridGeometry final_roi = moving.geometry();
   final_roi.ring = {0, 0, 0};
   VoxelGrid fresh(ctx(), final_roi, maps::counter_channels(true, true));
-  for (std::size_t k = 0; k < std::size(moves); ++k) fresh.insert_scan(scans[k], origins[k]);
+  for (std::size_t k = 0; k < std::size(moves); ++k) fresh.insert_scan(world(scans[k]), world(origins[k]));
   EXPECT_NE(moving.geometry().ring, fresh.geometry().ring) << "the moving grid should have wrapped";
   for (const char* ch : {"hits", "passes", "log_odds"})
     EXPECT_EQ(moving.read(ch, moving.roi()).bits, fresh.read(ch, fresh.roi()).bits) << ch;
