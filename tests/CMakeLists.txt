@@ -240,6 +240,8 @@ if(TARGET umwelt_maps)
     set(UMWELT_VDB_PRINT "")
   endif()
   add_executable(umwelt_maps_tests maps/voxel_grid_test.cpp maps/elevation_map_test.cpp maps/vdb_store_test.cpp)
+  target_sources(umwelt_maps_tests PRIVATE maps/georeferenced_test.cpp)  # UTM-shifted maps equal maps at the origin
+  target_sources(umwelt_maps_tests PRIVATE maps/mapper_test.cpp)  # maps::Mapper, frame by frame
   target_link_libraries(umwelt_maps_tests PRIVATE umwelt_test_support umwelt_maps GTest::gtest_main)
   target_compile_definitions(umwelt_maps_tests PRIVATE UMWELT_MAPS_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/maps-scratch"
                                                        UMWELT_VDB_PRINT="${UMWELT_VDB_PRINT}")

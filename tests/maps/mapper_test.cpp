@@ -1,0 +1,165 @@
+// maps::Mapper on every backend: fed frame by frame it builds the map a
+// VoxelGrid driven directly builds (the placement rule, scroll_to, insert_scan,
+// spilling), counts what it did, and at UTM coordinates builds the same map
+// shifted by whole voxels.
+#include <algorithm>
+#include <map>
+
+#include "flight.hpp"
+#include "maps/mapper.hpp"
+#include "support/backends.hpp"
+
+namespace umwelt::test {
+namespace {
+
+using maps::VoxelCoord;
+using maps::WorldPoint;
+
+constexpr WorldPoint kUtm{589000.0, 4477000.0, 0.0};
+constexpr VoxelCoord kUtmVoxels{2356000, 17908000, 0};  // kUtm / 0.25 m
+
+std::map<VoxelCoord, std::uint32_t> active(const maps::VdbStore& store, const std::string& channel,
+                                           const VoxelCoord& shift = {0, 0, 0}) {
+  std::map<VoxelCoord, std::uint32_t> out;
+  store.for_each_active(channel, [&](const VoxelCoord& v, std::uint32_t bits) {
+    out[{v[0] - shift[0], v[1] - shift[1], v[2] - shift[2]}] = bits;
+  });
+  return out;
+}
+
+maps::MapperOptions small_roi(bool log_odds) {
+  maps::MapperOptions o;
+  o.dims = {96, 64, 48};  // 24 x 16 x 12 m: the 20 m flight scrolls and spills
+  o.log_odds = log_odds;
+  return o;
+}
+
+maps::MapperFrame frame_of(const FlightFrame& f) {
+  maps::MapperFrame m;
+  m.points = f.points;
+  m.origins = f.origins;
+  return m;
+}
+
+class Mappers : public BackendTest {};
+
+TEST_P(Mappers, FrameByFrameEqualsTheVoxelGridDrivenDirectly) {
+  const auto flight = generated_flight(6, 1200, {0, 0, 0}, /*empty_frame=*/2);
+  for (bool log_odds : {false, true}) {
+    const maps::MapperOptions opt = small_roi(log_odds);
+    maps::Mapper mapper(ctx(), opt);
+    EXPECT_FALSE(mapper.started());
+    EXPECT_THROW(mapper.grid(), Error);
+
+    // The same by hand: the ROI's centre 0.3 of its height above the first
+    // frame's lowest tenth of points, in x and y on the sensor.
+    std::vector<double> z;
+    for (std::size_t i = 2; i < flight[0].points.size(); i += 3) z.push_back(flight[0].points[i]);
+    std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 10), z.end());
+    const double cz = z[z.size() / 10] + 0.3 * 48 * 0.25;
+    maps::VdbStore store(0.25f);
+    maps::VoxelGrid direct(ctx(), WorldPoint{flight[0].sensor[0], flight[0].sensor[1], cz}, 0.25f, opt.dims,
+                           maps::counter_channels(log_odds, log_odds));
+    direct.set_store(&store);
+
+    std::uint64_t points = 0, visits = 0, missed = 0;
+    bool scrolled = false;
+    for (std::size_t k = 0; k < flight.size(); ++k) {
+      const maps::MapperFrameStats st = mapper.insert(frame_of(flight[k]));
+      EXPECT_EQ(st.index, k);
+      EXPECT_EQ(st.points, flight[k].points.size() / 3);
+      if (flight[k].points.empty()) {
+        EXPECT_FALSE(st.scrolled);
+        EXPECT_EQ(st.rays, maps::VoxelGrid::ScanStats{}) << "an empty frame changes nothing";
+        continue;
+      }
+      EXPECT_EQ(st.scrolled, direct.scroll_to({flight[k].sensor[0], flight[k].sensor[1], cz}, 96 / 8)) << k;
+      scrolled = scrolled || st.scrolled;
+      const auto want = direct.insert_scan(flight[k].points, flight[k].origins);
+      EXPECT_EQ(st.rays, want) << "frame " << k;
+      EXPECT_EQ(mapper.last_frame().rays, want);
+      points += want[ops::kRaysIn];
+      visits += want[ops::kPassVisits] + want[ops::kHitVisits];
+      missed += want[ops::kMissedRoi];
+    }
+    EXPECT_TRUE(scrolled);
+    const maps::MapperTotals& t = mapper.totals();
+    EXPECT_EQ(t.frames, flight.size());
+    EXPECT_EQ(t.points, points);
+    EXPECT_EQ(t.visits, visits);
+    EXPECT_EQ(t.missed, missed);
+    EXPECT_EQ(t.dropped, 0u);
+    EXPECT_GT(visits, 50000u);
+
+    // The grids agree, and so do the stores once both are spilled.
+    const maps::VoxelGrid& g = mapper.grid();
+    EXPECT_EQ(g.roi(), direct.roi());
+    EXPECT_EQ(g.world_origin(), direct.world_origin());
+    for (const auto& spec : direct.channels())
+      EXPECT_EQ(g.read(spec.name, g.roi()).bits, direct.read(spec.name, direct.roi()).bits) << spec.name;
+    mapper.spill();
+    direct.spill();
+    EXPECT_EQ(mapper.store().channel_names(), store.channel_names());
+    for (const std::string& ch : store.channel_names()) EXPECT_EQ(active(mapper.store(), ch), active(store, ch)) << ch;
+    EXPECT_GT(active(store, "hits").size(), 1000u);
+  }
+}
+
+TEST_P(Mappers, AtUtmCoordinatesTheMapIsTheSameShiftedByWholeVoxels) {
+  maps::Mapper near(ctx(), small_roi(true)), utm(ctx(), small_roi(true));
+  const auto a = generated_flight(5, 1200), b = generated_flight(5, 1200, kUtm);
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const auto sa = near.insert(frame_of(a[k]));
+    const auto sb = utm.insert(frame_of(b[k]));
+    EXPECT_EQ(sa.rays, sb.rays) << "frame " << k;
+    EXPECT_EQ(sa.scrolled, sb.scrolled) << "frame " << k;
+  }
+  EXPECT_EQ(near.totals().visits, utm.totals().visits);
+  EXPECT_EQ(near.totals().missed, utm.totals().missed);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(utm.grid().origin()[i], near.grid().origin()[i] + kUtmVoxels[i]);
+    EXPECT_EQ(utm.grid().world_origin()[i] - near.grid().world_origin()[i], kUtm[i]);
+  }
+  EXPECT_EQ(near.grid().geometry().roi_min, utm.grid().geometry().roi_min);
+  near.spill();
+  utm.spill();
+  for (const char* ch : {"hits", "passes", "log_odds"}) {
+    const auto want = active(near.store(), ch);
+    EXPECT_GT(want.size(), 1000u) << ch;
+    EXPECT_EQ(active(utm.store(), ch, kUtmVoxels), want) << ch;
+  }
+}
+
+TEST_P(Mappers, ASensorPositionGivenExplicitlyPlacesTheRoi) {
+  const auto flight = generated_flight(1, 500);
+  maps::Mapper mapper(ctx(), small_roi(false));
+  maps::MapperFrame f = frame_of(flight[0]);
+  f.sensor = WorldPoint{100.0, -50.0, 20.0};
+  f.time = 12.5;
+  const auto st = mapper.insert(f);
+  EXPECT_EQ(st.time, 12.5);
+  // The centre voxel (origin + dims / 2) holds the given sensor position in x and y.
+  EXPECT_EQ(mapper.grid().origin()[0] + 48, 400);
+  EXPECT_EQ(mapper.grid().origin()[1] + 32, -200);
+  EXPECT_GT(st.rays[ops::kMissedRoi], 0u) << "the rays lie 100 m away, outside the ROI";
+}
+
+TEST_P(Mappers, RefusesFramesThatAreNotTriples) {
+  maps::Mapper mapper(ctx(), small_roi(false));
+  const std::vector<double> pts{1, 2, 3, 4, 5, 6}, one{0, 0, 20}, bad{1, 2};
+  maps::MapperFrame f;
+  f.points = bad;
+  f.origins = one;
+  EXPECT_THROW(mapper.insert(f), Error);
+  f.points = pts;
+  f.origins = std::span<const double>(pts).first(5);
+  EXPECT_THROW(mapper.insert(f), Error);
+  f.origins = one;  // one sensor position for every ray is fine
+  EXPECT_NO_THROW(mapper.insert(f));
+  EXPECT_TRUE(mapper.started());
+}
+
+UMWELT_INSTANTIATE_BACKENDS(Mappers);
+
+}  // namespace
+}  // namespace umwelt::test
