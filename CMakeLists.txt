@@ -39,8 +39,9 @@ find_package(Threads REQUIRED)
 # ONNX import (host/onnx): Debian's libonnx-dev and libprotobuf-dev.
 find_package(Protobuf REQUIRED)
 find_package(ONNX CONFIG REQUIRED)
-# Kernel-cache entries carry an HMAC-SHA256 (runtime/src/cache.cpp): Debian's libssl-dev.
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# Kernel-cache entries carry an HMAC-SHA256 (runtime/src/cache.cpp): Debian's libsodium-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
 
 add_library(umwelt_warnings INTERFACE)
 target_compile_options(umwelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
@@ -53,7 +54,7 @@ endif()
 include(GNUInstallDirs)
 add_subdirectory(runtime)
 target_compile_definitions(umwelt PRIVATE UMWELT_TEST_HOOKS=$<BOOL:${UMWELT_TEST_HOOKS}>)
-target_link_libraries(umwelt PRIVATE OpenSSL::Crypto)
+target_link_libraries(umwelt PRIVATE PkgConfig::SODIUM)
 add_subdirectory(pipelines)
 add_subdirectory(host)
 if(UMWELT_BUILD_TESTS)

@@ -40,7 +40,7 @@ target_link_libraries(umwelt_runtime_tests PRIVATE umwelt_test_support GTest::gt
 # The cache tests read the on-disk format directly.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_sources(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/cache.cpp)
-target_link_libraries(umwelt_runtime_tests PRIVATE OpenSSL::Crypto)
+target_link_libraries(umwelt_runtime_tests PRIVATE PkgConfig::SODIUM)
 # The sgemm test calls the CPU GEMM (exported by the library) and reads the ABI header.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/kernels/shared)
 

@@ -1,10 +1,7 @@
 #include "cache.hpp"
 
 #include <fcntl.h>
-#include <openssl/crypto.h>
-#include <openssl/evp.h>
-#include <openssl/hmac.h>
-#include <sys/random.h>
+#include <sodium.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -117,12 +114,14 @@ bool write_file_atomically(const std::string& path, const std::vector<unsigned c
   return placed;
 }
 
+// libsodium rather than OpenSSL: OpenSSL cleans itself up in an atexit handler,
+// which runs before the static objects that save their caches when they are
+// destroyed (a Vulkan context's pipeline cache), and HMAC then crashes.
 std::vector<unsigned char> mac(const std::vector<unsigned char>& secret, const unsigned char* data, std::size_t n) {
-  std::vector<unsigned char> out(EVP_MAX_MD_SIZE);
-  unsigned int len = 0;
-  if (!HMAC(EVP_sha256(), secret.data(), static_cast<int>(secret.size()), data, n, out.data(), &len) || len != kMac)
-    return {};
-  out.resize(len);
+  static_assert(crypto_auth_hmacsha256_BYTES == kMac && crypto_auth_hmacsha256_KEYBYTES == kSecret);
+  if (sodium_init() < 0 || secret.size() != kSecret) return {};
+  std::vector<unsigned char> out(kMac);
+  crypto_auth_hmacsha256(out.data(), data, n, secret.data());
   return out;
 }
 }  // namespace
@@ -175,8 +174,9 @@ std::optional<std::vector<unsigned char>> DiskCache::secret(bool create) const {
       return std::nullopt;
     }
     if (!create || errno != ENOENT) return std::nullopt;
+    if (sodium_init() < 0) return std::nullopt;
     std::vector<unsigned char> fresh(kSecret);
-    if (::getrandom(fresh.data(), fresh.size(), 0) != static_cast<ssize_t>(fresh.size())) return std::nullopt;
+    randombytes_buf(fresh.data(), fresh.size());
     write_file_atomically(path, fresh, false);  // lost a race: the next round reads the winner's
   }
   return std::nullopt;
@@ -201,7 +201,7 @@ std::optional<std::vector<unsigned char>> DiskCache::read(const std::string& key
       const std::uint64_t payload_len = get_u64(all.data() + len_at);
       const auto expect = mac(*sec, all.data(), all.size() - kMac);
       if (payload_len == size - want_min && std::memcmp(all.data() + key_at, key.data(), key.size()) == 0 &&
-          expect.size() == kMac && CRYPTO_memcmp(expect.data(), all.data() + all.size() - kMac, kMac) == 0)
+          expect.size() == kMac && sodium_memcmp(expect.data(), all.data() + all.size() - kMac, kMac) == 0)
         result.emplace(all.begin() + static_cast<std::ptrdiff_t>(payload_at),
                        all.end() - static_cast<std::ptrdiff_t>(kMac));
     }
