@@ -42,6 +42,9 @@ endif()
 include(${PROJECT_SOURCE_DIR}/cmake/octomap.cmake)
 add_executable(umwelt_bench_raycast raycast_bench.cpp)
 target_link_libraries(umwelt_bench_raycast PRIVATE umwelt::umwelt benchmark::benchmark umwelt_octomap umwelt_warnings)
+# A frame loop (upload a scan, ray_count, download the stats): blocking against overlapped transfers.
+add_executable(umwelt_bench_frame_loop frame_loop_bench.cpp)
+target_link_libraries(umwelt_bench_frame_loop PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)
 # The scene/sensor simulator (host/sim): an aerial scan against a plain mt19937 loop and the PLY writer.
 add_executable(umwelt_bench_sim sim_bench.cpp)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)

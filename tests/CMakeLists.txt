@@ -13,6 +13,7 @@ add_executable(umwelt_conformance
   conformance/scatter_add_test.cpp
   conformance/limits_test.cpp
   conformance/queue_test.cpp
+  conformance/transfer_test.cpp
   conformance/conv3d_test.cpp
   conformance/pool3d_test.cpp
   conformance/gemm_test.cpp

@@ -72,8 +72,21 @@ class BackendImpl : public std::enable_shared_from_this<BackendImpl> {
   // Allocation with the runtime's own limits checked first (device maximum,
   // budget, injected failure); backends implement allocate_device().
   std::shared_ptr<BufferImpl> allocate(std::size_t bytes);
-  virtual void upload(BufferImpl& b, std::size_t offset, const void* src, std::size_t bytes) = 0;
-  virtual void download(BufferImpl& b, std::size_t offset, void* dst, std::size_t bytes) = 0;
+  // Transfers between host memory and a buffer (range checked, bytes > 0),
+  // queued in order with the dispatches: after earlier work, before later work.
+  // They return at once; the host memory stays valid (and, for an upload,
+  // unchanged) until every returned record completed. A download has written
+  // `dst` once a record's wait() returned or done() returned true, or finish()
+  // returned. The backend keeps `b` alive until the transfer ran.
+  using Records = std::vector<std::shared_ptr<DispatchRecord>>;
+  virtual Records upload_async(const std::shared_ptr<BufferImpl>& b, std::size_t offset, const void* src,
+                               std::size_t bytes) = 0;
+  virtual Records download_async(const std::shared_ptr<BufferImpl>& b, std::size_t offset, void* dst,
+                                 std::size_t bytes) = 0;
+  // Blocking transfers: ordered after all earlier work, return when done. By
+  // default the queued transfer, waited for (not a whole-queue finish).
+  virtual void upload(const std::shared_ptr<BufferImpl>& b, std::size_t offset, const void* src, std::size_t bytes);
+  virtual void download(const std::shared_ptr<BufferImpl>& b, std::size_t offset, void* dst, std::size_t bytes);
   virtual void* map(BufferImpl& b) = 0;
   virtual void unmap(BufferImpl& b) = 0;
 

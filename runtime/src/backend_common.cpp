@@ -1,5 +1,5 @@
 // Parts of every backend that do not depend on the driver: limits, budgets,
-// fault injection, work-group choice, logging.
+// fault injection, blocking transfers, work-group choice, logging.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -54,6 +54,14 @@ std::shared_ptr<BufferImpl> BackendImpl::allocate(std::size_t bytes) {
   b->bytes = bytes;
   b->owner = shared_from_this();
   return b;
+}
+
+void BackendImpl::upload(const std::shared_ptr<BufferImpl>& b, std::size_t offset, const void* src, std::size_t bytes) {
+  for (const auto& r : upload_async(b, offset, src, bytes)) r->wait();
+}
+
+void BackendImpl::download(const std::shared_ptr<BufferImpl>& b, std::size_t offset, void* dst, std::size_t bytes) {
+  for (const auto& r : download_async(b, offset, dst, bytes)) r->wait();
 }
 
 std::uint32_t choose_work_group_size(const DeviceInfo& info, std::uint32_t requested) {

@@ -210,18 +210,41 @@ void check_range(const detail::BufferImpl* b, std::size_t offset, std::size_t by
                                                  std::to_string(offset) + " is outside the " +
                                                  std::to_string(b->bytes) + "-byte buffer");
 }
+void check_host(const void* p, std::size_t bytes, const char* what) {
+  if (!p && bytes)
+    throw Error(ErrorCode::invalid_argument, std::string(what) + " of " + std::to_string(bytes) +
+                                                 " bytes: the host pointer is null");
+}
 }  // namespace
 
 std::size_t Buffer::bytes() const { return impl_ ? impl_->bytes : 0; }
 
 void Buffer::upload(const void* src, std::size_t bytes, std::size_t offset) const {
   check_range(impl_.get(), offset, bytes, "upload");
-  if (bytes) impl_->owner->upload(*impl_, offset, src, bytes);
+  check_host(src, bytes, "upload");
+  if (bytes) impl_->owner->upload(impl_, offset, src, bytes);
 }
 
 void Buffer::download(void* dst, std::size_t bytes, std::size_t offset) const {
   check_range(impl_.get(), offset, bytes, "download");
-  if (bytes) impl_->owner->download(*impl_, offset, dst, bytes);
+  check_host(dst, bytes, "download");
+  if (bytes) impl_->owner->download(impl_, offset, dst, bytes);
+}
+
+Event Buffer::upload_async(const void* src, std::size_t bytes, std::size_t offset) const {
+  check_range(impl_.get(), offset, bytes, "upload_async");
+  check_host(src, bytes, "upload_async");
+  Event e;
+  if (bytes) e.records_ = impl_->owner->upload_async(impl_, offset, src, bytes);
+  return e;
+}
+
+Event Buffer::download_async(void* dst, std::size_t bytes, std::size_t offset) const {
+  check_range(impl_.get(), offset, bytes, "download_async");
+  check_host(dst, bytes, "download_async");
+  Event e;
+  if (bytes) e.records_ = impl_->owner->download_async(impl_, offset, dst, bytes);
+  return e;
 }
 
 Mapping Buffer::map() const {

@@ -1,9 +1,11 @@
 #pragma once
-// Device buffers: explicit upload/download and mapped host access.
+// Device buffers: explicit upload/download (blocking or queued) and mapped host access.
 #include <cstddef>
 #include <memory>
 #include <span>
 #include <vector>
+
+#include "umwelt/event.hpp"
 
 namespace umwelt {
 namespace detail {
@@ -14,7 +16,20 @@ class Mapping;
 
 // A block of device memory, shared by copies of this handle; freed when the last
 // copy (and the last queued dispatch that uses it) is gone.
-// upload/download/map are ordered after all work submitted before them and block.
+//
+// Transfers run on the context's in-order queue, like the kernel calls: after
+// the work submitted before them, before the work submitted after them.
+//   - upload / download / map block until done.
+//   - upload_async / download_async return at once with an Event. The host
+//     memory (src, dst) must stay valid, and for an upload unchanged, until the
+//     transfer completed: Event::wait() returned, Event::done() returned true,
+//     or Context::finish() returned. Only then does dst hold the data.
+//     A download sees every earlier kernel's writes; an upload is never seen by
+//     earlier kernels, even on devices that share memory with the host.
+//     (Vulkan copies through a reused staging ring: a transfer waits only when
+//     the ring is full of data still in flight.)
+// Zero bytes: nothing is queued and the Event is complete. Out-of-range
+// offset/size: Error(invalid_argument) naming both and the buffer's size.
 class Buffer {
  public:
   Buffer() = default;
@@ -25,6 +40,8 @@ class Buffer {
 
   void upload(const void* src, std::size_t bytes, std::size_t offset = 0) const;
   void download(void* dst, std::size_t bytes, std::size_t offset = 0) const;
+  Event upload_async(const void* src, std::size_t bytes, std::size_t offset = 0) const;
+  Event download_async(void* dst, std::size_t bytes, std::size_t offset = 0) const;
 
   template <class T>
   void upload(std::span<const T> data, std::size_t offset_elements = 0) const {

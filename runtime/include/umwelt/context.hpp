@@ -7,6 +7,7 @@
 
 #include "umwelt/buffer.hpp"
 #include "umwelt/device.hpp"
+#include "umwelt/event.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt {
@@ -31,23 +32,6 @@ struct ContextOptions {
   std::string fail;
 };
 
-// Completion and timing of submitted work. Cheap to copy.
-class Event {
- public:
-  Event() = default;
-  void wait() const;
-  bool done() const;
-  // Device time of the dispatches behind this event, in nanoseconds (waits first).
-  // OpenCL profiling events, Vulkan timestamp queries, or the CPU clock.
-  std::uint64_t device_ns() const;
-  std::size_t dispatch_count() const { return records_.size(); }
-  void append(const Event& other);
-
- private:
-  friend class Context;
-  std::vector<std::shared_ptr<detail::DispatchRecord>> records_;
-};
-
 class Context {
  public:
   explicit Context(const ContextOptions& options = {});
@@ -67,7 +51,7 @@ class Context {
   std::uint64_t memory_budget() const;
 
   void flush();   // start everything recorded so far, without waiting
-  void finish();  // wait for everything submitted so far
+  void finish();  // wait for everything submitted so far (async downloads have then written their host memory)
 
   // Internal: used by the kernel calls in ops.hpp.
   detail::BackendImpl& impl() const { return *impl_; }

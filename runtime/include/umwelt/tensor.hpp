@@ -58,6 +58,22 @@ class Tensor {
     check_transfer(sizeof(T), numel());
     return buffer_.download_as<T>(offset_, numel());
   }
+  // Queued whole-view transfers (the contract of Buffer::upload_async): `data`
+  // stays alive and unchanged, and `out` untouched, until the Event completed.
+  template <class T>
+  Event upload_async(const std::vector<T>& data) const {
+    check_transfer(sizeof(T), data.size());
+    return buffer_.upload_async(data.data(), data.size() * sizeof(T), offset_ * sizeof(T));
+  }
+  template <class T>
+  Event upload_async(std::vector<T>&& data) const = delete;  // a temporary is gone before the copy runs
+  // Resizes `out` to numel() elements, then queues the copy into it.
+  template <class T>
+  Event download_async(std::vector<T>& out) const {
+    check_transfer(sizeof(T), numel());
+    out.resize(numel());
+    return buffer_.download_async(out.data(), out.size() * sizeof(T), offset_ * sizeof(T));
+  }
 
  private:
   void check_bounds() const;

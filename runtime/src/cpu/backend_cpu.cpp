@@ -51,6 +51,13 @@ struct CpuRecord : DispatchRecord {
     return finished;
   }
   std::uint64_t device_ns() override { return ns; }
+  // Called on the queue thread when the work ran.
+  void finish(std::chrono::steady_clock::duration took) {
+    std::lock_guard lock(m);
+    ns = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(took).count());
+    finished = true;
+    cv.notify_all();
+  }
 };
 
 std::string cpu_model_name() {
@@ -120,18 +127,9 @@ class CpuBackend final : public BackendImpl {
       } catch (const std::exception& e) {
         rec->error = "cpu kernel `" + std::string(launch.entry->name) + "` failed: " + e.what();
       }
-      const auto t1 = std::chrono::steady_clock::now();
-      std::lock_guard lock(rec->m);
-      rec->ns = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
-      rec->finished = true;
-      rec->cv.notify_all();
+      rec->finish(std::chrono::steady_clock::now() - t0);
     };
-    {
-      std::lock_guard lock(m_);
-      queue_.push_back(std::move(task));
-      ++submitted_;
-    }
-    cv_.notify_all();
+    enqueue(std::move(task));
     return rec;
   }
 
@@ -140,13 +138,17 @@ class CpuBackend final : public BackendImpl {
     idle_cv_.wait(lock, [&] { return completed_ == submitted_; });
   }
 
-  void upload(BufferImpl& b, std::size_t offset, const void* src, std::size_t bytes) override {
-    finish();
-    std::memcpy(static_cast<CpuBuffer&>(b).data + offset, src, bytes);
+  // Transfers are memcpys on the queue thread, so they are ordered with the
+  // dispatches around them; the task holds the buffer until it ran.
+  Records upload_async(const std::shared_ptr<BufferImpl>& b, std::size_t offset, const void* src,
+                       std::size_t bytes) override {
+    unsigned char* to = static_cast<CpuBuffer&>(*b).data + offset;
+    return {copy_on_queue(b, to, src, bytes)};
   }
-  void download(BufferImpl& b, std::size_t offset, void* dst, std::size_t bytes) override {
-    finish();
-    std::memcpy(dst, static_cast<CpuBuffer&>(b).data + offset, bytes);
+  Records download_async(const std::shared_ptr<BufferImpl>& b, std::size_t offset, void* dst,
+                         std::size_t bytes) override {
+    const unsigned char* from = static_cast<CpuBuffer&>(*b).data + offset;
+    return {copy_on_queue(b, dst, from, bytes)};
   }
   void* map(BufferImpl& b) override {
     finish();
@@ -158,6 +160,26 @@ class CpuBackend final : public BackendImpl {
   std::shared_ptr<BufferImpl> allocate_device(std::size_t bytes) override { return std::make_shared<CpuBuffer>(bytes); }
 
  private:
+  void enqueue(std::function<void()> task) {
+    {
+      std::lock_guard lock(m_);
+      queue_.push_back(std::move(task));
+      ++submitted_;
+    }
+    cv_.notify_all();
+  }
+
+  std::shared_ptr<DispatchRecord> copy_on_queue(std::shared_ptr<BufferImpl> keep, void* to, const void* from,
+                                                std::size_t bytes) {
+    auto rec = std::make_shared<CpuRecord>();
+    enqueue([rec, keep = std::move(keep), to, from, bytes] {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::memcpy(to, from, bytes);
+      rec->finish(std::chrono::steady_clock::now() - t0);
+    });
+    return rec;
+  }
+
   void run_queue() {
     while (true) {
       std::function<void()> task;

@@ -137,6 +137,11 @@ struct ClRecord : DispatchRecord {
     cl_int status = CL_QUEUED;
     clGetEventInfo(event, CL_EVENT_COMMAND_EXECUTION_STATUS, sizeof status, &status, nullptr);
     if (status < 0) throw Error(ErrorCode::device_error, cl_error("OpenCL dispatch failed", status));
+    if (status == CL_QUEUED) {
+      // Polling alone never starts a command the driver still holds back.
+      cl_command_queue q = nullptr;
+      if (clGetEventInfo(event, CL_EVENT_COMMAND_QUEUE, sizeof q, &q, nullptr) == CL_SUCCESS && q) clFlush(q);
+    }
     return status == CL_COMPLETE;
   }
   std::uint64_t device_ns() override {
@@ -225,13 +230,23 @@ class OpenClBackend final : public BackendImpl {
   void flush() override { clFlush(queue_); }
   void finish() override { check(clFinish(queue_), "clFinish on `" + info_.name + "`"); }
 
-  void upload(BufferImpl& b, std::size_t offset, const void* src, std::size_t bytes) override {
-    check(clEnqueueWriteBuffer(queue_, static_cast<ClBuffer&>(b).mem, CL_TRUE, offset, bytes, src, 0, nullptr, nullptr),
-          "upload of " + std::to_string(bytes) + " bytes");
+  // Non-blocking reads and writes on the in-order queue, flushed so that they
+  // start while the caller goes on (OpenCL keeps the cl_mem alive meanwhile).
+  Records upload_async(const std::shared_ptr<BufferImpl>& b, std::size_t offset, const void* src,
+                       std::size_t bytes) override {
+    cl_event ev = nullptr;
+    check(clEnqueueWriteBuffer(queue_, static_cast<ClBuffer&>(*b).mem, CL_FALSE, offset, bytes, src, 0, nullptr, &ev),
+          "upload of " + std::to_string(bytes) + " bytes to opencl device `" + info_.name + "`");
+    clFlush(queue_);
+    return {std::make_shared<ClRecord>(ev)};
   }
-  void download(BufferImpl& b, std::size_t offset, void* dst, std::size_t bytes) override {
-    check(clEnqueueReadBuffer(queue_, static_cast<ClBuffer&>(b).mem, CL_TRUE, offset, bytes, dst, 0, nullptr, nullptr),
-          "download of " + std::to_string(bytes) + " bytes");
+  Records download_async(const std::shared_ptr<BufferImpl>& b, std::size_t offset, void* dst,
+                         std::size_t bytes) override {
+    cl_event ev = nullptr;
+    check(clEnqueueReadBuffer(queue_, static_cast<ClBuffer&>(*b).mem, CL_FALSE, offset, bytes, dst, 0, nullptr, &ev),
+          "download of " + std::to_string(bytes) + " bytes from opencl device `" + info_.name + "`");
+    clFlush(queue_);
+    return {std::make_shared<ClRecord>(ev)};
   }
   void* map(BufferImpl& b) override {
     auto& cb = static_cast<ClBuffer&>(b);

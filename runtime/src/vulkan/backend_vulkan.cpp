@@ -4,6 +4,9 @@
 // descriptor sets exist. Dispatches are recorded into batches (one command
 // buffer, fence and timestamp pool each) and submitted when a batch fills, on
 // flush(), or when something waits: queuing N dispatches costs no round trip.
+// Transfers are copies recorded into the same batches, through one reused
+// staging ring (host-visible); a download's staging -> host memcpy runs when
+// its batch is found complete.
 #include <vulkan/vulkan.h>
 
 // Vulkan structs are written as {sType, pNext} with the rest zeroed, the usual idiom.
@@ -14,6 +17,7 @@
 #include <algorithm>
 #include <deque>
 #include <map>
+#include <optional>
 
 #include "../backend.hpp"
 #include "../cache.hpp"
@@ -144,7 +148,21 @@ struct VkBuf : BufferImpl {
   }
 };
 
-constexpr std::uint32_t kBatchDispatches = 256;
+constexpr std::uint32_t kBatchDispatches = 256;  // operations (dispatches, copies) per batch
+// The staging ring starts small and doubles while in-flight data fills it, up
+// to its maximum; past that a transfer waits for the oldest batch using it.
+// Larger transfers go through it in parts.
+constexpr std::size_t kRingInitial = std::size_t{1} << 20;
+constexpr std::size_t kRingMax = std::size_t{64} << 20;
+constexpr std::size_t kTransferPart = kRingMax / 4;
+constexpr std::size_t kRingAlign = 64;
+
+// A download's last step: staging ring -> host memory, once the copy ran.
+struct HostCopy {
+  const void* from;
+  void* to;
+  std::size_t bytes;
+};
 
 // Results of one batch, shared with the records that point into it.
 struct BatchTimes {
@@ -158,8 +176,13 @@ struct Batch {
   VkQueryPool queries = VK_NULL_HANDLE;
   std::uint32_t used = 0;
   bool submitted = false;
-  std::vector<std::shared_ptr<BufferImpl>> keep;  // buffers the recorded work uses
+  std::vector<std::shared_ptr<BufferImpl>> keep;  // buffers the recorded work uses (staging rings included)
   std::shared_ptr<BatchTimes> times;
+  std::vector<HostCopy> downloads;  // done when the batch completed
+  // Staging-ring bytes this batch holds, in ring generation `ring_generation`;
+  // completing it frees the ring up to ring_end.
+  std::uint64_t ring_generation = 0;
+  std::size_t ring_bytes = 0, ring_end = 0;
 };
 
 class VulkanBackend;
@@ -269,7 +292,9 @@ class VulkanBackend final : public BackendImpl {
     open_.reset();
     in_flight_.clear();
     free_batches_.clear();
+    ring_.reset();
     for (auto& b : all_batches_) {
+      b->keep.clear();  // buffers (and old staging rings) die before the device
       vkDestroyFence(device_, b->fence, nullptr);
       vkDestroyQueryPool(device_, b->queries, nullptr);
     }
@@ -332,11 +357,7 @@ class VulkanBackend final : public BackendImpl {
 
   std::shared_ptr<DispatchRecord> dispatch(const Launch& l) override {
     const Pipeline& p = pipelines_.at(l.entry);  // keyed by entry: no string work per dispatch
-    if (!open_ || open_->used == kBatchDispatches) {
-      if (open_) submit_open();
-      open_ = take_batch();
-    }
-    Batch& b = *open_;
+    Batch& b = open_batch();
     const std::uint32_t slot = b.used++;
     unsigned char push[128];
     std::uint32_t pos = 0;
@@ -380,28 +401,53 @@ class VulkanBackend final : public BackendImpl {
     while (!b->times->complete) complete(in_flight_.front());
   }
 
-  void upload(BufferImpl& bi, std::size_t offset, const void* src, std::size_t bytes) override {
-    auto& b = static_cast<VkBuf&>(bi);
-    finish();
-    if (b.mapped) {
-      std::memcpy(static_cast<unsigned char*>(b.mapped) + offset, src, bytes);
-      return;
+  // Queued transfers always go through the staging ring, also where buffers
+  // are mapped (UMA): a copy recorded in the stream cannot overwrite data that
+  // an earlier queued dispatch still reads, nor miss what it writes.
+  Records upload_async(const std::shared_ptr<BufferImpl>& bi, std::size_t offset, const void* src,
+                       std::size_t bytes) override {
+    auto& b = static_cast<VkBuf&>(*bi);
+    Records out;
+    for (std::size_t done = 0; done < bytes;) {
+      const std::size_t n = std::min(bytes - done, kTransferPart);
+      const Staged st = stage(n);
+      std::memcpy(static_cast<unsigned char*>(st.ring->mapped) + st.offset, static_cast<const unsigned char*>(src) + done,
+                  n);
+      out.push_back(record_copy(st, st.ring->buffer, st.offset, b.buffer, offset + done, n, bi));
+      done += n;
     }
-    auto staging = allocate_buffer(bytes, true);
-    std::memcpy(staging->mapped, src, bytes);
-    copy_now(staging->buffer, 0, b.buffer, offset, bytes);
+    return out;
   }
 
-  void download(BufferImpl& bi, std::size_t offset, void* dst, std::size_t bytes) override {
-    auto& b = static_cast<VkBuf&>(bi);
-    finish();
-    if (b.mapped) {
-      std::memcpy(dst, static_cast<unsigned char*>(b.mapped) + offset, bytes);
-      return;
+  Records download_async(const std::shared_ptr<BufferImpl>& bi, std::size_t offset, void* dst,
+                         std::size_t bytes) override {
+    auto& b = static_cast<VkBuf&>(*bi);
+    Records out;
+    for (std::size_t done = 0; done < bytes;) {
+      const std::size_t n = std::min(bytes - done, kTransferPart);
+      const Staged st = stage(n);
+      out.push_back(record_copy(st, b.buffer, offset + done, st.ring->buffer, st.offset, n, bi));
+      open_->downloads.push_back(
+          {static_cast<unsigned char*>(st.ring->mapped) + st.offset, static_cast<unsigned char*>(dst) + done, n});
+      done += n;
     }
-    auto staging = allocate_buffer(bytes, true);
-    copy_now(b.buffer, offset, staging->buffer, 0, bytes);
-    std::memcpy(dst, staging->mapped, bytes);
+    return out;
+  }
+
+  // Blocking transfers of mapped (UMA) buffers copy directly once the queue is
+  // idle; the others are the queued transfer, waited for.
+  void upload(const std::shared_ptr<BufferImpl>& bi, std::size_t offset, const void* src, std::size_t bytes) override {
+    auto& b = static_cast<VkBuf&>(*bi);
+    if (!b.mapped) return BackendImpl::upload(bi, offset, src, bytes);
+    finish();
+    std::memcpy(static_cast<unsigned char*>(b.mapped) + offset, src, bytes);
+  }
+
+  void download(const std::shared_ptr<BufferImpl>& bi, std::size_t offset, void* dst, std::size_t bytes) override {
+    auto& b = static_cast<VkBuf&>(*bi);
+    if (!b.mapped) return BackendImpl::download(bi, offset, dst, bytes);
+    finish();
+    std::memcpy(dst, static_cast<unsigned char*>(b.mapped) + offset, bytes);
   }
 
   void* map(BufferImpl& bi) override {
@@ -409,14 +455,14 @@ class VulkanBackend final : public BackendImpl {
     finish();
     if (b.mapped) return b.mapped;
     b.shadow.resize(b.bytes);
-    download(b, 0, b.shadow.data(), b.bytes);
+    for (const auto& r : download_async(unowned(b), 0, b.shadow.data(), b.bytes)) r->wait();
     return b.shadow.data();
   }
 
   void unmap(BufferImpl& bi) override {
     auto& b = static_cast<VkBuf&>(bi);
     if (b.mapped || b.shadow.empty()) return;
-    upload(b, 0, b.shadow.data(), b.bytes);
+    for (const auto& r : upload_async(unowned(b), 0, b.shadow.data(), b.bytes)) r->wait();
     b.shadow.clear();
     b.shadow.shrink_to_fit();
   }
@@ -541,21 +587,128 @@ class VulkanBackend final : public BackendImpl {
       const std::uint64_t t0 = stamps[2 * i] & timestamp_mask_, t1 = stamps[2 * i + 1] & timestamp_mask_;
       b->times->ns[i] = t1 > t0 ? static_cast<std::uint64_t>(static_cast<double>(t1 - t0) * timestamp_period_) : 0;
     }
+    for (const HostCopy& c : b->downloads) std::memcpy(c.to, c.from, c.bytes);
+    b->downloads.clear();
+    if (b->ring_bytes && b->ring_generation == ring_generation_) {
+      ring_used_ -= b->ring_bytes;
+      ring_tail_ = b->ring_end;
+    }
+    b->ring_bytes = 0;
     b->times->complete = true;
     b->keep.clear();
     in_flight_.pop_front();
     free_batches_.push_back(b);
   }
 
-  // A one-off copy (staging path), waited for at once.
-  void copy_now(VkBuffer src, std::size_t src_off, VkBuffer dst, std::size_t dst_off, std::size_t bytes) {
-    auto b = take_batch();
-    VkBufferCopy region{src_off, dst_off, bytes};
-    vkCmdCopyBuffer(b->cmd, src, dst, 1, &region);
-    open_ = b;
-    submit_open();
-    complete(in_flight_.back());
+  // The open batch, with room for one more operation.
+  Batch& open_batch() {
+    if (!open_ || open_->used == kBatchDispatches) {
+      if (open_) submit_open();
+      open_ = take_batch();
+    }
+    return *open_;
   }
+
+  // Completes the in-flight batches that already finished, oldest first; never blocks.
+  void reap_finished() {
+    while (!in_flight_.empty() && fence_signaled(*in_flight_.front())) complete(in_flight_.front());
+  }
+
+  // Part of the staging ring reserved for one copy.
+  struct Staged {
+    std::shared_ptr<VkBuf> ring;
+    std::size_t offset = 0;    // where the copy's bytes go
+    std::size_t reserved = 0;  // ring bytes taken (alignment and wrap-around waste included)
+    std::size_t end = 0;       // ring position after it
+  };
+
+  // Reserves n (<= kTransferPart) bytes of the ring for the copy about to be
+  // recorded: reaps finished batches, grows the ring while under its maximum,
+  // else waits for the oldest batch holding ring bytes.
+  Staged stage(std::size_t n) {
+    const std::size_t need = (n + kRingAlign - 1) / kRingAlign * kRingAlign;
+    for (;;) {
+      reap_finished();
+      if (ring_)
+        if (auto st = ring_take(need)) return *st;
+      if (!ring_ || ring_->bytes < kRingMax) {
+        grow_ring(need);
+      } else if (!in_flight_.empty()) {
+        complete(in_flight_.front());
+      } else if (open_) {
+        submit_open();  // the ring's bytes belong to the batch being recorded
+      } else {
+        throw Error(ErrorCode::device_error, "vulkan staging ring: no space although no work is queued");
+      }
+    }
+  }
+
+  // Bytes in [tail, head) (wrapping) are in use by unfinished batches.
+  std::optional<Staged> ring_take(std::size_t need) {
+    const std::size_t cap = ring_->bytes;
+    if (ring_used_ == 0) ring_head_ = ring_tail_ = 0;
+    std::size_t at = 0, waste = 0;
+    if (ring_used_ == 0 || ring_head_ > ring_tail_) {  // free: [head, cap) and [0, tail)
+      if (cap - ring_head_ >= need) {
+        at = ring_head_;
+      } else if (ring_tail_ >= need) {
+        at = 0;
+        waste = cap - ring_head_;
+      } else {
+        return std::nullopt;
+      }
+    } else if (ring_tail_ - ring_head_ >= need) {  // free: [head, tail)
+      at = ring_head_;
+    } else {
+      return std::nullopt;
+    }
+    ring_head_ = at + need;
+    ring_used_ += waste + need;
+    return Staged{ring_, at, waste + need, ring_head_};
+  }
+
+  void grow_ring(std::size_t need) {
+    std::size_t cap = ring_ ? 2 * ring_->bytes : kRingInitial;
+    while (cap < need) cap *= 2;
+    cap = std::min(cap, kRingMax);
+    // The old ring lives on in the batches that still use it (Batch::keep).
+    ring_ = allocate_buffer(cap, true);
+    ring_->bytes = cap;
+    ++ring_generation_;
+    ring_head_ = ring_tail_ = ring_used_ = 0;
+  }
+
+  // Records one copy into the open batch, between barriers that order it with
+  // the dispatches and copies around it, with timestamps for its device time.
+  std::shared_ptr<DispatchRecord> record_copy(const Staged& st, VkBuffer from, std::size_t from_offset, VkBuffer to,
+                                              std::size_t to_offset, std::size_t bytes,
+                                              const std::shared_ptr<BufferImpl>& user) {
+    Batch& b = open_batch();
+    if (b.ring_generation != ring_generation_) {
+      b.ring_generation = ring_generation_;  // bytes of an older ring are no longer counted
+      b.ring_bytes = 0;
+    }
+    b.ring_bytes += st.reserved;
+    b.ring_end = st.end;
+    b.keep.push_back(st.ring);
+    if (user) b.keep.push_back(user);
+    const std::uint32_t slot = b.used++;
+    // Earlier dispatches' and copies' writes (and reads: execution order) come first.
+    VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    vkCmdPipelineBarrier(b.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &barrier, 0, nullptr, 0, nullptr);
+    vkCmdWriteTimestamp(b.cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, b.queries, 2 * slot);
+    const VkBufferCopy region{from_offset, to_offset, bytes};
+    vkCmdCopyBuffer(b.cmd, from, to, 1, &region);
+    vkCmdWriteTimestamp(b.cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, b.queries, 2 * slot + 1);
+    // Later dispatches wait for it through their own barrier (TRANSFER -> COMPUTE).
+    return std::make_shared<VkRecord>(this, open_, slot);
+  }
+
+  // A handle for a buffer the caller keeps alive and waits on (map/unmap).
+  static std::shared_ptr<BufferImpl> unowned(VkBuf& b) { return std::shared_ptr<BufferImpl>(std::shared_ptr<void>(), &b); }
 
   std::string pipeline_cache_key() const {
     std::string key = "vulkan|" + std::string(props_.deviceName) + "|" + std::to_string(props_.vendorID) + "|" +
@@ -616,6 +769,9 @@ class VulkanBackend final : public BackendImpl {
   float timestamp_period_ = 1.f;
   std::uint64_t timestamp_mask_ = ~0ull;
   bool use_staging_ = false;
+  std::shared_ptr<VkBuf> ring_;  // the staging ring (generation ring_generation_)
+  std::uint64_t ring_generation_ = 0;
+  std::size_t ring_head_ = 0, ring_tail_ = 0, ring_used_ = 0;
 };
 
 void VkRecord::wait() {
@@ -628,7 +784,10 @@ bool VkRecord::done() {
   if (times->complete) return true;
   // Submitted batches are only recycled after completion, so an incomplete
   // record's batch is still the one that holds its work.
-  return batch->submitted && backend->fence_signaled(*batch);
+  if (!batch->submitted || !backend->fence_signaled(*batch)) return false;
+  backend->wait_for(batch);  // completes it: timestamps read, downloads copied to the host
+  batch.reset();
+  return true;
 }
 
 }  // namespace
