@@ -7,18 +7,22 @@
 //     N is cast, stats downloaded with download_async and read one frame later.
 // Prints frames/s of both and the ratio overlapped/serial, with the device
 // time of one frame's upload and cast (what overlapping can hide: the
-// transfers and the host's round trips between frames).
+// transfers and the host's round trips between frames). A second line per
+// backend casts the same scans into a 64^3 ROI around the sensor, where the
+// cast is short and the transfers and round trips weigh more.
 //
 //   build/bench/umwelt_bench_frame_loop
 //   UMWELT_BENCH_SMALL=1 build/bench/umwelt_bench_frame_loop   # 4 frames per way
 //   UMWELT_BENCH_BACKENDS=cpu,opencl build/bench/umwelt_bench_frame_loop
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aerial_rays.hpp"
@@ -30,7 +34,8 @@ using namespace umwelt;
 using Clock = std::chrono::steady_clock;
 using umwelt::bench::RaySet;
 
-constexpr std::uint32_t kDim = 400;
+constexpr std::uint32_t kDim = 400;  // the thesis ROI (section 3.4.2)
+constexpr std::uint32_t kSmallDim = 64;
 constexpr float kRes = 0.25f;
 constexpr int kScans = 4;  // different seeds, cycled
 
@@ -52,11 +57,12 @@ const std::vector<float>& origin(std::size_t frame) {
   return o[frame % kScans];
 }
 
-GridGeometry roi() {
+// The sensor (0.1, 0.2, 40) sits inside both.
+GridGeometry roi(std::uint32_t dim) {
   GridGeometry g;
-  g.roi_min = {-50.f, -50.f, -20.f};  // the sensor (40 m up) sits inside
+  g.roi_min = dim == kDim ? std::array<float, 3>{-50.f, -50.f, -20.f} : std::array<float, 3>{-8.f, -8.f, 32.f};
   g.resolution = kRes;
-  g.dims = {kDim, kDim, kDim};
+  g.dims = {dim, dim, dim};
   return g;
 }
 
@@ -67,11 +73,12 @@ struct Run {
   double upload_ms = 0, cast_ms = 0;  // device time of one frame (serial way, last frame)
 };
 struct Row {
-  std::string device;
+  std::string backend, device;
+  std::uint32_t dim = 0;
   Run serial, overlapped;
 };
-std::map<std::string, Row>& rows() {
-  static std::map<std::string, Row> r;
+std::map<std::pair<std::uint32_t, std::string>, Row>& rows() {  // by ROI (400 first), then backend
+  static std::map<std::pair<std::uint32_t, std::string>, Row> r;
   return r;
 }
 
@@ -79,9 +86,9 @@ std::uint64_t visits_of(const std::vector<std::uint32_t>& st) {
   return std::uint64_t{st[ops::kPassVisits]} + st[ops::kHitVisits];
 }
 
-void bench_frames(benchmark::State& state, const umwelt::bench::Device* dev, bool overlapped) {
+void bench_frames(benchmark::State& state, const umwelt::bench::Device* dev, std::uint32_t dim, bool overlapped) {
   Context& ctx = umwelt::bench::context(*dev);
-  const GridGeometry g = roi();
+  const GridGeometry g = roi(dim);
   const std::size_t n = scans()[0].size();
   Tensor hits = ctx.tensor(DType::u32, {g.storage_size()}), passes = ctx.tensor(DType::u32, {g.storage_size()});
   ops::fill(ctx, hits, 0u);
@@ -93,8 +100,10 @@ void bench_frames(benchmark::State& state, const umwelt::bench::Device* dev, boo
     stats[k] = ctx.tensor(DType::u32, {ops::kRayStats});
   }
   ctx.finish();
-  Row& row = rows()[dev->label];
+  Row& row = rows()[{kDim - dim, dev->label}];
+  row.backend = dev->label;
   row.device = dev->info.name;
+  row.dim = dim;
   Run& r = overlapped ? row.overlapped : row.serial;
   r = Run{};
   std::size_t f = 0;
@@ -151,35 +160,37 @@ int main(int argc, char** argv) {
   for (const auto* d : chosen) {
     // lavapipe is slow (~180 ms per scan): fewer frames keep the run short.
     const int frames = small ? 4 : (d->info.software && d->options.backend == "vulkan" ? 8 : 16);
-    for (bool overlapped : {false, true})
-      benchmark::RegisterBenchmark((d->label + (overlapped ? "/overlapped" : "/serial")).c_str(), bench_frames, d,
-                                   overlapped)
-          ->Iterations(frames)
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
+    for (std::uint32_t dim : {kDim, kSmallDim})
+      for (bool overlapped : {false, true})
+        benchmark::RegisterBenchmark(
+            (d->label + "/roi" + std::to_string(dim) + (overlapped ? "/overlapped" : "/serial")).c_str(), bench_frames,
+            d, dim, overlapped)
+            ->Iterations(dim == kDim ? frames : 4 * frames)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
   }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
 
-  const GridGeometry g = roi();
+  const GridGeometry g = roi(kDim);
   const std::size_t n = scans()[0].size();
   std::printf("\n== frame loop: upload a scan of %zu points + origin (f32, %.1f KiB), ray_count into a %u^3 ROI at %.2f m "
-              "(hits + passes u32, %.1f MiB), download the stats (%zu B) ==\n",
+              "(hits + passes u32, %.1f MiB; also a %u^3 ROI around the sensor), download the stats (%zu B) ==\n",
               n, double(n * 3 + 3) * 4 / 1024, kDim, double(kRes), 2.0 * double(g.storage_size()) * 4 / (1 << 20),
-              std::size_t{ops::kRayStats} * 4);
+              kSmallDim, std::size_t{ops::kRayStats} * 4);
   std::printf("machine: %s, %d threads for cpu; %d aerial scans cycled; serial: blocking upload/download per frame; "
               "overlapped: two scan slots, the next upload queued behind the current cast, stats read a frame later\n",
               umwelt::bench::cpu_name().c_str(), umwelt::bench::threads_from_env(0), kScans);
-  std::printf("%-10s %-34s %6s %12s %15s %18s %18s %14s %s\n", "backend", "device", "frames", "serial fps",
+  std::printf("%-10s %-34s %5s %6s %12s %15s %18s %16s %14s %s\n", "backend", "device", "ROI", "frames", "serial fps",
               "overlapped fps", "overlapped/serial", "upload ms (dev)", "cast ms (dev)", "stats");
-  for (const auto& [label, row] : rows()) {
+  for (const auto& [key, row] : rows()) {
     if (row.serial.frames == 0 || row.overlapped.frames == 0) continue;
     const double s = double(row.serial.frames) / row.serial.seconds;
     const double o = double(row.overlapped.frames) / row.overlapped.seconds;
     // Same scans, same number of frames: the voxel visits must agree.
     const bool same = row.serial.frames == row.overlapped.frames && row.serial.visits == row.overlapped.visits;
-    std::printf("%-10s %-34.34s %6zu %12.2f %15.2f %18.3f %18.3f %14.2f %s\n", label.c_str(), row.device.c_str(),
-                row.serial.frames, s, o, o / s, row.serial.upload_ms, row.serial.cast_ms,
+    std::printf("%-10s %-34.34s %5u %6zu %12.2f %15.2f %18.3f %16.3f %14.2f %s\n", row.backend.c_str(),
+                row.device.c_str(), row.dim, row.serial.frames, s, o, o / s, row.serial.upload_ms, row.serial.cast_ms,
                 same ? "equal" : "DIFFER");
   }
   std::printf("(fps: frames / wall time of the loop, last download included; device ms: one frame's upload of the "

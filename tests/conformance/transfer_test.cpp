@@ -1,11 +1,14 @@
 // Queued (non-blocking) uploads and downloads on every backend: ordered with
 // the dispatches around them, correct through the Vulkan staging ring when it
 // wraps and grows, and checked like the blocking ones.
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <numeric>
+#include <span>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -135,6 +138,10 @@ TEST_P(Transfer, OffsetsAndOddSizes) {
   std::vector<std::int32_t> out;
   view.download_async(out).wait();
   EXPECT_EQ(out, v);
+  std::array<std::int32_t, 6> fixed{};
+  view.download_async(std::span<std::int32_t>(fixed)).wait();
+  EXPECT_TRUE(std::equal(fixed.begin(), fixed.end(), v.begin()));
+  EXPECT_THROW(view.download_async(std::span<std::int32_t>(fixed).first(5)), Error);
   EXPECT_EQ(view.buffer().download_as<std::int32_t>(4, 6), v);
 }
 

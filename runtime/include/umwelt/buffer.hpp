@@ -23,7 +23,9 @@ class Mapping;
 //   - upload_async / download_async return at once with an Event. The host
 //     memory (src, dst) must stay valid, and for an upload unchanged, until the
 //     transfer completed: Event::wait() returned, Event::done() returned true,
-//     or Context::finish() returned. Only then does dst hold the data.
+//     or Context::finish() returned (destroying the context finishes its
+//     queue too: memory of transfers nobody waited for must outlive it).
+//     Only then does dst hold the data.
 //     A download sees every earlier kernel's writes; an upload is never seen by
 //     earlier kernels, even on devices that share memory with the host.
 //     (Vulkan copies through a reused staging ring: a transfer waits only when

@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -61,18 +62,28 @@ class Tensor {
   // Queued whole-view transfers (the contract of Buffer::upload_async): `data`
   // stays alive and unchanged, and `out` untouched, until the Event completed.
   template <class T>
-  Event upload_async(const std::vector<T>& data) const {
+  Event upload_async(std::span<const T> data) const {
     check_transfer(sizeof(T), data.size());
-    return buffer_.upload_async(data.data(), data.size() * sizeof(T), offset_ * sizeof(T));
+    return buffer_.upload_async(data.data(), data.size_bytes(), offset_ * sizeof(T));
+  }
+  template <class T>
+  Event upload_async(const std::vector<T>& data) const {
+    return upload_async(std::span<const T>(data));
   }
   template <class T>
   Event upload_async(std::vector<T>&& data) const = delete;  // a temporary is gone before the copy runs
+  // `out` must hold numel() elements.
+  template <class T>
+  Event download_async(std::span<T> out) const {
+    check_transfer(sizeof(T), out.size());
+    return buffer_.download_async(out.data(), out.size_bytes(), offset_ * sizeof(T));
+  }
   // Resizes `out` to numel() elements, then queues the copy into it.
   template <class T>
   Event download_async(std::vector<T>& out) const {
     check_transfer(sizeof(T), numel());
     out.resize(numel());
-    return buffer_.download_async(out.data(), out.size() * sizeof(T), offset_ * sizeof(T));
+    return download_async(std::span<T>(out));
   }
 
  private:

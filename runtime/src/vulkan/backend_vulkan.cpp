@@ -468,7 +468,9 @@ class VulkanBackend final : public BackendImpl {
   }
 
  protected:
-  std::shared_ptr<BufferImpl> allocate_device(std::size_t bytes) override { return allocate_buffer(bytes, !use_staging_); }
+  std::shared_ptr<BufferImpl> allocate_device(std::size_t bytes) override {
+    return allocate_buffer(bytes, use_staging_ ? Memory::device : Memory::mapped);
+  }
 
  private:
   struct Pipeline {
@@ -483,7 +485,13 @@ class VulkanBackend final : public BackendImpl {
     return UINT32_MAX;
   }
 
-  std::shared_ptr<VkBuf> allocate_buffer(std::size_t bytes, bool host_visible) {
+  // device: device-local, reached through staging copies; mapped: host-visible
+  // and mapped (UMA buffers); staging: the staging ring, in host memory the CPU
+  // reads fast (cached where offered, not the write-combined BAR window).
+  enum class Memory { device, mapped, staging };
+
+  std::shared_ptr<VkBuf> allocate_buffer(std::size_t bytes, Memory use) {
+    const bool host_visible = use != Memory::device;
     auto b = std::make_shared<VkBuf>();
     b->device = device_;
     const std::string what = "cannot allocate " + std::to_string(bytes) + "-byte buffer on vulkan device `" + info_.name + "`";
@@ -496,11 +504,13 @@ class VulkanBackend final : public BackendImpl {
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(device_, b->buffer, &req);
     std::uint32_t type = UINT32_MAX;
-    if (host_visible) {
-      type = memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT |
-                                                 VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-      if (type == UINT32_MAX)
-        type = memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    const VkMemoryPropertyFlags coherent = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+    if (use == Memory::staging) {
+      type = memory_type(req.memoryTypeBits, coherent | VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
+      if (type == UINT32_MAX) type = memory_type(req.memoryTypeBits, coherent);
+    } else if (use == Memory::mapped) {
+      type = memory_type(req.memoryTypeBits, coherent | VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+      if (type == UINT32_MAX) type = memory_type(req.memoryTypeBits, coherent);
     } else {
       type = memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
     }
@@ -672,7 +682,7 @@ class VulkanBackend final : public BackendImpl {
     while (cap < need) cap *= 2;
     cap = std::min(cap, kRingMax);
     // The old ring lives on in the batches that still use it (Batch::keep).
-    ring_ = allocate_buffer(cap, true);
+    ring_ = allocate_buffer(cap, Memory::staging);
     ring_->bytes = cap;
     ++ring_generation_;
     ring_head_ = ring_tail_ = ring_used_ = 0;
