@@ -15,6 +15,7 @@
 
 #include "umwelt/buffer.hpp"
 #include "umwelt/device.hpp"
+#include "umwelt/event.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt {
@@ -39,23 +40,6 @@ struct ContextOptions {
   // with -DUMWELT_TEST_HOOKS=ON (fault_injection_enabled()); elsewhere a non-empty
   // value is an Error and UMWELT_FAIL is ignored.
   std::string fail;
-};
-
-// Completion and timing of submitted work. Cheap to copy.
-class Event {
- public:
-  Event() = default;
-  void wait() const;
-  bool done() const;
-  // Device time of the dispatches behind this event, in nanoseconds (waits first).
-  // OpenCL profiling events, Vulkan timestamp queries, or the CPU clock.
-  std::uint64_t device_ns() const;
-  std::size_t dispatch_count() const { return records_.size(); }
-  void append(const Event& other);
-
- private:
-  friend class Context;
-  std::vector<std::shared_ptr<detail::DispatchRecord>> records_;
 };
 
 // Whether this build has test fault injection (ContextOptions::fail, UMWELT_FAIL).
@@ -85,7 +69,7 @@ class Context {
   std::uint64_t memory_budget() const;
 
   void flush();   // start everything recorded so far, without waiting
-  void finish();  // wait for everything submitted so far
+  void finish();  // wait for everything submitted so far (async downloads have then written their host memory)
 
   // Internal: used by the kernel calls in ops.hpp.
   detail::BackendImpl& impl() const { return *impl_; }
