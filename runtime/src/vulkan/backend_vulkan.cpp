@@ -239,8 +239,10 @@ class VulkanBackend final : public BackendImpl {
     qci.pQueuePriorities = &priority;
     VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     f12.bufferDeviceAddress = VK_TRUE;
-    // 64-bit integers where the device has them (the exact ray traversal of
-    // the raycast family needs them; families without int64 run regardless).
+    // 64-bit integers where the device has them. The exact ray traversal of the
+    // raycast and elevation families needs them, and every family is built when
+    // a context starts, so a device without shaderInt64 cannot run a context:
+    // prepare() refuses it (an explicit vulkan is an error, auto moves on).
     VkPhysicalDeviceFeatures supported{};
     vkGetPhysicalDeviceFeatures(physical_, &supported);
     VkPhysicalDeviceFeatures enabled{};
