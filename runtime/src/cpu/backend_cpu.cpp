@@ -119,7 +119,7 @@ class CpuBackend final : public BackendImpl {
     const std::uint32_t wg = work_group_size_;
     // The task owns copies of everything it needs, buffers included, so the
     // caller may drop its handles before the dispatch runs.
-    auto task = [rec, launch, ptrs = std::move(ptrs), wg, this]() {
+    auto task = [rec, launch = Launch(launch), ptrs = std::move(ptrs), wg, this]() mutable {
       const auto t0 = std::chrono::steady_clock::now();
       try {
         CpuCall call{ptrs.data(), launch.params.data(), launch.first, launch.first + launch.count, wg};
@@ -127,6 +127,9 @@ class CpuBackend final : public BackendImpl {
       } catch (const std::exception& e) {
         rec->error = "cpu kernel `" + std::string(launch.entry->name) + "` failed: " + e.what();
       }
+      // Buffers go before the record completes: a caller that waited and then
+      // dropped its last handle sees the memory released (bytes_in_use).
+      launch.buffers.clear();
       rec->finish(std::chrono::steady_clock::now() - t0);
     };
     enqueue(std::move(task));
@@ -172,9 +175,10 @@ class CpuBackend final : public BackendImpl {
   std::shared_ptr<DispatchRecord> copy_on_queue(std::shared_ptr<BufferImpl> keep, void* to, const void* from,
                                                 std::size_t bytes) {
     auto rec = std::make_shared<CpuRecord>();
-    enqueue([rec, keep = std::move(keep), to, from, bytes] {
+    enqueue([rec, keep = std::move(keep), to, from, bytes]() mutable {
       const auto t0 = std::chrono::steady_clock::now();
       std::memcpy(to, from, bytes);
+      keep.reset();  // released before the waiter wakes, as for dispatches
       rec->finish(std::chrono::steady_clock::now() - t0);
     });
     return rec;
