@@ -77,6 +77,19 @@ add_library(umwelt SHARED
   src/cpu/conv3d.cpp
   src/nn/graph.cpp
   src/nn/network.cpp
+  src/nn/passes.cpp
+  src/nn/registry.cpp
+  src/nn/ops/avgpool.cpp
+  src/nn/ops/batch_norm.cpp
+  src/nn/ops/binary.cpp
+  src/nn/ops/concat.cpp
+  src/nn/ops/conv.cpp
+  src/nn/ops/gemm.cpp
+  src/nn/ops/global_avgpool.cpp
+  src/nn/ops/maxpool.cpp
+  src/nn/ops/softmax.cpp
+  src/nn/ops/transpose.cpp
+  src/nn/ops/unary.cpp
   src/cpu/pool3d.cpp
   src/cpu/gemm.cpp
   src/cpu/conv3d_tiled_generic.cpp

@@ -15,7 +15,6 @@ namespace {
 using nn::Graph;
 using nn::HostTensor;
 using nn::Layer;
-using nn::LayerKind;
 
 // x [N, 2, 8, 8] -> conv 3x3 (4 ch, relu fused) -> conv 3x3 (4 ch) -> leaky -> flatten
 // -> gemm (3 outputs, + bias) -> add of a constant: a chain whose activations die one by one.
@@ -29,7 +28,7 @@ Graph chain(std::size_t batch) {
   const auto b3 = g.constant("b3", {{3}, random_floats(3, 5, -1, 1)});
   const auto k = g.constant("k", {{1, 3}, {0.5f, -1.f, 2.f}});
   Layer c1;
-  c1.kind = LayerKind::conv;
+  c1.op = "conv";
   c1.name = "c1";
   c1.inputs = {x, w1, b1};
   c1.activation = ops::Activation::relu;
@@ -40,19 +39,19 @@ Graph chain(std::size_t batch) {
   c2.activation = ops::Activation::none;
   const auto y2 = g.add(c2);
   Layer lr;
-  lr.kind = LayerKind::unary;
+  lr.op = "unary";
   lr.name = "leaky";
   lr.unary = ops::UnaryOp::leaky_relu;
   lr.alpha = 0.1f;
   lr.inputs = {y2};
   const auto y3 = g.reshape(g.add(lr), {batch, 64});
   Layer fc;
-  fc.kind = LayerKind::gemm;
+  fc.op = "gemm";
   fc.name = "fc";
   fc.inputs = {y3, w3, b3};
   const auto y4 = g.add(fc);
   Layer add;
-  add.kind = LayerKind::binary;
+  add.op = "binary";
   add.name = "add";
   add.inputs = {y4, k};
   g.output(g.add(add), "y");
@@ -116,7 +115,7 @@ Graph residual(std::size_t batch, bool only_c1 = false) {
   Graph g;
   const auto x = g.input("x", {batch, 3, 6, 6});
   Layer c;
-  c.kind = LayerKind::conv;
+  c.op = "conv";
   c.conv.padding = {0, 1, 1};
   c.name = "c1";
   c.inputs = {x, g.constant("w1", {{3, 3, 3, 3}, random_floats(81, 21, -1, 1)})};
@@ -129,7 +128,7 @@ Graph residual(std::size_t batch, bool only_c1 = false) {
   c.inputs = {y1, g.constant("w2", {{3, 3, 3, 3}, random_floats(81, 22, -1, 1)})};
   const auto y2 = g.add(c);
   Layer add;
-  add.kind = LayerKind::binary;
+  add.op = "binary";
   add.name = "skip";
   add.inputs = {y1, y2};
   g.output(g.add(add), "y");
@@ -150,7 +149,7 @@ TEST_P(NetworkTest, ResidualBlockKeepsTheSkipAlive) {
   const auto y1 = first.run({x})[0];
   Graph g2;
   Layer c;
-  c.kind = LayerKind::conv;
+  c.op = "conv";
   c.conv.padding = {0, 1, 1};
   c.name = "c2";
   c.inputs = {g2.input("y1", {2, 3, 6, 6}), g2.constant("w2", {{3, 3, 3, 3}, random_floats(81, 22, -1, 1)})};
@@ -227,7 +226,7 @@ TEST_P(NetworkTest, BadInputsAreErrors) {
   Graph g;
   const auto x = g.input("x", {1, 3});
   Layer l;
-  l.kind = LayerKind::binary;
+  l.op = "binary";
   l.name = "bad_add";
   l.inputs = {x, g.constant("c", {{4}, std::vector<float>(4)})};
   EXPECT_THROW(g.add(l), Error);

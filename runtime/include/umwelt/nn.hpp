@@ -1,9 +1,13 @@
 #pragma once
 // The network executor: a graph of layers built through `Graph`, loaded onto a
 // Context as a `Network` (constants uploaded once, activations planned into one
-// reused arena) and run with one call. Knows nothing about file formats.
+// reused arena) and run with one call on device tensors (or host ones). Layers are
+// registered ops; graph rewrites (folds, fusions) are passes that rebuild the
+// graph through its checks. Knows nothing about file formats.
 #include <cstdint>
+#include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +16,9 @@
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::nn {
+namespace detail {
+class Op;  // a registered layer op (runtime/src/nn/op.hpp)
+}
 
 using ValueId = std::size_t;
 
@@ -21,32 +28,48 @@ struct HostTensor {
   std::vector<float> data;
 };
 
-enum class LayerKind { conv, gemm, unary, binary, concat, maxpool, avgpool, global_avgpool, softmax, transpose };
-
-// One layer; which fields matter depends on `kind`.
+// One layer: `op` names a registered op (runtime/src/nn/ops/, one file each):
+//   conv            x, w[, b]; 1-3 spatial dims; `conv`, fused `activation` / `slope`
+//   gemm            out = act(alpha * op(a) @ op(b) + beta * c); a, b[, c]; a may have
+//                   leading dims (flattened), b is 2-D (or batched with a's leading dims)
+//   unary           `unary` with alpha / beta as in ops::unary
+//   binary          `binary`, NumPy broadcasting
+//   batch_norm      x, scale, shift: x * scale + shift (inference batch norm with its
+//                   statistics folded into a per-channel scale and shift); out has x's shape
+//   concat          along `axis`
+//   maxpool, avgpool  `pool`
+//   global_avgpool  [N, C, spatial...] -> [N, C, 1...]
+//   softmax         over `axis`, `log` for log_softmax
+//   transpose       output dim i is input dim perm[i]
+// Which fields matter depends on the op.
 struct Layer {
-  LayerKind kind = LayerKind::unary;
+  std::string op = "unary";
   std::string name;  // shown in errors
   std::vector<ValueId> inputs;
   ValueId output = 0;
-  ops::Conv3dOptions conv;  // conv: inputs x, w[, b]; 1-3 spatial dims
+  ops::Conv3dOptions conv;  // conv
   ops::Pool3dOptions pool;  // maxpool / avgpool
-  // gemm: out = act(alpha * op(a) @ op(b) + beta * c); inputs a, b[, c]; a may have
-  // leading dims (flattened), b is 2-D.
-  bool trans_a = false, trans_b = false;
-  float alpha = 1.f, beta = 1.f;
+  bool trans_a = false, trans_b = false;  // gemm
+  float alpha = 1.f, beta = 1.f;          // gemm, unary
   ops::Activation activation = ops::Activation::none;  // fused after conv / gemm
   float slope = 0.01f;
-  ops::UnaryOp unary = ops::UnaryOp::identity;  // unary: alpha / beta as in ops::unary
-  ops::BinaryOp binary = ops::BinaryOp::add;    // binary: NumPy broadcasting
-  std::size_t axis = 0;                         // concat, softmax
-  bool log = false;                             // softmax -> log_softmax
-  std::vector<std::size_t> perm;                // transpose: output dim i is input dim perm[i]
+  ops::UnaryOp unary = ops::UnaryOp::identity;
+  ops::BinaryOp binary = ops::BinaryOp::add;
+  std::size_t axis = 0;           // concat, softmax
+  bool log = false;               // softmax -> log_softmax
+  std::vector<std::size_t> perm;  // transpose
+  // Attributes of ops that have no field above (a new op reads its own names here,
+  // so adding one needs no change to this struct).
+  std::map<std::string, std::vector<double>> attributes;
 };
+
+// The registered op names, sorted.
+std::vector<std::string> registered_ops();
 
 // A network description. Shapes are full shapes at the declared batch; the
 // first input's dim 0 is the batch dimension. Every builder call checks its
-// operands and throws Error(invalid_argument) naming the layer.
+// operands and throws Error(invalid_argument) naming the layer; input names and
+// output names are each unique.
 class Graph {
  public:
   ValueId input(const std::string& name, Shape shape);
@@ -61,14 +84,18 @@ class Graph {
   bool is_constant(ValueId v) const { return values_.at(v).constant >= 0; }
   // The data of a constant value (or of a reshape of one); valid until the next constant is added.
   const HostTensor& constant_data(ValueId v) const;
-  // The layer that produces `v`, or nullptr for inputs, constants and views of them.
-  Layer* producer(ValueId v);
+  // The layer whose output `v` is, or nullptr for inputs, constants and views (reshapes).
+  // Layers are changed only by rebuilding the graph (see the passes below).
+  const Layer* producer(ValueId v) const;
+  // How many layer inputs and graph outputs read `v`'s storage (through any view of it).
+  std::size_t readers(ValueId v) const { return readers_.at(values_.at(v).root); }
   std::size_t value_count() const { return values_.size(); }
 
   struct Value {
     std::string name;
     Shape shape;
     ValueId root;            // the value whose storage this one uses (itself unless a reshape)
+    ValueId source;          // what a reshape was made from (itself otherwise)
     int producer = -1;       // layer index, -1 for inputs and constants
     int constant = -1;       // index into constants_
     bool batched = false;    // dim 0 is the batch dimension
@@ -85,14 +112,48 @@ class Graph {
 
  private:
   ValueId new_value(const std::string& name, Shape shape);
-  Shape infer(const Layer& layer) const;
   std::vector<Value> values_;
   std::vector<Layer> layers_;
   std::vector<HostTensor> constants_;
   std::vector<ValueId> inputs_;
   std::vector<std::pair<ValueId, std::string>> outputs_;
+  std::vector<std::size_t> readers_;  // per root value
   bool separable_ = true;
 };
+
+// ---- graph passes (passes.cpp) ------------------------------------------------
+// A pass rewrites groups of layers into equivalent ones by rebuilding the graph
+// through the builders above, so every replacement passes the same checks as a
+// hand-built layer. A pass runs until it matches nothing and returns how many
+// groups it replaced.
+
+// Conv (no activation yet, constant weight and bias) whose only reader is a
+// batch_norm with constant scale and shift: w' = w * scale[k], b' = b * scale[k] + shift[k].
+std::size_t fold_batch_norm(Graph& graph);
+// A gemm of two operands (no activation, beta 1) whose only reader adds a constant c
+// (c of rank <= 1, or 2 for a 2-D output, broadcasting to the output): c becomes its bias.
+std::size_t fuse_matmul_bias(Graph& graph);
+// Conv or gemm (no activation yet) whose only reader is a relu / leaky_relu unary:
+// the activation runs inside the conv / gemm.
+std::size_t fuse_activations(Graph& graph);
+// The passes above in the order the ONNX importer uses (folds before fusions, so
+// Conv -> BatchNormalization -> Relu becomes one conv); returns the groups replaced.
+std::size_t optimize(Graph& graph);
+
+// Writing a pass. `layers` are indices into the graph being rewritten, ascending,
+// the first being the layer the rule was asked about; the group's value is the
+// last layer's output, and the other layers' outputs may be read only inside the
+// group. `build` adds the replacement to the new graph, reading old values
+// through `value` (which maps an old value to its new one; old layer outputs are
+// there once their layer has been rebuilt, constants at any time), and returns the
+// new value; it must have the old value's shape and batch dimension.
+struct Fusion {
+  std::vector<std::size_t> layers;
+  std::function<ValueId(Graph& out, const std::function<ValueId(ValueId)>& value)> build;
+};
+using Rule = std::function<std::optional<Fusion>(const Graph& graph, std::size_t layer)>;
+// Applies `rule` until it matches nothing; errors name `pass` and the layer.
+std::size_t rewrite(Graph& graph, const std::string& pass, const Rule& rule);
 
 // Where each activation lives in the arena, for one batch size.
 struct MemoryPlan {
@@ -108,15 +169,32 @@ struct MemoryPlan {
 
 // A Graph loaded on one Context. Constants are uploaded here; runs reuse one
 // arena per sub-batch size. Not thread-safe (like the Context).
+//
+// Batches: the first input's dim 0 may be any batch N >= 1 when the graph is
+// batch-separable (else it must be the declared batch); a run is split into
+// sub-batches (slices along dim 0) when the activations of all N would not fit
+// the device's max buffer or the context's memory budget.
 class Network {
  public:
   Network(Context& ctx, Graph graph);
 
-  // Runs the network on `inputs` (one per graph input, in order). The first
-  // input's dim 0 may be any batch N >= 1 when the graph is batch-separable (else it
-  // must be the declared batch); the run is split into sub-batches when the
-  // activations of all N would not fit the device's max buffer or the context's
-  // memory budget. Returns the outputs in graph order.
+  // On the device. `inputs` names every graph input with a contiguous f32 tensor
+  // of this context, of the graph's shape (dim 0 of the first one: the batch N).
+  // For each graph output `name`: when `outputs[name]` holds a tensor (contiguous
+  // f32 of this context, the output's shape at batch N, not overlapping an input or
+  // another output) the result is written there; otherwise a new tensor is
+  // allocated and stored in `outputs[name]` — the caller's, valid as long as it is
+  // held (later runs do not touch it). Inputs and outputs are copied to and from the
+  // network's arena on the device (ops::copy), never through the host. Returns once
+  // the work is queued; the Event covers it, and any download or later call on the
+  // context is ordered after it. The caller's inputs must stay unchanged until then.
+  // Errors name the input or output and the cause (unknown or missing name, shape,
+  // dtype, layout, context).
+  Event run(const std::map<std::string, Tensor>& inputs, std::map<std::string, Tensor>& outputs);
+
+  // On the host: `inputs` one per graph input, in order; returns the outputs in
+  // graph order. Uploads straight into the arena and downloads straight from it
+  // (blocking), and otherwise runs exactly as the device overload.
   std::vector<HostTensor> run(const std::vector<HostTensor>& inputs);
 
   // The liveness-based plan for `batch` samples (no allocation).
@@ -128,11 +206,19 @@ class Network {
   Context& context() const { return *ctx_; }
 
  private:
+  // Moves sub-batch [first, first + count) of input / output `index` between the
+  // caller and the arena view `arena_view`.
+  using Transfer = std::function<void(std::size_t index, std::size_t first, std::size_t count, const Tensor& arena_view)>;
+  // Plans, sub-batches and dispatches a run of `batch` samples.
+  Event execute(std::size_t batch, const Transfer& load, const Transfer& store);
+  // Checks input `i`'s shape against the graph's; returns the batch it implies.
+  std::size_t check_input_shape(std::size_t i, const Shape& got, const std::string& what) const;
+  bool batched(ValueId v) const;
   Shape shape_at(ValueId v, std::size_t batch) const;
   Tensor view(ValueId v, std::size_t batch, const MemoryPlan& plan, const Buffer& arena) const;
-  void dispatch(const Layer& layer, std::size_t batch, const MemoryPlan& plan, const Buffer& arena);
   Context* ctx_;
   Graph graph_;
+  std::vector<const detail::Op*> ops_;  // each layer's registered op, looked up once
   std::vector<Buffer> constant_buffers_;
   std::uint64_t constant_bytes_ = 0;
   Buffer arena_;

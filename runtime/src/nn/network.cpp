@@ -1,9 +1,13 @@
 // Running a Graph: constants uploaded once, activations placed in one arena by
 // a liveness plan, layers dispatched back to back with no host round trip, and
-// batches split when the arena would not fit the device or the budget.
+// batches split when the arena would not fit the device or the budget. The
+// device and host runs share one execute(); they differ only in how inputs and
+// outputs reach the arena (device copies, or uploads and downloads).
 #include <algorithm>
 #include <limits>
 
+#include "../backend.hpp"
+#include "op.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/nn.hpp"
 
@@ -16,17 +20,17 @@ constexpr std::uint64_t kAlign = 256;  // bytes; keeps every activation aligned 
   throw Error(ErrorCode::invalid_argument, what + ": " + why);
 }
 
-Shape to_5d(const Shape& s) {
-  Shape out(s.begin(), s.begin() + 2);
-  out.insert(out.end(), 5 - s.size(), 1);
-  out.insert(out.end(), s.begin() + 2, s.end());
-  return out;
+// Whether two contiguous views share an element.
+bool overlap(const Tensor& a, const Tensor& b) {
+  return a.buffer().impl() == b.buffer().impl() && a.offset() < b.offset() + b.numel() &&
+         b.offset() < a.offset() + a.numel();
 }
 
 }  // namespace
 
 Network::Network(Context& ctx, Graph graph) : ctx_(&ctx), graph_(std::move(graph)) {
   if (graph_.outputs().empty()) fail("network", "the graph has no output");
+  for (const Layer& l : graph_.layers()) ops_.push_back(&detail::find_op(l.op, l.name));
   // Constants no layer or output reads (e.g. a weight replaced when a batch
   // norm was folded into it) are not uploaded.
   std::vector<bool> used(graph_.constants().size(), false);
@@ -50,9 +54,11 @@ Network::Network(Context& ctx, Graph graph) : ctx_(&ctx), graph_(std::move(graph
   }
 }
 
+bool Network::batched(ValueId v) const { return graph_.batch_separable() && graph_.values()[v].batched; }
+
 Shape Network::shape_at(ValueId v, std::size_t batch) const {
   Shape s = graph_.shape(v);
-  if (graph_.batch_separable() && graph_.values()[v].batched) s[0] = batch;
+  if (batched(v)) s[0] = batch;
   return s;
 }
 
@@ -137,117 +143,26 @@ Tensor Network::view(ValueId v, std::size_t batch, const MemoryPlan& plan, const
   return Tensor(arena, DType::f32, shape_at(v, batch), plan.offset.at(value.root) / sizeof(float));
 }
 
-void Network::dispatch(const Layer& l, std::size_t batch, const MemoryPlan& plan, const Buffer& arena) {
-  Context& ctx = *ctx_;
-  auto in = [&](std::size_t i) { return view(l.inputs[i], batch, plan, arena); };
-  const Tensor out = view(l.output, batch, plan, arena);
-  switch (l.kind) {
-    case LayerKind::conv: {
-      ops::Conv3dOptions o = l.conv;
-      o.activation = l.activation;
-      o.slope = l.slope;
-      const Tensor x = in(0), w = in(1);
-      ops::conv3d(ctx, x.reshape(to_5d(x.shape())), w.reshape(to_5d(w.shape())), l.inputs.size() > 2 ? in(2) : Tensor{},
-                  out.reshape(to_5d(out.shape())), o);
-      return;
-    }
-    case LayerKind::gemm: {
-      ops::GemmOptions o;
-      o.alpha = l.alpha;
-      o.beta = l.beta;
-      o.activation = l.activation;
-      o.slope = l.slope;
-      const Tensor a = in(0), b = in(1);
-      const Tensor c = l.inputs.size() > 2 ? in(2) : Tensor{};
-      if (b.rank() == 2) {
-        // Rows of a (any leading dims) times one matrix; transposes are permuted views.
-        const Tensor a2 = l.trans_a ? a.permute({1, 0}) : a.reshape({a.numel() / a.shape().back(), a.shape().back()});
-        const Tensor b2 = l.trans_b ? b.permute({1, 0}) : b;
-        const Tensor out2 = out.reshape({a2.shape()[0], b2.shape()[1]});
-        // c is [N], 2-D with a 2-D output, or the full output shape (checked by the graph).
-        const Tensor c2 = c.buffer().valid() && c.rank() > 1 && out.rank() > 2 ? c.reshape(out2.shape()) : c;
-        ops::gemm(ctx, a2, b2, c2, out2, o);
-        return;
-      }
-      // Batched: leading dims flattened; a 2-D a is shared by every batch (stride 0).
-      const std::size_t m = out.shape()[out.rank() - 2], n = out.shape().back(), k = a.shape().back();
-      const std::size_t batches = out.numel() / (m * n);
-      const Tensor a3 = a.rank() == 2 ? Tensor(a.buffer(), DType::f32, {batches, m, k}, {0, k, 1}, a.offset())
-                                      : a.reshape({batches, m, k});
-      const Tensor c3 = c.buffer().valid() && c.rank() > 1 ? c.reshape({batches, m, n}) : c;
-      ops::gemm(ctx, a3, b.reshape({batches, k, n}), c3, out.reshape({batches, m, n}), o);
-      return;
-    }
-    case LayerKind::unary:
-      ops::unary(ctx, l.unary, in(0), out, l.alpha, l.beta);
-      return;
-    case LayerKind::binary:
-      ops::binary(ctx, l.binary, in(0), in(1), out);
-      return;
-    case LayerKind::concat: {
-      std::size_t at = 0;
-      for (std::size_t i = 0; i < l.inputs.size(); ++i) {
-        const Tensor x = in(i);
-        const std::size_t len = x.shape()[l.axis];
-        ops::copy(ctx, x, out.slice(l.axis, at, at + len));
-        at += len;
-      }
-      return;
-    }
-    case LayerKind::maxpool:
-    case LayerKind::avgpool: {
-      const Tensor x = in(0);
-      const Tensor x5 = x.reshape(to_5d(x.shape())), out5 = out.reshape(to_5d(out.shape()));
-      if (l.kind == LayerKind::maxpool)
-        ops::maxpool3d(ctx, x5, out5, l.pool);
-      else
-        ops::avgpool3d(ctx, x5, out5, l.pool);
-      return;
-    }
-    case LayerKind::global_avgpool:
-      ops::global_avgpool(ctx, in(0), out);
-      return;
-    case LayerKind::softmax:
-      ops::softmax(ctx, in(0), out, l.axis, l.log);
-      return;
-    case LayerKind::transpose:
-      ops::copy(ctx, in(0).permute(l.perm), out);  // a strided read of the permuted view
-      return;
+std::size_t Network::check_input_shape(std::size_t i, const Shape& got, const std::string& what) const {
+  const ValueId id = graph_.inputs()[i];
+  const Shape& want = graph_.shape(id);
+  const std::ptrdiff_t skip = i == 0 && !want.empty() ? 1 : 0;  // the batch dim may differ
+  bool ok = got.size() == want.size() && std::equal(got.begin() + skip, got.end(), want.begin() + skip);
+  std::size_t batch = graph_.declared_batch();
+  if (skip && ok) {
+    batch = got[0];
+    ok = batch >= 1 && (graph_.batch_separable() || batch == graph_.declared_batch());
   }
-  fail("layer `" + l.name + "`", "unknown layer kind");
+  if (!ok)
+    fail(what, "shape " + to_string(got) + " does not match the model's " + to_string(want) +
+                   (i == 0 ? (graph_.batch_separable() ? " (any batch >= 1)" : " (this model's batch is fixed)") : ""));
+  return batch;
 }
 
-std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
+Event Network::execute(std::size_t batch, const Transfer& load, const Transfer& store) {
   const auto& ids = graph_.inputs();
-  if (inputs.size() != ids.size())
-    fail("network run", "expects " + std::to_string(ids.size()) + " inputs, got " + std::to_string(inputs.size()));
-  const std::size_t declared = graph_.declared_batch();
-  std::size_t batch = declared;
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    const Shape& want = graph_.shape(ids[i]);
-    const Shape& got = inputs[i].shape;
-    const std::string what = "network input " + std::to_string(i) + " `" + graph_.values()[ids[i]].name + "`";
-    const std::ptrdiff_t skip = i == 0 && !want.empty() ? 1 : 0;  // the batch dim may differ
-    bool ok = got.size() == want.size() && std::equal(got.begin() + skip, got.end(), want.begin() + skip);
-    if (skip && ok) {
-      batch = got[0];
-      ok = batch >= 1 && (graph_.batch_separable() || batch == declared);
-    }
-    if (!ok)
-      fail(what, "shape " + to_string(got) + " does not match the model's " + to_string(want) +
-                     (i == 0 ? (graph_.batch_separable() ? " (any batch >= 1)" : " (this model's batch is fixed)")
-                             : ""));
-    if (inputs[i].data.size() != checked_numel(got))
-      fail(what, "has " + std::to_string(inputs[i].data.size()) + " values for shape " + to_string(got));
-  }
-
-  std::vector<HostTensor> outs;
-  for (const auto& [v, name] : graph_.outputs()) {
-    HostTensor t;
-    t.shape = shape_at(v, batch);
-    t.data.resize(checked_numel(t.shape));
-    outs.push_back(std::move(t));
-  }
+  const auto& layers = graph_.layers();
+  Event done;
   const std::size_t step = sub_batch(batch);
   for (std::size_t first = 0; first < batch; first += step) {
     const std::size_t count = std::min(step, batch - first);
@@ -257,24 +172,126 @@ std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
       ctx_->finish();  // let the old arena go before asking for the new one
       arena_ = ctx_->alloc(std::max<std::uint64_t>(p.peak_bytes, kAlign));
     }
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      const Tensor t = view(ids[i], count, p, arena_);
-      const bool batched = graph_.batch_separable() && graph_.values()[ids[i]].batched;
-      const std::size_t per = t.numel() / (batched ? count : 1);
-      const float* src = inputs[i].data.data() + (batched ? first * per : 0);
-      arena_.upload(src, t.numel() * sizeof(float), t.offset() * sizeof(float));
+    for (std::size_t i = 0; i < ids.size(); ++i) load(i, first, count, view(ids[i], count, p, arena_));
+    for (std::size_t l = 0; l < layers.size(); ++l) {
+      std::vector<Tensor> in;
+      for (ValueId v : layers[l].inputs) in.push_back(view(v, count, p, arena_));
+      done.append(ops_[l]->encode(*ctx_, layers[l], in, view(layers[l].output, count, p, arena_)));
     }
-    for (const Layer& l : graph_.layers()) dispatch(l, count, p, arena_);
-    for (std::size_t o = 0; o < outs.size(); ++o) {
-      const ValueId v = graph_.outputs()[o].first;
-      const Tensor t = view(v, count, p, arena_);
-      const bool batched = graph_.batch_separable() && graph_.values()[v].batched;
-      const std::size_t per = t.numel() / (batched ? count : 1);
-      t.buffer().download(outs[o].data.data() + (batched ? first * per : 0), t.numel() * sizeof(float),
-                          t.offset() * sizeof(float));
-    }
+    for (std::size_t o = 0; o < graph_.outputs().size(); ++o)
+      store(o, first, count, view(graph_.outputs()[o].first, count, p, arena_));
   }
+  return done;
+}
+
+std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
+  const auto& ids = graph_.inputs();
+  if (inputs.size() != ids.size())
+    fail("network run", "expects " + std::to_string(ids.size()) + " inputs, got " + std::to_string(inputs.size()));
+  std::size_t batch = graph_.declared_batch();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::string what = "network input " + std::to_string(i) + " `" + graph_.values()[ids[i]].name + "`";
+    const std::size_t b = check_input_shape(i, inputs[i].shape, what);
+    if (i == 0) batch = b;
+    if (inputs[i].data.size() != checked_numel(inputs[i].shape))
+      fail(what, "has " + std::to_string(inputs[i].data.size()) + " values for shape " + to_string(inputs[i].shape));
+  }
+
+  std::vector<HostTensor> outs;
+  for (const auto& [v, name] : graph_.outputs()) {
+    HostTensor t;
+    t.shape = shape_at(v, batch);
+    t.data.resize(checked_numel(t.shape));
+    outs.push_back(std::move(t));
+  }
+  // Samples [first, first + count) of a batched value, or all of an unbatched one.
+  auto block = [&](ValueId v, std::size_t first, const Tensor& t) { return batched(v) ? first * (t.numel() / t.shape()[0]) : 0; };
+  execute(
+      batch,
+      [&](std::size_t i, std::size_t first, std::size_t, const Tensor& t) {
+        const float* src = inputs[i].data.data() + block(ids[i], first, t);
+        t.buffer().upload(src, t.numel() * sizeof(float), t.offset() * sizeof(float));
+      },
+      [&](std::size_t o, std::size_t first, std::size_t, const Tensor& t) {
+        float* dst = outs[o].data.data() + block(graph_.outputs()[o].first, first, t);
+        t.buffer().download(dst, t.numel() * sizeof(float), t.offset() * sizeof(float));
+      });
   return outs;
+}
+
+Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::string, Tensor>& outputs) {
+  const auto& ids = graph_.inputs();
+  const auto& outs = graph_.outputs();
+  auto input_names = [&] {
+    std::string s;
+    for (ValueId v : ids) s += (s.empty() ? "`" : ", `") + graph_.values()[v].name + "`";
+    return s;
+  };
+  auto output_names = [&] {
+    std::string s;
+    for (const auto& o : outs) s += (s.empty() ? "`" : ", `") + o.second + "`";
+    return s;
+  };
+  // A tensor the run can read or write: this context's, f32, contiguous.
+  auto check_tensor = [&](const Tensor& t, const std::string& what) {
+    if (!t.buffer().valid()) fail(what, "has no buffer");
+    if (t.buffer().impl()->owner.get() != &ctx_->impl())
+      fail(what, t.describe() + " belongs to another context than the network's");
+    if (t.dtype() != DType::f32) fail(what, t.describe() + " must be f32");
+    if (!t.is_contiguous()) fail(what, t.describe() + " must be contiguous");
+  };
+  for (const auto& [name, t] : inputs) {
+    const bool known = std::any_of(ids.begin(), ids.end(), [&](ValueId v) { return graph_.values()[v].name == name; });
+    if (!known) fail("network input `" + name + "`", "the model has no such input (its inputs: " + input_names() + ")");
+  }
+  for (const auto& [name, t] : outputs) {
+    const bool known = std::any_of(outs.begin(), outs.end(), [&](const auto& o) { return o.second == name; });
+    if (!known) fail("network output `" + name + "`", "the model has no such output (its outputs: " + output_names() + ")");
+  }
+  std::vector<Tensor> in(ids.size());
+  std::size_t batch = graph_.declared_batch();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::string& name = graph_.values()[ids[i]].name;
+    const std::string what = "network input `" + name + "`";
+    const auto it = inputs.find(name);
+    if (it == inputs.end()) fail(what, "is missing (the model's inputs: " + input_names() + ")");
+    check_tensor(it->second, what);
+    const std::size_t b = check_input_shape(i, it->second.shape(), what);
+    if (i == 0) batch = b;
+    in[i] = it->second;
+  }
+  std::vector<Tensor> out(outs.size());
+  for (std::size_t o = 0; o < outs.size(); ++o) {
+    const std::string what = "network output `" + outs[o].second + "`";
+    const Shape want = shape_at(outs[o].first, batch);
+    Tensor& t = outputs[outs[o].second];
+    if (!t.buffer().valid()) {
+      t = ctx_->tensor(DType::f32, want);
+    } else {
+      check_tensor(t, what);
+      if (t.shape() != want) fail(what, t.describe() + " must have the shape " + to_string(want));
+    }
+    // Sub-batches write outputs while later inputs are still to be read.
+    for (std::size_t i = 0; i < in.size(); ++i)
+      if (overlap(t, in[i])) fail(what, t.describe() + " overlaps input `" + graph_.values()[ids[i]].name + "`");
+    for (std::size_t p = 0; p < o; ++p)
+      if (overlap(t, out[p])) fail(what, t.describe() + " overlaps output `" + outs[p].second + "`");
+    out[o] = t;
+  }
+  // Device copies between the caller's tensors (sliced along dim 0) and the arena.
+  auto part = [&](const Tensor& t, ValueId v, std::size_t first, std::size_t count) {
+    return batched(v) ? t.slice(0, first, first + count) : t;
+  };
+  Event done;
+  done.append(execute(
+      batch,
+      [&](std::size_t i, std::size_t first, std::size_t count, const Tensor& arena_view) {
+        done.append(ops::copy(*ctx_, part(in[i], ids[i], first, count), arena_view));
+      },
+      [&](std::size_t o, std::size_t first, std::size_t count, const Tensor& arena_view) {
+        done.append(ops::copy(*ctx_, arena_view, part(out[o], outs[o].first, first, count)));
+      }));
+  return done;
 }
 
 }  // namespace umwelt::nn
