@@ -1,5 +1,6 @@
 #include "voxnet/classifier.hpp"
 
+#include <map>
 #include <string>
 
 #include "umwelt/error.hpp"
@@ -32,6 +33,8 @@ Classifier::Classifier(Context& ctx, nn::Graph graph)
   const nn::Graph& g = network_.graph();
   patch_ = g.shape(g.inputs()[0])[2];
   classes_ = g.shape(g.outputs()[0].first)[1];
+  input_ = g.values()[g.inputs()[0]].name;
+  output_ = g.outputs()[0].second;
 }
 
 std::uint64_t Classifier::activation_bytes(std::size_t batch) const { return network_.plan(batch).peak_bytes; }
@@ -45,15 +48,26 @@ nn::HostTensor Classifier::classify(const nn::HostTensor& inputs) {
   return network_.run({inputs}).at(0);
 }
 
-nn::HostTensor Classifier::classify(ops::OccupancyModel model, const Tensor& grid, const Tensor& passes) {
+Tensor Classifier::classify_on_device(ops::OccupancyModel model, const Tensor& grid, const Tensor& passes,
+                                      Tensor probabilities) {
   const Shape& s = grid.shape();
   if (s.size() != 4 || s[0] == 0 || s[1] != patch_ || s[2] != patch_ || s[3] != patch_)
     fail("grid " + grid.describe() + " must be [N, " + std::to_string(patch_) + ", " + std::to_string(patch_) + ", " +
          std::to_string(patch_) + "] with N >= 1");
-  Tensor prepared = ctx_->tensor(DType::f32, s);
-  ops::occupancy_input(*ctx_, model, grid, passes, prepared);
-  nn::HostTensor in{{s[0], 1, patch_, patch_, patch_}, prepared.download<float>()};
-  return classify(in);
+  if (probabilities.buffer().valid() && probabilities.shape() != Shape{s[0], classes_})
+    fail("probabilities " + probabilities.describe() + " must be [" + std::to_string(s[0]) + ", " +
+         std::to_string(classes_) + "]");
+  // The queue is in order: this batch's input is written after the last run has read it.
+  if (prepared_.shape() != s) prepared_ = ctx_->tensor(DType::f32, s);
+  ops::occupancy_input(*ctx_, model, grid, passes, prepared_);
+  std::map<std::string, Tensor> outputs{{output_, probabilities}};
+  network_.run({{input_, prepared_.reshape({s[0], 1, patch_, patch_, patch_})}}, outputs);
+  return outputs.at(output_);
+}
+
+nn::HostTensor Classifier::classify(ops::OccupancyModel model, const Tensor& grid, const Tensor& passes) {
+  const Tensor p = classify_on_device(model, grid, passes);
+  return {p.shape(), p.download<float>()};
 }
 
 }  // namespace umwelt::voxnet

@@ -5,6 +5,7 @@
 // an nn::Graph (e.g. from host/onnx); this class checks that it has the shape
 // of a patch classifier and prepares the input from occupancy grids.
 #include <cstddef>
+#include <string>
 
 #include "umwelt/context.hpp"
 #include "umwelt/nn.hpp"
@@ -28,7 +29,13 @@ class Classifier {
 
   // The same from occupancy grids on the device: `grid` (and `passes` for the
   // density model) are [N, S, S, S] views, e.g. patches sliced from a map; the
-  // input is prepared on the device by ops::occupancy_input.
+  // input is prepared on the device by ops::occupancy_input and fed to the network
+  // there. Returns the probabilities [N, K] as a device tensor of the context:
+  // written into `probabilities` when it is given (contiguous f32 [N, K]), else a
+  // new one. Returns once the work is queued (a download waits for it).
+  Tensor classify_on_device(ops::OccupancyModel model, const Tensor& grid, const Tensor& passes = {},
+                            Tensor probabilities = {});
+  // classify_on_device, then the [N, K] probabilities downloaded.
   nn::HostTensor classify(ops::OccupancyModel model, const Tensor& grid, const Tensor& passes = {});
 
   // Device bytes: weights, and the activation arena for a batch of `batch`.
@@ -40,6 +47,8 @@ class Classifier {
   Context* ctx_;
   nn::Network network_;
   std::size_t patch_ = 0, classes_ = 0;
+  std::string input_, output_;  // the network's input and output names
+  Tensor prepared_;             // the network input, kept for the next batch of the same size
 };
 
 }  // namespace umwelt::voxnet

@@ -1,9 +1,11 @@
 // The network executor on every backend: the memory plan reuses buffers, runs
-// match a host reference, and sub-batching under a small budget gives the same
-// outputs as one batch.
+// match a host reference, sub-batching under a small budget gives the same
+// outputs as one batch, and runs on device tensors give the host run's bits.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "support/backends.hpp"
 #include "support/compare.hpp"
@@ -232,7 +234,153 @@ TEST_P(NetworkTest, BadInputsAreErrors) {
   EXPECT_THROW(g.add(l), Error);
 }
 
+// Two inputs and two outputs, so names cannot be matched by position by accident:
+// sum = x + k, scaled = 3 * x - 1.
+Graph two_in_two_out(std::size_t batch) {
+  Graph g;
+  const auto x = g.input("x", {batch, 3});
+  const auto k = g.input("k", {1, 3});
+  Layer add;
+  add.op = "binary";
+  add.name = "add";
+  add.inputs = {x, k};
+  Layer scale;
+  scale.op = "unary";
+  scale.name = "scale";
+  scale.unary = ops::UnaryOp::scale_shift;
+  scale.alpha = 3.f;
+  scale.beta = -1.f;
+  scale.inputs = {x};
+  g.output(g.add(scale), "scaled");
+  g.output(g.add(add), "sum");
+  return g;
+}
+
+Tensor on_device(Context& ctx, const HostTensor& t) {
+  Tensor d = ctx.tensor(DType::f32, t.shape);
+  d.upload(t.data);
+  return d;
+}
+
+TEST_P(NetworkTest, DeviceRunGivesTheHostRunsBits) {
+  nn::Network net(ctx(), chain(1));
+  for (std::size_t n : {1u, 4u}) {
+    const HostTensor x{{n, 2, 8, 8}, random_floats(n * 128, 31, -1, 1)};
+    const auto host = net.run({x});
+    std::map<std::string, Tensor> out;
+    net.run({{"x", on_device(ctx(), x)}}, out).wait();
+    ASSERT_EQ(out.size(), 1u);
+    ASSERT_TRUE(out.count("y"));
+    EXPECT_EQ(out["y"].shape(), (Shape{n, 3}));
+    EXPECT_TRUE(all_same(out["y"].download<float>(), host[0].data)) << "batch " << n;
+  }
+}
+
+TEST_P(NetworkTest, DeviceRunWritesIntoTheCallersTensorsByName) {
+  nn::Network net(ctx(), two_in_two_out(1));
+  const std::size_t n = 5;
+  const HostTensor x{{n, 3}, random_floats(n * 3, 41, -4, 4)}, k{{1, 3}, {0.5f, -2.f, 8.f}};
+  // `sum` goes into the middle of a larger buffer: the elements around it stay.
+  Buffer big = ctx().alloc(40 * sizeof(float));
+  big.upload(std::vector<float>(40, 77.f));
+  std::map<std::string, Tensor> out{{"sum", Tensor(big, DType::f32, {n, 3}, 7)}};
+  net.run({{"k", on_device(ctx(), k)}, {"x", on_device(ctx(), x)}}, out);
+  const std::vector<float> all = big.download_as<float>();
+  for (std::size_t i = 0; i < 40; ++i) {
+    if (i >= 7 && i < 7 + n * 3) {
+      EXPECT_EQ(all[i], x.data[i - 7] + k.data[(i - 7) % 3]) << i;
+    } else {
+      EXPECT_EQ(all[i], 77.f) << i;
+    }
+  }
+  ASSERT_TRUE(out.count("scaled"));  // allocated by the run
+  const std::vector<float> scaled = out["scaled"].download<float>();
+  const auto host = net.run({x, k});
+  EXPECT_TRUE(all_same(scaled, host[0].data));
+  // The allocated output is the caller's: a second run does not touch it.
+  std::map<std::string, Tensor> again;
+  const HostTensor x2{{n, 3}, random_floats(n * 3, 42, -4, 4)};
+  net.run({{"k", on_device(ctx(), k)}, {"x", on_device(ctx(), x2)}}, again);
+  EXPECT_TRUE(all_same(out["scaled"].download<float>(), scaled));
+  EXPECT_FALSE(all_same(again["scaled"].download<float>(), scaled));
+}
+
+TEST_P(NetworkTest, DeviceRunSubBatchesUnderASmallBudget) {
+  const std::size_t n = 10;
+  const HostTensor x{{n, 2, 8, 8}, random_floats(n * 128, 11, -1, 1)};
+  nn::Network whole(ctx(), chain(1));
+  const auto ref = whole.run({x});
+  ContextOptions o;
+  o.backend = std::string(to_string(GetParam().backend));
+  o.device_index = GetParam().index;
+  // The constants, about 3 samples of activations, the input and output tensors, slack.
+  o.memory_budget = whole.constant_bytes() + 3 * whole.plan(1).peak_bytes + n * 128 * 4 + 8192;
+  Context small(o);
+  nn::Network split(small, chain(1));
+  const Tensor dx = on_device(small, x);
+  ASSERT_LT(split.sub_batch(n), n);
+  std::map<std::string, Tensor> out;
+  split.run({{"x", dx}}, out);
+  EXPECT_TRUE(all_same(out["y"].download<float>(), ref[0].data));
+}
+
+TEST_P(NetworkTest, DeviceRunErrorsNameTheTensorAndTheCause) {
+  nn::Network net(ctx(), two_in_two_out(1));
+  const Tensor x = on_device(ctx(), {{2, 3}, std::vector<float>(6, 1.f)});
+  const Tensor k = on_device(ctx(), {{1, 3}, std::vector<float>(3, 1.f)});
+  auto expect_invalid = [&](std::map<std::string, Tensor> in, std::map<std::string, Tensor> out,
+                            std::vector<const char*> needles) {
+    try {
+      net.run(in, out);
+      ADD_FAILURE() << "no error for " << needles[0];
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
+      for (const char* needle : needles) EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  expect_invalid({{"x", x}, {"k", k}, {"z", k}}, {}, {"network input `z`", "no such input", "`x`, `k`"});
+  expect_invalid({{"x", x}}, {}, {"network input `k`", "is missing"});
+  expect_invalid({{"x", x}, {"k", x}}, {}, {"network input `k`", "does not match"});
+  Tensor ints = ctx().tensor(DType::i32, {2, 3});
+  expect_invalid({{"x", ints}, {"k", k}}, {}, {"network input `x`", "must be f32"});
+  Tensor wide = ctx().tensor(DType::f32, {3, 2});
+  expect_invalid({{"x", wide.permute({1, 0})}, {"k", k}}, {}, {"network input `x`", "contiguous"});
+  expect_invalid({{"x", Tensor{}}, {"k", k}}, {}, {"network input `x`", "no buffer"});
+  ContextOptions o;
+  o.backend = std::string(to_string(GetParam().backend));
+  o.device_index = GetParam().index;
+  Context other(o);
+  const Tensor elsewhere = on_device(other, {{2, 3}, std::vector<float>(6, 1.f)});
+  expect_invalid({{"x", elsewhere}, {"k", k}}, {}, {"network input `x`", "another context"});
+  expect_invalid({{"x", x}, {"k", k}}, {{"total", Tensor{}}}, {"network output `total`", "no such output", "`scaled`, `sum`"});
+  expect_invalid({{"x", x}, {"k", k}}, {{"sum", ctx().tensor(DType::f32, {1, 3})}},
+                 {"network output `sum`", "must have the shape [2,3]"});
+  expect_invalid({{"x", x}, {"k", k}}, {{"sum", x}}, {"network output `sum`", "overlaps input `x`"});
+}
+
 UMWELT_INSTANTIATE_BACKENDS(NetworkTest);
+
+TEST(Graph, LayersNameARegisteredOp) {
+  const std::vector<std::string> ops = nn::registered_ops();
+  for (const char* op : {"conv", "gemm", "unary", "binary", "batch_norm", "concat", "maxpool", "avgpool",
+                         "global_avgpool", "softmax", "transpose"})
+    EXPECT_NE(std::find(ops.begin(), ops.end(), op), ops.end()) << op;
+  Graph g;
+  Layer l;
+  l.op = "upsample";
+  l.name = "up";
+  l.inputs = {g.input("x", {1, 3})};
+  try {
+    g.add(l);
+    ADD_FAILURE() << "an unknown op was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("layer `up`: unknown op `upsample`"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(g.input("x", {1, 3}), Error);  // names are unique
+  g.output(0, "y");
+  EXPECT_THROW(g.output(0, "y"), Error);
+}
+
 
 }  // namespace
 }  // namespace umwelt::test

@@ -20,6 +20,7 @@
 #include "npy.hpp"
 #include "onnx_import.hpp"
 #include "support/backends.hpp"
+#include "support/compare.hpp"
 #include "voxnet/classifier.hpp"
 
 namespace umwelt::test {
@@ -114,6 +115,31 @@ TEST_P(VoxNet, ClassifiesOccupancyGridsPreparedOnTheDevice) {
   ASSERT_EQ(from_grids.shape, (Shape{n, 10}));
   for (std::size_t i = 0; i < from_host.data.size(); ++i)
     EXPECT_NEAR(from_grids.data[i], from_host.data[i], 1e-5) << i;
+
+  // On the device end to end: the same bits as the host round trip of the
+  // device-prepared input (download, then the host run).
+  Tensor input = ctx().tensor(DType::f32, {n, s, s, s});
+  ops::occupancy_input(ctx(), ops::OccupancyModel::density, th, tp, input);
+  const nn::HostTensor round_trip = classifier.classify({{n, 1, s, s, s}, input.download<float>()});
+  const Tensor on_device = classifier.classify_on_device(ops::OccupancyModel::density, th, tp);
+  EXPECT_EQ(on_device.shape(), (Shape{n, 10}));
+  EXPECT_TRUE(all_same(on_device.download<float>(), round_trip.data));
+  EXPECT_TRUE(all_same(from_grids.data, round_trip.data));
+  // Into the caller's tensor; a wrong one is refused by name.
+  Tensor mine = ctx().tensor(DType::f32, {n, 10});
+  const Tensor got = classifier.classify_on_device(ops::OccupancyModel::density, th, tp, mine);
+  EXPECT_EQ(got.buffer().impl(), mine.buffer().impl());
+  EXPECT_TRUE(all_same(mine.download<float>(), round_trip.data));
+  try {
+    classifier.classify_on_device(ops::OccupancyModel::density, th, tp, ctx().tensor(DType::f32, {n, 2}));
+    ADD_FAILURE() << "a [3, 2] output was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("probabilities"), std::string::npos) << e.what();
+  }
+  // A second batch of another size through the same classifier.
+  const Tensor two = classifier.classify_on_device(ops::OccupancyModel::density, th.slice(0, 1, 3), tp.slice(0, 1, 3));
+  const std::vector<float> two_host = two.download<float>();
+  EXPECT_TRUE(all_same(two_host, std::vector<float>(round_trip.data.begin() + 10, round_trip.data.end())));
 }
 
 TEST_P(VoxNet, RefusesWhatIsNotAPatchClassifier) {
