@@ -6,6 +6,13 @@
 // umwelt's runs. The models are the ONNX files tools/voxnet.py writes into the build
 // tree (same seeded weights as the peer), imported by host/onnx.
 //
+// Then VoxNet on occupancy grids already on the device (hit and pass counts,
+// the density input), two ways in alternation: voxnet::Classifier::classify on the
+// grids (input prepared and fed to the network on the device, only the [N, K]
+// probabilities downloaded) against the host round trip it replaces (prepare on
+// the device, download the input, upload it again in the host run): batch 1 on
+// every backend, batch 100 on cpu.
+//
 //   build/bench/umwelt_bench_networks                      # every backend, batch 1 and 100
 //   UMWELT_THREADS=N ...                                   # threads of both (default 2)
 //   UMWELT_BENCH_SMALL=1 ...                               # batch 1 only
@@ -156,6 +163,58 @@ void run_network(benchmark::State& state, Device d, std::string model, std::size
   }
 }
 
+// ---- device grids against the host round trip ------------------------------------
+struct GridTimes {
+  std::vector<double> device, round_trip;
+  std::string note;
+};
+std::map<std::string, GridTimes>& grid_times() {
+  static std::map<std::string, GridTimes> t;
+  return t;
+}
+
+void run_grid(benchmark::State& state, Device d, std::size_t n) {
+  const std::string k = key(d.label, "grid", n);
+  try {
+    Context& ctx = context(d);
+    voxnet::Classifier c(ctx, onnx::load_model(kDir + "/voxnet.opset13.onnx").graph);
+    const std::size_t s = c.patch_size(), count = n * s * s * s;
+    std::vector<std::uint32_t> hits(count), passes(count);
+    std::mt19937 rng(3);
+    for (std::size_t i = 0; i < count; ++i) {
+      hits[i] = rng() % 4;
+      passes[i] = rng() % 6;
+    }
+    Tensor th = ctx.tensor(DType::u32, {n, s, s, s}), tp = ctx.tensor(DType::u32, {n, s, s, s});
+    th.upload(hits);
+    tp.upload(passes);
+    Tensor prepared = ctx.tensor(DType::f32, {n, s, s, s});
+    auto round_trip = [&] {  // what classify(grid) did before it ran on the device
+      ops::occupancy_input(ctx, ops::OccupancyModel::density, th, tp, prepared);
+      return c.classify(nn::HostTensor{{n, 1, s, s, s}, prepared.download<float>()});
+    };
+    auto on_device = [&] { return c.classify(ops::OccupancyModel::density, th, tp); };
+    // Warm both (arenas, caches); the same probabilities either way.
+    if (round_trip().data != on_device().data) throw Error(ErrorCode::device_error, "the two paths disagree");
+    const int rounds = n == 1 ? (d.info.software ? 5 : 25) : 3;
+    for (auto _ : state) {
+      GridTimes& t = grid_times()[k];
+      for (int r = 0; r < rounds; ++r) {
+        auto t0 = Clock::now();
+        benchmark::DoNotOptimize(round_trip().data.data());
+        t.round_trip.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+        t0 = Clock::now();
+        benchmark::DoNotOptimize(on_device().data.data());
+        t.device.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      }
+      state.SetIterationTime(median(t.device));
+    }
+  } catch (const Error& e) {
+    grid_times()[k].note = std::string("failed: ") + e.what();
+    state.SkipWithError(e.what());
+  }
+}
+
 std::string mib(std::uint64_t b) {
   char s[32];
   std::snprintf(s, sizeof s, "%.1f", double(b) / (1 << 20));
@@ -188,6 +247,12 @@ int main(int argc, char** argv) {
         else
           b->Iterations(1)->Repetitions(d.info.software ? 1 : 3)->ReportAggregatesOnly(true);
       }
+  for (auto n : batches)
+    for (const auto& d : devs) {
+      if (n > 1 && d.options.backend != "cpu") continue;  // batch 100 on PoCL / lavapipe: minutes, not the point
+      auto* b = benchmark::RegisterBenchmark(key(d.label, "grid", n).c_str(), run_grid, d, n);
+      b->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+    }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
 
@@ -224,6 +289,25 @@ int main(int argc, char** argv) {
     }
   std::printf("\numwelt/torch: ratio of median times, < 1 means umwelt is faster (goal on cpu: <= 0.67).\n"
               "arena: the planned activation bytes of one sub-batch (liveness-based reuse).\n");
+
+  std::printf("\n== VoxNet on device occupancy grids [N,32,32,32] (u32 hits + passes, density input) ==\n"
+              "device: Classifier::classify(grid) (input prepared and fed on the device, [N,10] downloaded)\n"
+              "round trip: prepare on the device, download [N,1,32,32,32], Network::run(host) uploads it again\n"
+              "times: medians of alternating runs (batch 1: 25, 5 on PoCL/lavapipe; batch 100: 3)\nmachine: %s, %d threads\n\n",
+              bench::cpu_name().c_str(), threads);
+  std::printf("%5s %-9s %14s %14s %16s\n", "batch", "backend", "round trip ms", "device ms", "round trip/device");
+  for (auto n : batches)
+    for (const auto& d : devs) {
+      const auto it = grid_times().find(key(d.label, "grid", n));
+      if (it == grid_times().end()) continue;
+      if (it->second.device.empty()) {
+        std::printf("%5zu %-9s %s\n", n, d.label.c_str(), it->second.note.substr(0, 100).c_str());
+        continue;
+      }
+      const double rt = median(it->second.round_trip) * 1e3, dev = median(it->second.device) * 1e3;
+      std::printf("%5zu %-9s %14.3f %14.3f %16.3f\n", n, d.label.c_str(), rt, dev, rt / dev);
+    }
+  std::printf("round trip/device > 1: the device path is faster.\n");
   benchmark::Shutdown();
   return 0;
 }
