@@ -20,36 +20,36 @@
 // Every supported op, in the order of the support table (docs/ONNX.md). Adding an
 // op: its file in ops/ defining `const OpEntry op_<Name>{...}`, and one line here.
 #define UMWELT_ONNX_OPS(X) \
-  X(Conv) \
-  X(MaxPool) \
-  X(AveragePool) \
-  X(GlobalAveragePool) \
-  X(PRelu) \
-  X(Softmax) \
-  X(LogSoftmax) \
-  X(Relu) \
-  X(LeakyRelu) \
-  X(Gemm) \
-  X(MatMul) \
-  X(Add) \
-  X(Mul) \
-  X(Flatten) \
-  X(Reshape) \
-  X(Identity) \
-  X(Dropout) \
-  X(BatchNormalization) \
-  X(Concat) \
-  X(Squeeze) \
-  X(Unsqueeze) \
-  X(Transpose) \
+  X(Conv)                  \
+  X(MaxPool)               \
+  X(AveragePool)           \
+  X(GlobalAveragePool)     \
+  X(PRelu)                 \
+  X(Softmax)               \
+  X(LogSoftmax)            \
+  X(Relu)                  \
+  X(LeakyRelu)             \
+  X(Gemm)                  \
+  X(MatMul)                \
+  X(Add)                   \
+  X(Mul)                   \
+  X(Flatten)               \
+  X(Reshape)               \
+  X(Identity)              \
+  X(Dropout)               \
+  X(BatchNormalization)    \
+  X(Concat)                \
+  X(Squeeze)               \
+  X(Unsqueeze)             \
+  X(Transpose)             \
   X(Constant)
 
 namespace umwelt::onnx {
 
-using ::onnx::AttributeProto;
-using ::onnx::NodeProto;
 using nn::Layer;
 using nn::ValueId;
+using ::onnx::AttributeProto;
+using ::onnx::NodeProto;
 
 class Importer;
 using Builder = std::function<void(Importer&, const NodeProto&)>;
@@ -73,8 +73,9 @@ class Importer {
   [[noreturn]] void fail(const std::string& why) const { throw Error(ErrorCode::invalid_argument, where() + why); }
   std::string where() const {
     if (!node_) return what_ + ": ";
-    return what_ + ": node `" + (node_->name().empty() ? node_->output_size() ? node_->output(0) : "?" : node_->name()) +
-           "` (" + node_->op_type() + "): ";
+    return what_ + ": node `" +
+           (node_->name().empty() ? node_->output_size() ? node_->output(0) : "?" : node_->name()) + "` (" +
+           node_->op_type() + "): ";
   }
 
   void run(const ::onnx::ModelProto& model);

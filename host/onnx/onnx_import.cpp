@@ -3,13 +3,14 @@
 // builder, and at the end rewrites the graph with nn::optimize (batch-norm
 // folding, MatMul + Add bias, activation fusion). Every check that can fail names
 // the node, the op and the attribute or input.
+#include "onnx_import.hpp"
+
 #include <onnx/onnx_pb.h>
 
 #include <algorithm>
 #include <limits>
 
 #include "importer.hpp"
-#include "onnx_import.hpp"
 #include "tensor_proto.hpp"
 #include "umwelt/error.hpp"
 
@@ -89,7 +90,8 @@ void Importer::run(const ::onnx::ModelProto& model) {
     ValueId v;
     if (auto it = env_.find(o.name()); it != env_.end()) {
       v = it->second;
-    } else if (auto c = consts_.find(o.name()); c != consts_.end() && c->second.dtype == ::onnx::TensorProto_DataType_FLOAT) {
+    } else if (auto c = consts_.find(o.name());
+               c != consts_.end() && c->second.dtype == ::onnx::TensorProto_DataType_FLOAT) {
       v = graph.constant(o.name(), {c->second.shape, c->second.f32});
     } else {
       fail("graph output `" + o.name() + "` is not produced as a FLOAT tensor by any node");
@@ -118,8 +120,9 @@ Spatial spatial_attrs(Importer& im, std::size_t dims, const Shape& in_shape, con
                   std::int64_t lo) {
     const auto v = im.attr_ints(name);
     if (v.empty()) return;
-    if (v.size() != count) im.fail("attribute `" + std::string(name) + "` has " + std::to_string(v.size()) +
-                                   " values, expected " + std::to_string(count));
+    if (v.size() != count)
+      im.fail("attribute `" + std::string(name) + "` has " + std::to_string(v.size()) + " values, expected " +
+              std::to_string(count));
     for (std::size_t i = 0; i < dims; ++i) {
       const std::int64_t x = v[first + i];
       if (x < lo || x > 255)

@@ -28,8 +28,7 @@ nn::Graph checked(nn::Graph g) {
 
 }  // namespace
 
-Classifier::Classifier(Context& ctx, nn::Graph graph)
-    : ctx_(&ctx), network_(ctx, checked(std::move(graph))) {
+Classifier::Classifier(Context& ctx, nn::Graph graph) : ctx_(&ctx), network_(ctx, checked(std::move(graph))) {
   const nn::Graph& g = network_.graph();
   patch_ = g.shape(g.inputs()[0])[2];
   classes_ = g.shape(g.outputs()[0].first)[1];

@@ -352,7 +352,8 @@ TEST_P(NetworkTest, DeviceRunErrorsNameTheTensorAndTheCause) {
   Context other(o);
   const Tensor elsewhere = on_device(other, {{2, 3}, std::vector<float>(6, 1.f)});
   expect_invalid({{"x", elsewhere}, {"k", k}}, {}, {"network input `x`", "another context"});
-  expect_invalid({{"x", x}, {"k", k}}, {{"total", Tensor{}}}, {"network output `total`", "no such output", "`scaled`, `sum`"});
+  expect_invalid({{"x", x}, {"k", k}}, {{"total", Tensor{}}},
+                 {"network output `total`", "no such output", "`scaled`, `sum`"});
   expect_invalid({{"x", x}, {"k", k}}, {{"sum", ctx().tensor(DType::f32, {1, 3})}},
                  {"network output `sum`", "must have the shape [2,3]"});
   expect_invalid({{"x", x}, {"k", k}}, {{"sum", x}}, {"network output `sum`", "overlaps input `x`"});
@@ -380,7 +381,6 @@ TEST(Graph, LayersNameARegisteredOp) {
   g.output(0, "y");
   EXPECT_THROW(g.output(0, "y"), Error);
 }
-
 
 }  // namespace
 }  // namespace umwelt::test

@@ -29,14 +29,16 @@ Layer layer(const char* op, const char* name, std::vector<ValueId> inputs) {
 Graph conv_bn_relu(int norms = 1, bool conv_is_output = false) {
   Graph g;
   const auto x = g.input("x", {2, 3, 6, 6});
-  Layer conv = layer("conv", "conv", {x, g.constant("w", {{4, 3, 3, 3}, random_floats(108, 1, -1, 1)}),
-                                      g.constant("b", {{4}, random_floats(4, 2, -1, 1)})});
+  Layer conv = layer("conv", "conv",
+                     {x, g.constant("w", {{4, 3, 3, 3}, random_floats(108, 1, -1, 1)}),
+                      g.constant("b", {{4}, random_floats(4, 2, -1, 1)})});
   conv.conv.padding = {0, 1, 1};
   ValueId y = g.add(conv);
   if (conv_is_output) g.output(y, "conv");
   for (int i = 0; i < norms; ++i)
-    y = g.add(layer("batch_norm", "bn", {y, g.constant("scale", {{4, 1, 1}, random_floats(4, 3 + i, 0.5f, 2.f)}),
-                                         g.constant("shift", {{4, 1, 1}, random_floats(4, 5 + i, -1, 1)})}));
+    y = g.add(layer("batch_norm", "bn",
+                    {y, g.constant("scale", {{4, 1, 1}, random_floats(4, 3 + i, 0.5f, 2.f)}),
+                     g.constant("shift", {{4, 1, 1}, random_floats(4, 5 + i, -1, 1)})}));
   Layer relu = layer("unary", "relu", {y});
   relu.unary = ops::UnaryOp::relu;
   g.output(g.add(relu), "y");
@@ -113,8 +115,9 @@ TEST(PassRules, AValueReadElsewhereIsNotFused) {
   Layer conv = layer("conv", "conv", {h.input("x", {1, 2, 4, 4}), h.constant("w", {{2, 2, 1, 1}, {1, 2, 3, 4}})});
   conv.activation = ops::Activation::relu;
   const auto y = h.add(conv);
-  h.output(h.add(layer("batch_norm", "bn", {y, h.constant("s", {{2, 1, 1}, {2, 3}}), h.constant("t", {{2, 1, 1}, {0, 1}})})),
-           "y");
+  h.output(
+      h.add(layer("batch_norm", "bn", {y, h.constant("s", {{2, 1, 1}, {2, 3}}), h.constant("t", {{2, 1, 1}, {0, 1}})})),
+      "y");
   EXPECT_EQ(nn::fold_batch_norm(h), 0u);
   // A gemm whose beta is not 1 keeps its add (c would be scaled).
   Graph m = matmul_add_leaky();
@@ -124,7 +127,8 @@ TEST(PassRules, AValueReadElsewhereIsNotFused) {
     Layer mm = layer("gemm", "matmul", {x, scaled.constant("w", {{8, 5}, random_floats(40, 7, -1, 1)})});
     mm.beta = 0.5f;
     const auto v = scaled.add(mm);
-    scaled.output(scaled.add(layer("binary", "add", {v, scaled.constant("c", {{5}, random_floats(5, 8, -1, 1)})})), "y");
+    scaled.output(scaled.add(layer("binary", "add", {v, scaled.constant("c", {{5}, random_floats(5, 8, -1, 1)})})),
+                  "y");
   }
   EXPECT_EQ(nn::fuse_matmul_bias(scaled), 0u);
   EXPECT_EQ(nn::fuse_matmul_bias(m), 1u);
@@ -177,9 +181,8 @@ TEST(PassRules, TheGraphsChecksRejectABadRewrite) {
   expect_error(
       [](const Graph& g, std::size_t at) -> std::optional<nn::Fusion> {
         if (g.layers()[at].op != "conv") return {};
-        return nn::Fusion{{at}, [&g](Graph&, const std::function<ValueId(ValueId)>& value) {
-                            return value(g.layers()[2].output);
-                          }};
+        return nn::Fusion{
+            {at}, [&g](Graph&, const std::function<ValueId(ValueId)>& value) { return value(g.layers()[2].output); }};
       },
       "read before it is rebuilt");
   // A group that does not start at the layer it was found for.

@@ -38,10 +38,12 @@ void build_activation(Importer& im, const NodeProto& n) {
 
 }  // namespace
 
-const OpEntry op_PRelu{{"PRelu", 6, 17, {}, "slope broadcasts to the input (NumPy rules; opset 6: a [C] slope is per channel)"},
-       build_prelu};
-const OpEntry op_Relu{{"Relu", 6, 17, {}, "fused into a preceding Conv/Gemm when it is the only reader"}, build_activation};
-const OpEntry op_LeakyRelu{{"LeakyRelu", 6, 17, {"alpha"}, "fused into a preceding Conv/Gemm when it is the only reader"},
-       build_activation};
+const OpEntry op_PRelu{
+    {"PRelu", 6, 17, {}, "slope broadcasts to the input (NumPy rules; opset 6: a [C] slope is per channel)"},
+    build_prelu};
+const OpEntry op_Relu{{"Relu", 6, 17, {}, "fused into a preceding Conv/Gemm when it is the only reader"},
+                      build_activation};
+const OpEntry op_LeakyRelu{
+    {"LeakyRelu", 6, 17, {"alpha"}, "fused into a preceding Conv/Gemm when it is the only reader"}, build_activation};
 
 }  // namespace umwelt::onnx

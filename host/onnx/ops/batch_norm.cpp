@@ -68,9 +68,13 @@ void build_batchnorm(Importer& im, const NodeProto&) {
 
 }  // namespace
 
-const OpEntry op_BatchNormalization{{"BatchNormalization", 6, 17, {"epsilon", "momentum", "is_test", "spatial", "training_mode"},
-        "constant statistics: folded into a preceding Conv, else a per-channel scale and shift; run-time "
-        "statistics: (x - mean) * scale / sqrt(var + eps) + B as element-wise layers; spatial 1"},
-       build_batchnorm};
+const OpEntry op_BatchNormalization{
+    {"BatchNormalization",
+     6,
+     17,
+     {"epsilon", "momentum", "is_test", "spatial", "training_mode"},
+     "constant statistics: folded into a preceding Conv, else a per-channel scale and shift; run-time "
+     "statistics: (x - mean) * scale / sqrt(var + eps) + B as element-wise layers; spatial 1"},
+    build_batchnorm};
 
 }  // namespace umwelt::onnx

@@ -33,7 +33,9 @@ void build_binary(Importer& im, const NodeProto& n) {
 
 }  // namespace
 
-const OpEntry op_Add{{"Add", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"}, build_binary};
-const OpEntry op_Mul{{"Mul", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"}, build_binary};
+const OpEntry op_Add{{"Add", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"},
+                     build_binary};
+const OpEntry op_Mul{{"Mul", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"},
+                     build_binary};
 
 }  // namespace umwelt::onnx

@@ -33,8 +33,11 @@ void build_constant(Importer& im, const NodeProto& n) {
 
 }  // namespace
 
-const OpEntry op_Constant{{"Constant", 6, 17, {"value", "value_float", "value_floats", "value_int", "value_ints"},
-        "FLOAT or integer tensors, used at load"},
-       build_constant};
+const OpEntry op_Constant{{"Constant",
+                           6,
+                           17,
+                           {"value", "value_float", "value_floats", "value_int", "value_ints"},
+                           "FLOAT or integer tensors, used at load"},
+                          build_constant};
 
 }  // namespace umwelt::onnx

@@ -35,8 +35,11 @@ void build_conv(Importer& im, const NodeProto&) {
 
 }  // namespace
 
-const OpEntry op_Conv{{"Conv", 6, 17, {"auto_pad", "dilations", "group", "kernel_shape", "pads", "strides"},
-        "1-3 spatial dims; groups; pads, auto_pad (NOTSET, VALID, SAME_UPPER, SAME_LOWER)"},
-       build_conv};
+const OpEntry op_Conv{{"Conv",
+                       6,
+                       17,
+                       {"auto_pad", "dilations", "group", "kernel_shape", "pads", "strides"},
+                       "1-3 spatial dims; groups; pads, auto_pad (NOTSET, VALID, SAME_UPPER, SAME_LOWER)"},
+                      build_conv};
 
 }  // namespace umwelt::onnx

@@ -36,10 +36,18 @@ void build_matmul(Importer& im, const NodeProto&) {
 
 }  // namespace
 
-const OpEntry op_Gemm{{"Gemm", 6, 17, {"alpha", "beta", "transA", "transB", "broadcast"},
-        "A, B 2-D; C broadcasts to the output (opset 6: `broadcast`)"},
-       build_gemm};
-const OpEntry op_MatMul{{"MatMul", 1, 17, {}, "A [..., M, K] @ B [K, N], or batched with equal leading dims (or a 2-D A); a following Add of a constant becomes its bias"},
-       build_matmul};
+const OpEntry op_Gemm{{"Gemm",
+                       6,
+                       17,
+                       {"alpha", "beta", "transA", "transB", "broadcast"},
+                       "A, B 2-D; C broadcasts to the output (opset 6: `broadcast`)"},
+                      build_gemm};
+const OpEntry op_MatMul{{"MatMul",
+                         1,
+                         17,
+                         {},
+                         "A [..., M, K] @ B [K, N], or batched with equal leading dims (or a 2-D A); a following Add "
+                         "of a constant becomes its bias"},
+                        build_matmul};
 
 }  // namespace umwelt::onnx

@@ -42,12 +42,19 @@ void build_global_avgpool(Importer& im, const NodeProto&) {
 
 }  // namespace
 
-const OpEntry op_MaxPool{{"MaxPool", 6, 17, {"auto_pad", "ceil_mode", "dilations", "kernel_shape", "pads", "storage_order", "strides"},
-        "1-3 spatial dims; no Indices output; storage_order 0"},
-       build_pool};
-const OpEntry op_AveragePool{{"AveragePool", 6, 17, {"auto_pad", "ceil_mode", "count_include_pad", "kernel_shape", "pads", "strides"},
-        "1-3 spatial dims"},
-       build_pool};
-const OpEntry op_GlobalAveragePool{{"GlobalAveragePool", 1, 17, {}, "[N, C, spatial...] -> [N, C, 1...]"}, build_global_avgpool};
+const OpEntry op_MaxPool{{"MaxPool",
+                          6,
+                          17,
+                          {"auto_pad", "ceil_mode", "dilations", "kernel_shape", "pads", "storage_order", "strides"},
+                          "1-3 spatial dims; no Indices output; storage_order 0"},
+                         build_pool};
+const OpEntry op_AveragePool{{"AveragePool",
+                              6,
+                              17,
+                              {"auto_pad", "ceil_mode", "count_include_pad", "kernel_shape", "pads", "strides"},
+                              "1-3 spatial dims"},
+                             build_pool};
+const OpEntry op_GlobalAveragePool{{"GlobalAveragePool", 1, 17, {}, "[N, C, spatial...] -> [N, C, 1...]"},
+                                   build_global_avgpool};
 
 }  // namespace umwelt::onnx

@@ -44,7 +44,8 @@ void build_reshape(Importer& im, const NodeProto&) {
   }
   const std::size_t total = checked_numel(s);
   if (infer >= 0) {
-    if (known == 0 || total % known) im.fail("shape " + to_string(out) + " cannot hold " + std::to_string(total) + " elements");
+    if (known == 0 || total % known)
+      im.fail("shape " + to_string(out) + " cannot hold " + std::to_string(total) + " elements");
     out[static_cast<std::size_t>(infer)] = total / known;
   }
   im.define(0, im.graph.reshape(x, out));
@@ -68,8 +69,8 @@ void build_squeeze(Importer& im, const NodeProto& n) {
   const bool un = n.op_type() == "Unsqueeze";
   const ValueId x = im.in(0);
   const Shape xs = im.graph.shape(x);
-  const std::vector<std::int64_t> axes = im.opset >= 13 ? (im.has_input(1) ? im.int_constant(1) : std::vector<std::int64_t>{})
-                                                        : im.attr_ints("axes");
+  const std::vector<std::int64_t> axes =
+      im.opset >= 13 ? (im.has_input(1) ? im.int_constant(1) : std::vector<std::int64_t>{}) : im.attr_ints("axes");
   if (un && axes.empty()) im.fail("needs axes");
   const std::size_t rank = un ? xs.size() + axes.size() : xs.size();
   std::vector<bool> marked(rank, false);
@@ -83,7 +84,8 @@ void build_squeeze(Importer& im, const NodeProto& n) {
     for (std::size_t d = 0, from = 0; d < rank; ++d) out.push_back(marked[d] ? 1 : xs[from++]);
   } else {
     for (std::size_t d = 0; d < xs.size(); ++d) {
-      if (marked[d] && xs[d] != 1) im.fail("axis " + std::to_string(d) + " has size " + std::to_string(xs[d]) + ", not 1");
+      if (marked[d] && xs[d] != 1)
+        im.fail("axis " + std::to_string(d) + " has size " + std::to_string(xs[d]) + ", not 1");
       if (!(axes.empty() ? xs[d] == 1 : marked[d])) out.push_back(xs[d]);
     }
   }
@@ -93,12 +95,15 @@ void build_squeeze(Importer& im, const NodeProto& n) {
 }  // namespace
 
 const OpEntry op_Flatten{{"Flatten", 1, 17, {"axis"}, "a view, no copy"}, build_flatten};
-const OpEntry op_Reshape{{"Reshape", 6, 17, {"allowzero"}, "shape must be a constant; 0 copies a dim, -1 is inferred; a view"},
-       build_reshape};
+const OpEntry op_Reshape{
+    {"Reshape", 6, 17, {"allowzero"}, "shape must be a constant; 0 copies a dim, -1 is inferred; a view"},
+    build_reshape};
 const OpEntry op_Identity{{"Identity", 1, 17, {}, "a view"}, build_identity};
-const OpEntry op_Dropout{{"Dropout", 6, 17, {"is_test", "ratio", "seed"}, "inference: identity; no mask output; training_mode false"},
-       build_identity};
+const OpEntry op_Dropout{
+    {"Dropout", 6, 17, {"is_test", "ratio", "seed"}, "inference: identity; no mask output; training_mode false"},
+    build_identity};
 const OpEntry op_Squeeze{{"Squeeze", 1, 17, {"axes"}, "a view; axes constant (input from opset 13)"}, build_squeeze};
-const OpEntry op_Unsqueeze{{"Unsqueeze", 1, 17, {"axes"}, "a view; axes constant (input from opset 13)"}, build_squeeze};
+const OpEntry op_Unsqueeze{{"Unsqueeze", 1, 17, {"axes"}, "a view; axes constant (input from opset 13)"},
+                           build_squeeze};
 
 }  // namespace umwelt::onnx

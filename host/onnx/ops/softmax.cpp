@@ -34,8 +34,9 @@ void build_softmax(Importer& im, const NodeProto& n) {
 
 }  // namespace
 
-const OpEntry op_Softmax{{"Softmax", 6, 17, {"axis"}, "opset < 13: over the dims from `axis` (coerced to 2-D); 13+: over `axis`"},
-       build_softmax};
+const OpEntry op_Softmax{
+    {"Softmax", 6, 17, {"axis"}, "opset < 13: over the dims from `axis` (coerced to 2-D); 13+: over `axis`"},
+    build_softmax};
 const OpEntry op_LogSoftmax{{"LogSoftmax", 6, 17, {"axis"}, "as Softmax"}, build_softmax};
 
 }  // namespace umwelt::onnx

@@ -42,13 +42,17 @@ void build_transpose(Importer& im, const NodeProto&) {
     for (std::size_t d = 0; d < out.size(); ++d) at += idx[d] * in_stride[l.perm[d]];
     dst[i] = src[at];
     for (std::size_t d = out.size(); d-- > 0;)
-      if (++idx[d] < out[d]) break; else idx[d] = 0;
+      if (++idx[d] < out[d])
+        break;
+      else
+        idx[d] = 0;
   }
   im.define(0, im.graph.constant(l.name + ".transposed", {out, std::move(dst)}));
 }
 
 }  // namespace
 
-const OpEntry op_Transpose{{"Transpose", 1, 17, {"perm"}, "folded at load for a constant, else a strided copy"}, build_transpose};
+const OpEntry op_Transpose{{"Transpose", 1, 17, {"perm"}, "folded at load for a constant, else a strided copy"},
+                           build_transpose};
 
 }  // namespace umwelt::onnx

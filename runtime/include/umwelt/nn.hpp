@@ -186,8 +186,9 @@ class Network {
   // allocated and stored in `outputs[name]` — the caller's, valid as long as it is
   // held (later runs do not touch it). Inputs and outputs are copied to and from the
   // network's arena on the device (ops::copy), never through the host. Returns once
-  // the work is queued; the Event covers it, and any download or later call on the
-  // context is ordered after it. The caller's inputs must stay unchanged until then.
+  // the work is queued; the Event covers it. Whatever comes later on the context
+  // (a download, an upload into or a map of an input, another run) is ordered
+  // after it.
   // Errors name the input or output and the cause (unknown or missing name, shape,
   // dtype, layout, context).
   Event run(const std::map<std::string, Tensor>& inputs, std::map<std::string, Tensor>& outputs);

@@ -34,8 +34,7 @@ ValueId Graph::input(const std::string& name, Shape shape) {
 
 ValueId Graph::constant(const std::string& name, HostTensor value) {
   if (checked_numel(value.shape) != value.data.size())
-    fail(name, "constant of shape " + to_string(value.shape) + " has " + std::to_string(value.data.size()) +
-                   " values");
+    fail(name, "constant of shape " + to_string(value.shape) + " has " + std::to_string(value.data.size()) + " values");
   const ValueId id = new_value(name, value.shape);
   values_[id].constant = static_cast<int>(constants_.size());
   constants_.push_back(std::move(value));

@@ -120,8 +120,8 @@ std::size_t Network::sub_batch(std::size_t batch) const {
   if (!graph_.batch_separable()) return batch;
   const std::uint64_t in_use = ctx_->bytes_in_use() - (arena_.valid() ? arena_.bytes() : 0);
   const std::uint64_t budget = ctx_->memory_budget();
-  const std::uint64_t room = std::min<std::uint64_t>(ctx_->device().max_allocation,
-                                                     budget > in_use ? budget - in_use : 0);
+  const std::uint64_t room =
+      std::min<std::uint64_t>(ctx_->device().max_allocation, budget > in_use ? budget - in_use : 0);
   const std::uint64_t one = plan(1).peak_bytes;
   if (one > room)
     throw Error(ErrorCode::out_of_memory, "network: one sample needs " + std::to_string(one) +
@@ -205,7 +205,9 @@ std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
     outs.push_back(std::move(t));
   }
   // Samples [first, first + count) of a batched value, or all of an unbatched one.
-  auto block = [&](ValueId v, std::size_t first, const Tensor& t) { return batched(v) ? first * (t.numel() / t.shape()[0]) : 0; };
+  auto block = [&](ValueId v, std::size_t first, const Tensor& t) {
+    return batched(v) ? first * (t.numel() / t.shape()[0]) : 0;
+  };
   execute(
       batch,
       [&](std::size_t i, std::size_t first, std::size_t, const Tensor& t) {
@@ -246,7 +248,8 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
   }
   for (const auto& [name, t] : outputs) {
     const bool known = std::any_of(outs.begin(), outs.end(), [&](const auto& o) { return o.second == name; });
-    if (!known) fail("network output `" + name + "`", "the model has no such output (its outputs: " + output_names() + ")");
+    if (!known)
+      fail("network output `" + name + "`", "the model has no such output (its outputs: " + output_names() + ")");
   }
   std::vector<Tensor> in(ids.size());
   std::size_t batch = graph_.declared_batch();

@@ -42,8 +42,8 @@ const Op& find_op(const std::string& name, const std::string& layer);
 
 inline void need_inputs(const Layer& l, const std::vector<Shape>& in, std::size_t lo, std::size_t hi) {
   if (in.size() < lo || in.size() > hi)
-    fail(l.name, "takes " + std::to_string(lo) + " to " + std::to_string(hi) + " inputs, got " +
-                     std::to_string(in.size()));
+    fail(l.name,
+         "takes " + std::to_string(lo) + " to " + std::to_string(hi) + " inputs, got " + std::to_string(in.size()));
 }
 
 // An operand without the batch whose dim 0 would have to grow with it.

@@ -17,7 +17,8 @@ namespace {
 
 // Checks a group a rule returned for layer `at`; false when a layer of it already
 // belongs to a group of this round (it is then tried again on the rebuilt graph).
-bool claimable(const Graph& g, const std::string& pass, std::size_t at, const Fusion& f, const std::vector<int>& group_of) {
+bool claimable(const Graph& g, const std::string& pass, std::size_t at, const Fusion& f,
+               const std::vector<int>& group_of) {
   const auto& layers = g.layers();
   if (f.layers.empty() || f.layers.front() != at || !f.build)
     fail(pass, "a group must start at the layer it was found for (`" + layers[at].name + "`) and have a build step");
@@ -33,13 +34,15 @@ bool claimable(const Graph& g, const std::string& pass, std::size_t at, const Fu
     for (std::size_t l : f.layers)
       for (ValueId v : layers[l].inputs) inside += g.values()[v].root == out;
     if (g.readers(out) != inside)
-      fail(pass, "layer `" + layers[f.layers[k]].name + "` would be replaced, but its output is read outside the group");
+      fail(pass,
+           "layer `" + layers[f.layers[k]].name + "` would be replaced, but its output is read outside the group");
   }
   return true;
 }
 
 // The graph with each group replaced by what its build step adds.
-Graph rebuild(const Graph& g, const std::string& pass, const std::vector<Fusion>& groups, const std::vector<int>& group_of) {
+Graph rebuild(const Graph& g, const std::string& pass, const std::vector<Fusion>& groups,
+              const std::vector<int>& group_of) {
   Graph out;
   const auto& values = g.values();
   std::vector<std::optional<ValueId>> mapped(values.size());
@@ -50,7 +53,8 @@ Graph rebuild(const Graph& g, const std::string& pass, const std::vector<Fusion>
     if (mapped[v]) return *mapped[v];
     const Graph::Value& val = values[v];
     if (val.constant < 0)
-      fail(pass, "value `" + val.name + "` is read before it is rebuilt (a replacement reads a later or replaced layer)");
+      fail(pass,
+           "value `" + val.name + "` is read before it is rebuilt (a replacement reads a later or replaced layer)");
     mapped[v] = val.root == v ? out.constant(val.name, g.constant_data(v)) : out.reshape(value(val.source), val.shape);
     return *mapped[v];
   };
