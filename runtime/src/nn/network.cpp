@@ -208,16 +208,29 @@ std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
   auto block = [&](ValueId v, std::size_t first, const Tensor& t) {
     return batched(v) ? first * (t.numel() / t.shape()[0]) : 0;
   };
-  execute(
-      batch,
-      [&](std::size_t i, std::size_t first, std::size_t, const Tensor& t) {
-        const float* src = inputs[i].data.data() + block(ids[i], first, t);
-        t.buffer().upload(src, t.numel() * sizeof(float), t.offset() * sizeof(float));
-      },
-      [&](std::size_t o, std::size_t first, std::size_t, const Tensor& t) {
-        float* dst = outs[o].data.data() + block(graph_.outputs()[o].first, first, t);
-        t.buffer().download(dst, t.numel() * sizeof(float), t.offset() * sizeof(float));
-      });
+  // Transfers are queued with the layers (in order, nothing blocks between
+  // sub-batches); the host memory on both sides outlives the call, which waits
+  // once at the end for the last download.
+  Event transfers;
+  auto queue = [&] {
+    execute(
+        batch,
+        [&](std::size_t i, std::size_t first, std::size_t, const Tensor& t) {
+          const float* src = inputs[i].data.data() + block(ids[i], first, t);
+          transfers.append(t.buffer().upload_async(src, t.numel() * sizeof(float), t.offset() * sizeof(float)));
+        },
+        [&](std::size_t o, std::size_t first, std::size_t, const Tensor& t) {
+          float* dst = outs[o].data.data() + block(graph_.outputs()[o].first, first, t);
+          transfers.append(t.buffer().download_async(dst, t.numel() * sizeof(float), t.offset() * sizeof(float)));
+        });
+  };
+  try {
+    queue();
+  } catch (...) {
+    ctx_->finish();  // nothing queued may still write into `outs` once it is gone
+    throw;
+  }
+  transfers.wait();
   return outs;
 }
 
