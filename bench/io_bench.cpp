@@ -17,7 +17,7 @@
 #include <random>
 #include <vector>
 
-#include "point_cloud.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;

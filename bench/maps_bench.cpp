@@ -23,9 +23,9 @@
 #include <string>
 #include <vector>
 
-#include "maps/vdb_store.hpp"
-#include "maps/voxel_grid.hpp"
 #include "support.hpp"
+#include "umwelt/maps/vdb_store.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace {

@@ -24,10 +24,10 @@
 #include <string>
 #include <vector>
 
-#include "onnx_import.hpp"
 #include "support.hpp"
+#include "umwelt/onnx/import.hpp"
 #include "umwelt/umwelt.hpp"
-#include "voxnet/classifier.hpp"
+#include "umwelt/voxnet/classifier.hpp"
 
 namespace {
 using namespace umwelt;

@@ -19,11 +19,11 @@
 #include <map>
 #include <random>
 
-#include "aerial.hpp"
-#include "lz.hpp"
-#include "scout.hpp"
 #include "support.hpp"
-#include "trail.hpp"
+#include "umwelt/sim/aerial.hpp"
+#include "umwelt/sim/lz.hpp"
+#include "umwelt/sim/scout.hpp"
+#include "umwelt/sim/trail.hpp"
 #include <opencv2/imgcodecs.hpp>
 
 namespace {

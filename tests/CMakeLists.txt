@@ -250,7 +250,7 @@ if(TARGET umwelt_maps)
   add_test(NAME maps.vdb COMMAND umwelt_maps_tests --gtest_filter=VdbStore.*)
   set_tests_properties(maps.vdb PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 300 LABELS maps)
 endif()
-# The scene/sensor simulator (host/sim) and recordings (host/io/recording.hpp).
+# The scene/sensor simulator (host/sim) and recordings (umwelt/io/recording.hpp).
 add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp)
 target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io opencv_core opencv_imgcodecs GTest::gtest_main umwelt_warnings)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # the picture test reads the PNGs back

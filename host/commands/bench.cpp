@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "commands/commands.hpp"
-#include "onnx_import.hpp"
+#include "umwelt/onnx/import.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace umwelt::cli {

@@ -5,8 +5,8 @@
 #include <cstdio>
 
 #include "commands/commands.hpp"
-#include "npy.hpp"
-#include "onnx_import.hpp"
+#include "umwelt/io/npy.hpp"
+#include "umwelt/onnx/import.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace umwelt::cli {

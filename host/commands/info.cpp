@@ -10,10 +10,10 @@
 #include <map>
 
 #include "commands/commands.hpp"
-#include "dem.hpp"
-#include "point_cloud.hpp"
-#include "recording.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/dem.hpp"
+#include "umwelt/io/point_cloud.hpp"
+#include "umwelt/io/recording.hpp"
 
 namespace umwelt::cli {
 

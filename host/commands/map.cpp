@@ -20,9 +20,9 @@
 #include <vector>
 
 #include "commands/commands.hpp"
-#include "maps/vdb_store.hpp"
-#include "maps/voxel_grid.hpp"
-#include "recording.hpp"
+#include "umwelt/io/recording.hpp"
+#include "umwelt/maps/vdb_store.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace umwelt::cli {

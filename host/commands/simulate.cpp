@@ -6,16 +6,16 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "aerial.hpp"
 #include "commands/commands.hpp"
-#include "config.hpp"
-#include "lz.hpp"
-#include "picture.hpp"
-#include "dem.hpp"
-#include "recording.hpp"
-#include "scout.hpp"
-#include "trail.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/dem.hpp"
+#include "umwelt/io/recording.hpp"
+#include "umwelt/sim/aerial.hpp"
+#include "umwelt/sim/config.hpp"
+#include "umwelt/sim/lz.hpp"
+#include "umwelt/sim/picture.hpp"
+#include "umwelt/sim/scout.hpp"
+#include "umwelt/sim/trail.hpp"
 
 namespace umwelt::cli {
 namespace {

@@ -1,5 +1,5 @@
 // DEMs through GDAL (Debian's libgdal-dev).
-#include "dem.hpp"
+#include "umwelt/io/dem.hpp"
 
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>

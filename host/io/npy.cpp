@@ -1,5 +1,5 @@
 // .npy reading and writing (see npy.hpp).
-#include "npy.hpp"
+#include "umwelt/io/npy.hpp"
 
 #include <cstring>
 #include <fstream>

@@ -9,8 +9,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "point_cloud.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace umwelt::io::detail {
 

@@ -1,5 +1,5 @@
 // Recordings: frames + poses + calibration in a folder (docs/RECORDINGS.md).
-#include "recording.hpp"
+#include "umwelt/io/recording.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -11,9 +11,9 @@
 #include <optional>
 #include <set>
 
-#include "onnx_import.hpp"
 #include "tensor_proto.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/onnx/import.hpp"
 
 namespace umwelt::onnx {
 namespace {

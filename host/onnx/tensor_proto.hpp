@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "onnx_import.hpp"
+#include "umwelt/onnx/import.hpp"
 
 namespace umwelt::onnx {
 

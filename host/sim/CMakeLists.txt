@@ -5,7 +5,7 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(nlohmann_json 3 REQUIRED)
 add_library(umwelt_sim STATIC geometry.cpp scene.cpp aerial.cpp lz.cpp trail.cpp scout.cpp camera.cpp config.cpp picture.cpp)
-target_include_directories(umwelt_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(umwelt_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(umwelt_sim PUBLIC umwelt_io PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc
                                                          opencv_imgcodecs umwelt_warnings)
 target_include_directories(umwelt_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,5 +1,5 @@
 // The aerial suburban scene and the helicopter's nodding line scanner (thesis ch. 3).
-#include "aerial.hpp"
+#include "umwelt/sim/aerial.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "scene.hpp"
+#include "umwelt/sim/scene.hpp"
 
 namespace umwelt::sim {
 

@@ -1,5 +1,5 @@
 // JSON scenario configs (nlohmann-json, Debian's nlohmann-json3-dev).
-#include "config.hpp"
+#include "umwelt/sim/config.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -1,5 +1,5 @@
 // Ray-primitive intersections (see geometry.hpp for why these are analytic).
-#include "geometry.hpp"
+#include "umwelt/sim/geometry.hpp"
 
 #include <algorithm>
 

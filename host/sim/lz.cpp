@@ -1,12 +1,12 @@
 // Landing-zone patches (thesis ch. 4.4.1, Table 4.1).
-#include "lz.hpp"
+#include "umwelt/sim/lz.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "scene.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/sim/scene.hpp"
 
 namespace umwelt::sim {
 

@@ -1,5 +1,5 @@
 // Label pictures through OpenCV.
-#include "picture.hpp"
+#include "umwelt/sim/picture.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "labels.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/sim/labels.hpp"
 
 namespace umwelt::sim {
 

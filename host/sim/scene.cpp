@@ -1,5 +1,5 @@
 // Scene assembly, the lookup grid and the pulse model.
-#include "scene.hpp"
+#include "umwelt/sim/scene.hpp"
 
 #include <algorithm>
 #include <stdexcept>

@@ -1,5 +1,5 @@
 // The MAV scouting scenario (thesis ch. 6).
-#include "scout.hpp"
+#include "umwelt/sim/scout.hpp"
 
 #include <algorithm>
 #include <cmath>

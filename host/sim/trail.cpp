@@ -1,5 +1,5 @@
 // The off-road trail scenario (thesis ch. 5): scene, spinning lidar, camera.
-#include "trail.hpp"
+#include "umwelt/sim/trail.hpp"
 
 #include <algorithm>
 #include <cmath>

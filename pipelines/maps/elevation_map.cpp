@@ -1,4 +1,4 @@
-#include "maps/elevation_map.hpp"
+#include "umwelt/maps/elevation_map.hpp"
 
 #include <bit>
 #include <limits>

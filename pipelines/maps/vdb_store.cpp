@@ -1,5 +1,5 @@
 // VdbStore on OpenVDB: one Int32Grid or FloatGrid per channel.
-#include "maps/vdb_store.hpp"
+#include "umwelt/maps/vdb_store.hpp"
 
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>

@@ -1,4 +1,4 @@
-#include "maps/voxel_box.hpp"
+#include "umwelt/maps/voxel_box.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -1,13 +1,13 @@
-#include "maps/voxel_grid.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
 
-#include "maps/vdb_store.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/grid_ops.hpp"
+#include "umwelt/maps/vdb_store.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/raycast.hpp"
 

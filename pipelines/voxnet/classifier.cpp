@@ -1,4 +1,4 @@
-#include "voxnet/classifier.hpp"
+#include "umwelt/voxnet/classifier.hpp"
 
 #include <string>
 

@@ -37,7 +37,7 @@ foreach(format PLY PCD LAS)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
 
-# The recording index parsers and the simulator's configs (host/io/recording.hpp, host/sim/config.hpp).
+# The recording index parsers and the simulator's configs (umwelt/io/recording.hpp, umwelt/sim/config.hpp).
 add_executable(fuzz_recording recording_fuzz.cpp)
 target_link_libraries(fuzz_recording PRIVATE umwelt_sim umwelt_io)
 target_compile_options(fuzz_recording PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)

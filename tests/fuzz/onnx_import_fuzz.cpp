@@ -3,8 +3,8 @@
 // The same bytes are also read as a TensorProto (the test-data format).
 #include <cstdint>
 
-#include "onnx_import.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/onnx/import.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {

@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include "point_cloud.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace umwelt::io;

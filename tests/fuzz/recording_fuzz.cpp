@@ -6,9 +6,9 @@
 #include <cstdlib>
 #include <string>
 
-#include "config.hpp"
-#include "recording.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/recording.hpp"
+#include "umwelt/sim/config.hpp"
 
 namespace {
 template <class F>

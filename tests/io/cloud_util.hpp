@@ -7,7 +7,7 @@
 #include <random>
 #include <string>
 
-#include "point_cloud.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace umwelt::test {
 

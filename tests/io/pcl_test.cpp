@@ -9,7 +9,7 @@
 #include <random>
 
 #include "cloud_util.hpp"
-#include "point_cloud.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace {
 using namespace umwelt;

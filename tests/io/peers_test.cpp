@@ -8,9 +8,9 @@
 #include <sys/wait.h>
 
 #include "cloud_util.hpp"
-#include "npy.hpp"
-#include "point_cloud.hpp"
 #include "support/backends.hpp"
+#include "umwelt/io/npy.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace {
 using namespace umwelt;

@@ -8,8 +8,8 @@
 #include <limits>
 
 #include "cloud_util.hpp"
-#include "point_cloud.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace {
 using namespace umwelt;

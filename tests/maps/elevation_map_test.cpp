@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "maps/elevation_map.hpp"
 #include "support/backends.hpp"
+#include "umwelt/maps/elevation_map.hpp"
 
 namespace umwelt::test {
 namespace {

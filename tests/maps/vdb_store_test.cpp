@@ -10,9 +10,9 @@
 #include <random>
 #include <sstream>
 
-#include "maps/vdb_store.hpp"
 #include "support/backends.hpp"
 #include "support/compare.hpp"
+#include "umwelt/maps/vdb_store.hpp"
 
 namespace umwelt::test {
 namespace {

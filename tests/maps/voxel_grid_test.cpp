@@ -7,10 +7,10 @@
 #include <map>
 #include <random>
 
-#include "maps/vdb_store.hpp"
-#include "maps/voxel_grid.hpp"
 #include "support/backends.hpp"
 #include "support/compare.hpp"
+#include "umwelt/maps/vdb_store.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 
 namespace umwelt::test {
 namespace {

@@ -9,9 +9,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "npy.hpp"
-#include "onnx_import.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/io/npy.hpp"
+#include "umwelt/onnx/import.hpp"
 
 namespace umwelt::test {
 namespace {

@@ -12,8 +12,8 @@
 #include <set>
 #include <sstream>
 
-#include "onnx_import.hpp"
 #include "support/backends.hpp"
+#include "umwelt/onnx/import.hpp"
 
 namespace umwelt::test {
 namespace {

@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "npy.hpp"
-#include "onnx_import.hpp"
 #include "support/backends.hpp"
-#include "voxnet/classifier.hpp"
+#include "umwelt/io/npy.hpp"
+#include "umwelt/onnx/import.hpp"
+#include "umwelt/voxnet/classifier.hpp"
 
 namespace umwelt::test {
 namespace {

@@ -7,13 +7,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "aerial.hpp"
-#include "config.hpp"
-#include "lz.hpp"
-#include "recording.hpp"
-#include "trail.hpp"
-#include "umwelt/error.hpp"
 #include "scratch.hpp"
+#include "umwelt/error.hpp"
+#include "umwelt/io/recording.hpp"
+#include "umwelt/sim/aerial.hpp"
+#include "umwelt/sim/config.hpp"
+#include "umwelt/sim/lz.hpp"
+#include "umwelt/sim/trail.hpp"
 
 namespace fs = std::filesystem;
 using namespace umwelt;

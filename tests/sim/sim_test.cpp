@@ -11,14 +11,14 @@
 #include <sstream>
 #include <tuple>
 
-#include "aerial.hpp"
-#include "lz.hpp"
-#include "picture.hpp"
-#include "scene.hpp"
-#include "scout.hpp"
-#include "trail.hpp"
-#include "umwelt/error.hpp"
 #include "scratch.hpp"
+#include "umwelt/error.hpp"
+#include "umwelt/sim/aerial.hpp"
+#include "umwelt/sim/lz.hpp"
+#include "umwelt/sim/picture.hpp"
+#include "umwelt/sim/scene.hpp"
+#include "umwelt/sim/scout.hpp"
+#include "umwelt/sim/trail.hpp"
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 

@@ -5,10 +5,10 @@
 // names the file, the key and the cause.
 #include <string>
 
-#include "aerial.hpp"
-#include "lz.hpp"
-#include "scout.hpp"
-#include "trail.hpp"
+#include "umwelt/sim/aerial.hpp"
+#include "umwelt/sim/lz.hpp"
+#include "umwelt/sim/scout.hpp"
+#include "umwelt/sim/trail.hpp"
 
 namespace umwelt::sim {
 

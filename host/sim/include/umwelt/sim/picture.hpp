@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "point_cloud.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace umwelt::sim {
 

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "point_cloud.hpp"
+#include "umwelt/io/point_cloud.hpp"
 
 namespace umwelt::io {
 

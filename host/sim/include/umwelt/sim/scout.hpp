@@ -8,9 +8,9 @@
 #include <memory>
 #include <vector>
 
-#include "dem.hpp"
-#include "recording.hpp"
-#include "scene.hpp"
+#include "umwelt/io/dem.hpp"
+#include "umwelt/io/recording.hpp"
+#include "umwelt/sim/scene.hpp"
 
 namespace umwelt::sim {
 

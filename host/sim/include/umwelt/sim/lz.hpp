@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "point_cloud.hpp"
-#include "recording.hpp"
+#include "umwelt/io/point_cloud.hpp"
+#include "umwelt/io/recording.hpp"
 
 namespace umwelt::sim {
 

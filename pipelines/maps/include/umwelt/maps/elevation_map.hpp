@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "maps/voxel_grid.hpp"
 #include "umwelt/elevation.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 
 namespace umwelt::maps {
 

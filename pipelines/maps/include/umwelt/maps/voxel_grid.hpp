@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "maps/voxel_box.hpp"
 #include "umwelt/context.hpp"
 #include "umwelt/grid.hpp"
+#include "umwelt/maps/voxel_box.hpp"
 #include "umwelt/raycast.hpp"
 #include "umwelt/tensor.hpp"
 

@@ -4,9 +4,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "geometry.hpp"
-#include "labels.hpp"
-#include "random.hpp"
+#include "umwelt/sim/geometry.hpp"
+#include "umwelt/sim/labels.hpp"
+#include "umwelt/sim/random.hpp"
 
 namespace umwelt::sim {
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "maps/voxel_box.hpp"
+#include "umwelt/maps/voxel_box.hpp"
 
 namespace umwelt::maps {
 
