@@ -46,6 +46,7 @@ if(UMWELT_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+include(${PROJECT_SOURCE_DIR}/cmake/components.cmake)
 add_subdirectory(runtime)
 add_subdirectory(pipelines)
 add_subdirectory(host)
@@ -57,7 +58,9 @@ if(UMWELT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Package config so another project can find_package(umwelt) and link umwelt::umwelt.
+# Package config so another project can find_package(umwelt [COMPONENTS onnx io maps voxnet sim])
+# and link umwelt::umwelt and the components (cmake/umweltConfig.cmake.in).
+get_property(UMWELT_COMPONENTS GLOBAL PROPERTY UMWELT_COMPONENTS)
 include(CMakePackageConfigHelpers)
 install(EXPORT umweltTargets NAMESPACE umwelt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
 configure_package_config_file(cmake/umweltConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/umweltConfig.cmake

@@ -7,6 +7,8 @@ add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp
 set_target_properties(umwelt_cli PROPERTIES OUTPUT_NAME umwelt)
 target_include_directories(umwelt_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(umwelt_cli PRIVATE umwelt::umwelt umwelt_onnx umwelt_io umwelt_warnings)
+# Installed, it finds the libraries next to it (bin/../lib) without LD_LIBRARY_PATH.
+set_target_properties(umwelt_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS umwelt_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # `umwelt info FILE`: point-cloud files, DEMs (host/io), images (OpenCV).
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)

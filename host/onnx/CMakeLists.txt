@@ -1,5 +1,5 @@
-# ONNX import (host-side file format code): Debian's libonnx protobuf classes.
-add_library(umwelt_onnx STATIC onnx_import.cpp tensor_proto.cpp)
-target_include_directories(umwelt_onnx PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# ONNX import (umwelt::onnx, host-side file format code): Debian's libonnx protobuf
+# classes, private to this library. Public header: include/umwelt/onnx/import.hpp.
+add_library(umwelt_onnx SHARED onnx_import.cpp tensor_proto.cpp)
+umwelt_component(umwelt_onnx onnx)
 target_link_libraries(umwelt_onnx PUBLIC umwelt::umwelt PRIVATE onnx_proto protobuf::libprotobuf umwelt_warnings)
-set_target_properties(umwelt_onnx PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -12,12 +12,12 @@ if(NOT UMWELT_OPENVDB_INCLUDE_DIR OR NOT UMWELT_OPENVDB_LIBRARY)
 endif()
 # OpenVDB's headers use Imath's half (Debian builds it with Imath 3).
 find_package(Imath CONFIG QUIET)
-add_library(umwelt_maps STATIC voxel_box.cpp voxel_grid.cpp elevation_map.cpp vdb_store.cpp)
-target_include_directories(umwelt_maps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# umwelt::maps; public headers: include/umwelt/maps/.
+add_library(umwelt_maps SHARED voxel_box.cpp voxel_grid.cpp elevation_map.cpp vdb_store.cpp)
+umwelt_component(umwelt_maps maps)
 # OpenVDB's headers stay inside vdb_store.cpp; only the library is linked.
 target_include_directories(umwelt_maps SYSTEM PRIVATE ${UMWELT_OPENVDB_INCLUDE_DIR})
 target_link_libraries(umwelt_maps PUBLIC umwelt::umwelt PRIVATE ${UMWELT_OPENVDB_LIBRARY} TBB::tbb umwelt_warnings)
 if(TARGET Imath::Imath)
   target_link_libraries(umwelt_maps PRIVATE Imath::Imath)
 endif()
-set_target_properties(umwelt_maps PROPERTIES POSITION_INDEPENDENT_CODE ON)
