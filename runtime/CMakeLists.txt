@@ -90,8 +90,9 @@ add_library(umwelt SHARED
   src/ops_raycast.cpp
   ${embedded_cpp})
 add_library(umwelt::umwelt ALIAS umwelt)
+# Hidden by default: the ABI is what the public headers mark UMWELT_API (umwelt/export.hpp).
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-                                        CXX_VISIBILITY_PRESET default)
+                                        CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(umwelt
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>

@@ -314,3 +314,29 @@ set_tests_properties(sim.cli_info_label_image PROPERTIES FIXTURES_REQUIRED sim_t
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png "PNG? no: text")
 add_test(NAME sim.cli_info_bad_image COMMAND umwelt_cli info ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png)
 set_tests_properties(sim.cli_info_bad_image PROPERTIES PASS_REGULAR_EXPRESSION "not an image OpenCV can read")
+
+# What each shared library exports (nm -D): the API its headers mark UMWELT_API, no
+# internals; libumwelt also the few internals tests/runtime calls (umwelt/export.hpp).
+add_test(NAME package.exports_runtime COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt>
+  "-DINTERNAL=^umwelt::(detail|ops::support)::" "-DALLOW=^umwelt::detail::(kernel_families|cpu::sgemm)"
+  "-DREQUIRE=umwelt::Context::Context(,umwelt::ops::conv3d(,umwelt::nn::Network::run(,typeinfo for umwelt::Error"
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_onnx COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_onnx>
+  "-DINTERNAL=^umwelt::onnx::(decode|dtype_name|read_file)\\(|::detail::" "-DREQUIRE=umwelt::onnx::load_model("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_io COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_io>
+  "-DINTERNAL=^umwelt::io::detail::" "-DREQUIRE=umwelt::io::read_point_cloud(,umwelt::io::RecordingWriter::finish("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_voxnet COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_voxnet>
+  "-DINTERNAL=::detail::" "-DREQUIRE=umwelt::voxnet::Classifier::classify("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_sim COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_sim>
+  "-DINTERNAL=^umwelt::sim::(render_camera|Camera|Appearance)|::detail::" "-DREQUIRE=umwelt::sim::AerialSim::scan("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+if(TARGET umwelt_maps)
+  add_test(NAME package.exports_maps COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_maps>
+    "-DINTERNAL=^umwelt::maps::VdbStore::Impl|::detail::" "-DREQUIRE=umwelt::maps::VoxelGrid::insert_scan("
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+endif()
+set_tests_properties(package.exports_runtime package.exports_onnx package.exports_io package.exports_voxnet
+                     package.exports_sim PROPERTIES LABELS package)

@@ -1,9 +1,15 @@
 // VdbStore on OpenVDB: one Int32Grid or FloatGrid per channel.
 #include "umwelt/maps/vdb_store.hpp"
 
+// OpenVDB's templates (grids, trees, metadata) must keep default visibility
+// although umwelt_maps hides its own symbols: libopenvdb shares their type
+// information and registries with the code that instantiates them, and
+// openvdb::initialize() crashes when this library's copies are hidden.
+#pragma GCC visibility push(default)
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Prune.h>
+#pragma GCC visibility pop
 
 #include <algorithm>
 #include <bit>

@@ -6,6 +6,8 @@
 #include <span>
 #include <string_view>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt::detail {
 
 // What a CPU kernel receives: raw buffer pointers (in entry order), the
@@ -33,7 +35,7 @@ struct KernelFamily {
   bool int64 = false;
 };
 
-std::span<const KernelFamily> kernel_families();
+UMWELT_INTERNAL_API std::span<const KernelFamily> kernel_families();  // exported for tests/runtime
 const KernelEntry& kernel_entry(std::string_view name);
 
 // CPU implementations (runtime/src/cpu/*.cpp).

@@ -5,6 +5,8 @@
 #include <span>
 #include <vector>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt {
 namespace detail {
 struct BufferImpl;
@@ -15,7 +17,7 @@ class Mapping;
 // A block of device memory, shared by copies of this handle; freed when the last
 // copy (and the last queued dispatch that uses it) is gone.
 // upload/download/map are ordered after all work submitted before them and block.
-class Buffer {
+class UMWELT_API Buffer {
  public:
   Buffer() = default;
   explicit Buffer(std::shared_ptr<detail::BufferImpl> impl) : impl_(std::move(impl)) {}
@@ -54,7 +56,7 @@ class Buffer {
   std::shared_ptr<detail::BufferImpl> impl_;
 };
 
-class Mapping {
+class UMWELT_API Mapping {
  public:
   Mapping(const Mapping&) = delete;
   Mapping& operator=(const Mapping&) = delete;

@@ -7,6 +7,7 @@
 
 #include "umwelt/buffer.hpp"
 #include "umwelt/device.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt {
@@ -32,7 +33,7 @@ struct ContextOptions {
 };
 
 // Completion and timing of submitted work. Cheap to copy.
-class Event {
+class UMWELT_API Event {
  public:
   Event() = default;
   void wait() const;
@@ -48,7 +49,7 @@ class Event {
   std::vector<std::shared_ptr<detail::DispatchRecord>> records_;
 };
 
-class Context {
+class UMWELT_API Context {
  public:
   explicit Context(const ContextOptions& options = {});
   ~Context();

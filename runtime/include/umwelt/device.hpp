@@ -7,16 +7,18 @@
 #include <string_view>
 #include <vector>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt {
 
 enum class Backend { cpu, opencl, vulkan };
 
-std::string_view to_string(Backend b);
+UMWELT_API std::string_view to_string(Backend b);
 // Parses "cpu", "opencl" or "vulkan"; nullopt for anything else.
-std::optional<Backend> parse_backend(std::string_view name);
+UMWELT_API std::optional<Backend> parse_backend(std::string_view name);
 
 enum class DeviceType { cpu, integrated_gpu, discrete_gpu, other };
-std::string_view to_string(DeviceType t);
+UMWELT_API std::string_view to_string(DeviceType t);
 
 // What the runtime knows about one device, read from the driver once.
 struct DeviceInfo {
@@ -47,6 +49,6 @@ struct BackendReport {
 
 // Finds every backend and device on this machine. Never throws: a backend
 // that cannot start is reported with its reason.
-std::vector<BackendReport> discover_devices();
+UMWELT_API std::vector<BackendReport> discover_devices();
 
 }  // namespace umwelt

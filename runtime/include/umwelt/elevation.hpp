@@ -12,6 +12,7 @@
 #include <cstdint>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/tensor.hpp"
 
@@ -34,24 +35,24 @@ struct ElevationRayOptions {
 };
 
 // Sets the scan aggregates to "nothing seen".
-Event elevation_scan_clear(Context& ctx, const Tensor& scan);
+UMWELT_API Event elevation_scan_clear(Context& ctx, const Tensor& scan);
 // Sets a map to unknown: min_z = +inf, max_z = -inf (f32, storage_size() each).
-Event elevation_map_clear(Context& ctx, const Tensor& min_z, const Tensor& max_z);
+UMWELT_API Event elevation_map_clear(Context& ctx, const Tensor& min_z, const Tensor& max_z);
 
 // One ray per point: from origins[i] (or origins[0] when origins is [1, 3])
 // to points[i], f32 [N, 3] world coordinates, through the 2-D grid `g`
 // (g.dims[2] == 1; cells g.resolution square, heights relative to g.roi_min[2]).
-Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& origins,
-                     const Tensor& scan, const Tensor& stats, const ElevationRayOptions& options = {});
+UMWELT_API Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& origins,
+                                const Tensor& scan, const Tensor& stats, const ElevationRayOptions& options = {});
 
 // Folds the scan into min_z / max_z (f32, storage_size() each, storage order
 // of GridGeometry::index) and clears the scan for the next one.
-Event elevation_merge(Context& ctx, const GridGeometry& g, const Tensor& scan, const Tensor& min_z,
-                      const Tensor& max_z);
+UMWELT_API Event elevation_merge(Context& ctx, const GridGeometry& g, const Tensor& scan, const Tensor& min_z,
+                                 const Tensor& max_z);
 
 // World height of a fixed-point scan height, as the merge computes it.
-float elevation_height(const GridGeometry& g, std::int32_t q);
+UMWELT_API float elevation_height(const GridGeometry& g, std::int32_t q);
 // A range in metres as the fixed-point range the kernels compare with (0: none).
-std::uint32_t elevation_fixed_range(const GridGeometry& g, float metres);
+UMWELT_API std::uint32_t elevation_fixed_range(const GridGeometry& g, float metres);
 
 }  // namespace umwelt::ops

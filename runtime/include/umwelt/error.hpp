@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt {
 
 enum class ErrorCode {
@@ -14,7 +16,7 @@ enum class ErrorCode {
   io,                 // cache or file access
 };
 
-class Error : public std::runtime_error {
+class UMWELT_API Error : public std::runtime_error {
  public:
   Error(ErrorCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
   ErrorCode code() const noexcept { return code_; }

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/tensor.hpp"
 
@@ -17,19 +18,21 @@ using GridCoord = std::array<std::int32_t, 3>;  // ROI voxel (x, y, z); may lie 
 
 // Every voxel of the box [lo, hi) (clipped to the ROI; empty boxes do nothing)
 // = value, written as its 32 bits whatever the channel's dtype.
-Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
-                const GridCoord& hi, std::uint32_t value);
-Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
-                const GridCoord& hi, std::int32_t value);
-Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
-                const GridCoord& hi, float value);
+UMWELT_API Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
+                           const GridCoord& hi, std::uint32_t value);
+UMWELT_API Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
+                           const GridCoord& hi, std::int32_t value);
+UMWELT_API Event grid_fill(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
+                           const GridCoord& hi, float value);
 
 // out[z, y, x] = channel voxel lo + (x, y, z), 0 (all bits) where that voxel lies
 // outside the ROI. out: contiguous, same dtype as the channel.
-Event grid_read(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo, const Tensor& out);
+UMWELT_API Event grid_read(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
+                           const Tensor& out);
 
 // The inverse: channel voxel lo + (x, y, z) = in[z, y, x] where it lies inside
 // the ROI; the rest of `in` is ignored.
-Event grid_write(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo, const Tensor& in);
+UMWELT_API Event grid_write(Context& ctx, const GridGeometry& geom, const Tensor& channel, const GridCoord& lo,
+                            const Tensor& in);
 
 }  // namespace umwelt::ops

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/tensor.hpp"
 
@@ -47,7 +48,7 @@ struct Layer {
 // A network description. Shapes are full shapes at the declared batch; the
 // first input's dim 0 is the batch dimension. Every builder call checks its
 // operands and throws Error(invalid_argument) naming the layer.
-class Graph {
+class UMWELT_API Graph {
  public:
   ValueId input(const std::string& name, Shape shape);
   ValueId constant(const std::string& name, HostTensor value);
@@ -108,7 +109,7 @@ struct MemoryPlan {
 
 // A Graph loaded on one Context. Constants are uploaded here; runs reuse one
 // arena per sub-batch size. Not thread-safe (like the Context).
-class Network {
+class UMWELT_API Network {
  public:
   Network(Context& ctx, Graph graph);
 

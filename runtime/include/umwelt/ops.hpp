@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::ops {
@@ -20,15 +21,16 @@ enum class ReduceOp { sum, max, argmax };
 
 // ---- elementwise family -------------------------------------------------
 // Sets every element of `out` (any dtype, contiguous) to `value`.
-Event fill(Context& ctx, const Tensor& out, float value);
-Event fill(Context& ctx, const Tensor& out, std::int32_t value);
-Event fill(Context& ctx, const Tensor& out, std::uint32_t value);
+UMWELT_API Event fill(Context& ctx, const Tensor& out, float value);
+UMWELT_API Event fill(Context& ctx, const Tensor& out, std::int32_t value);
+UMWELT_API Event fill(Context& ctx, const Tensor& out, std::uint32_t value);
 // dst = src. Same dtype and element count; contiguous views of any dtype, or
 // strided f32 views of the same shape.
-Event copy(Context& ctx, const Tensor& src, const Tensor& dst);
+UMWELT_API Event copy(Context& ctx, const Tensor& src, const Tensor& dst);
 // out = op(in) on f32; `in` broadcasts to out's shape. alpha/beta: scale_shift
 // computes alpha * x + beta, clamp clamps to [alpha, beta].
-Event unary(Context& ctx, UnaryOp op, const Tensor& in, const Tensor& out, float alpha = 1.f, float beta = 0.f);
+UMWELT_API Event unary(Context& ctx, UnaryOp op, const Tensor& in, const Tensor& out, float alpha = 1.f,
+                       float beta = 0.f);
 inline Event scale_shift(Context& c, const Tensor& in, const Tensor& out, float scale, float shift) {
   return unary(c, UnaryOp::scale_shift, in, out, scale, shift);
 }
@@ -36,7 +38,7 @@ inline Event clamp(Context& c, const Tensor& in, const Tensor& out, float lo, fl
   return unary(c, UnaryOp::clamp, in, out, lo, hi);
 }
 // out = a op b on f32 with NumPy broadcasting of a and b to out's shape.
-Event binary(Context& ctx, BinaryOp op, const Tensor& a, const Tensor& b, const Tensor& out);
+UMWELT_API Event binary(Context& ctx, BinaryOp op, const Tensor& a, const Tensor& b, const Tensor& out);
 inline Event add(Context& c, const Tensor& a, const Tensor& b, const Tensor& out) {
   return binary(c, BinaryOp::add, a, b, out);
 }
@@ -48,17 +50,17 @@ inline Event mul(Context& c, const Tensor& a, const Tensor& b, const Tensor& out
 // Whole-tensor reduction of f32 `in` into one element of `out`: f32 for sum and
 // max, u32 for argmax (flat index into `in`, first maximum wins, NaN is maximal).
 // An empty input gives sum 0, max -inf, argmax 0xffffffff.
-Event reduce(Context& ctx, ReduceOp op, const Tensor& in, const Tensor& out);
+UMWELT_API Event reduce(Context& ctx, ReduceOp op, const Tensor& in, const Tensor& out);
 // Reduction along `axis`: `out` has in's shape without that axis (contiguous).
-Event reduce_axis(Context& ctx, ReduceOp op, const Tensor& in, std::size_t axis, const Tensor& out);
+UMWELT_API Event reduce_axis(Context& ctx, ReduceOp op, const Tensor& in, std::size_t axis, const Tensor& out);
 
 // ---- scatter_add family -------------------------------------------------
 // grid[indices[i]] += values[i] (or += 1 when `values` is empty), for i32/u32
 // grids. Indices at or past grid.numel() (negative i32 included) are dropped and
 // added to dropped[0] (u32), which the caller zeroes. Deterministic: integer
 // addition, so any order of threads gives the same grid.
-Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, const Tensor& grid,
-                  const Tensor& dropped);
+UMWELT_API Event scatter_add(Context& ctx, const Tensor& indices, const Tensor& values, const Tensor& grid,
+                             const Tensor& dropped);
 
 // ---- conv3d family --------------------------------------------------------
 enum class Activation { none, relu, leaky_relu };
@@ -82,11 +84,11 @@ struct Conv3dOptions {
 // [N, K, OD, OH, OW] for input [N, C, D, H, W] and weight [K, C, kD, kH, kW], with
 // PyTorch's rule OD = floor((D + 2 pad - dilation (kD - 1) - 1) / stride) + 1.
 // Throws invalid_argument when the shapes do not fit together or the output is empty.
-Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dOptions& options = {});
+UMWELT_API Shape conv3d_output_shape(const Shape& input, const Shape& weight, const Conv3dOptions& options = {});
 // out = activation(conv3d(input, weight) + bias), NCDHW f32, contiguous views; `bias`
 // [K] may be an empty Tensor.
-Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tensor& bias, const Tensor& out,
-             const Conv3dOptions& options = {});
+UMWELT_API Event conv3d(Context& ctx, const Tensor& input, const Tensor& weight, const Tensor& bias, const Tensor& out,
+                        const Conv3dOptions& options = {});
 
 // ---- pool3d family ---------------------------------------------------------
 struct Pool3dOptions {
@@ -98,14 +100,14 @@ struct Pool3dOptions {
   bool count_include_pad = false;  // avgpool3d: divide by the full window, padding included
 };
 // [N, C, OD, OH, OW] for input [N, C, D, H, W] (PyTorch/ONNX output-size rule).
-Shape pool3d_output_shape(const Shape& input, const Pool3dOptions& options);
+UMWELT_API Shape pool3d_output_shape(const Shape& input, const Pool3dOptions& options);
 // Max over each window; padding never wins (it is -inf). NCDHW f32, contiguous.
-Event maxpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
+UMWELT_API Event maxpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
 // Mean over each window (of its in-bounds elements unless count_include_pad).
-Event avgpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
+UMWELT_API Event avgpool3d(Context& ctx, const Tensor& input, const Tensor& out, const Pool3dOptions& options);
 // Mean over all spatial positions: input [N, C, ...], out [N, C] (or [N, C, 1, ...]).
 // Summed in a fixed order (docs/KERNELS.md), the same on every backend.
-Event global_avgpool(Context& ctx, const Tensor& input, const Tensor& out);
+UMWELT_API Event global_avgpool(Context& ctx, const Tensor& input, const Tensor& out);
 
 // ---- gemm family ------------------------------------------------------------
 struct GemmOptions {
@@ -118,18 +120,18 @@ struct GemmOptions {
 // is a permuted view; a batch stride of 0 broadcasts). c broadcasts to out's shape
 // (e.g. a bias [N], [M, 1], a scalar [1]) or is an empty Tensor. f32. K = 0 gives
 // act(beta * c). out must not overlap the inputs. Contract: docs/KERNELS.md.
-Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out,
-           const GemmOptions& options = {});
+UMWELT_API Event gemm(Context& ctx, const Tensor& a, const Tensor& b, const Tensor& c, const Tensor& out,
+                      const GemmOptions& options = {});
 // Fully connected layer: out [M, N] = act(x [M, K] @ weight [N, K]^T + bias [N]).
-Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& bias, const Tensor& out,
-            Activation activation = Activation::none, float slope = 0.01f);
+UMWELT_API Event dense(Context& ctx, const Tensor& x, const Tensor& weight, const Tensor& bias, const Tensor& out,
+                       Activation activation = Activation::none, float slope = 0.01f);
 
 // ---- softmax family ---------------------------------------------------------
 // Softmax (or log-softmax) along dimension `axis` of a contiguous f32 tensor,
 // i.e. over the middle axis of the [outer, shape[axis], inner] view. out has
 // in's shape (in == out allowed). Numerically stable (the maximum is subtracted first);
 // log-softmax is x - max - log(sum exp(x - max)). A NaN or +inf in a line gives a NaN line.
-Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log = false);
+UMWELT_API Event softmax(Context& ctx, const Tensor& in, const Tensor& out, std::size_t axis, bool log = false);
 
 // ---- occupancy_input family ---------------------------------------------------
 // The network input from an occupancy grid (thesis 4.3.1 models, 4.3.2 input layer).
@@ -142,7 +144,7 @@ enum class OccupancyModel { binary_logodds, density, hit };
 // grid and passes may be strided views (a 32^3 patch of a larger grid, with a leading
 // batch dim for stacked patches); `passes` is an empty Tensor except for density.
 // For a network input [B, 1, D, H, W], pass out.reshape({B, D, H, W}).
-Event occupancy_input(Context& ctx, OccupancyModel model, const Tensor& grid, const Tensor& passes,
-                      const Tensor& out);
+UMWELT_API Event occupancy_input(Context& ctx, OccupancyModel model, const Tensor& grid, const Tensor& passes,
+                                 const Tensor& out);
 
 }  // namespace umwelt::ops

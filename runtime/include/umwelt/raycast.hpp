@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/tensor.hpp"
 
@@ -49,9 +50,9 @@ struct ScanMarks {
 // neither (then `marks` is required). With marks: PASS raises marks[i] to
 // 2*scan, HIT to 2*scan+1 (atomic max); a voxel first raised in this scan is
 // appended to touched (counter stats[kTouched], overflow stats[kTouchedOverflow]).
-Event ray_count(Context& ctx, const GridGeometry& geometry, const Tensor& points, const Tensor& origins,
-                const RayOptions& options, const Tensor& hits, const Tensor& passes, const Tensor& stats,
-                const ScanMarks* marks = nullptr);
+UMWELT_API Event ray_count(Context& ctx, const GridGeometry& geometry, const Tensor& points, const Tensor& origins,
+                           const RayOptions& options, const Tensor& hits, const Tensor& passes, const Tensor& stats,
+                           const ScanMarks* marks = nullptr);
 
 struct LogOddsParams {
   float l_occ = 1.38f;
@@ -65,14 +66,14 @@ struct LogOddsParams {
 // overflowed) gets L = clamp(L + l_occ) if marks == 2*scan+1, clamp(L + l_free)
 // if marks == 2*scan (OctoMap: add, then clamp to [l_min, l_max]). logodds: f32
 // channel (fill it with l0 = 0 to start). One update per voxel per scan.
-Event scan_logodds(Context& ctx, const GridGeometry& geometry, const ScanMarks& marks, const Tensor& stats,
-                   const Tensor& logodds, const LogOddsParams& params = {});
+UMWELT_API Event scan_logodds(Context& ctx, const GridGeometry& geometry, const ScanMarks& marks, const Tensor& stats,
+                              const Tensor& logodds, const LogOddsParams& params = {});
 
 // Voxel indexing of points (f32 [n, 3]): hits[voxel of the point] += 1 for
 // points inside the ROI; the others are counted (stats[kMissedRoi], NaN/Inf,
 // far) and dropped.
-Event point_count(Context& ctx, const GridGeometry& geometry, const Tensor& points, const Tensor& hits,
-                  const Tensor& stats);
+UMWELT_API Event point_count(Context& ctx, const GridGeometry& geometry, const Tensor& points, const Tensor& hits,
+                             const Tensor& stats);
 
 // Flags per ray in ray_visits' info[i][1] (stats[k + 1] counts bit k, k < 6).
 enum RayFlag : std::uint32_t {
@@ -89,10 +90,10 @@ enum RayFlag : std::uint32_t {
 // For tests and tools: the visited ROI voxels of every ray, in order, as ROI
 // coordinates: visits u32 [n, max_visits, 3] (x, y, z); info u32 [n, 2]
 // (visit count, flags). Passes then, if kRayHit, the hit last. Stats as ray_count.
-Event ray_visits(Context& ctx, const GridGeometry& geometry, const Tensor& points, const Tensor& origins,
-                 const RayOptions& options, const Tensor& visits, const Tensor& info, const Tensor& stats);
+UMWELT_API Event ray_visits(Context& ctx, const GridGeometry& geometry, const Tensor& points, const Tensor& origins,
+                            const RayOptions& options, const Tensor& visits, const Tensor& info, const Tensor& stats);
 
 // Fixed-point range (2^-15 voxel units) the kernels compare with, as documented.
-std::uint32_t ray_fixed_range(const GridGeometry& geometry, float range);
+UMWELT_API std::uint32_t ray_fixed_range(const GridGeometry& geometry, float range);
 
 }  // namespace umwelt::ops

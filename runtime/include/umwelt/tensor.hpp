@@ -7,11 +7,12 @@
 #include <vector>
 
 #include "umwelt/buffer.hpp"
+#include "umwelt/export.hpp"
 
 namespace umwelt {
 
 enum class DType { f32, i32, u32 };
-std::string_view to_string(DType t);
+UMWELT_API std::string_view to_string(DType t);
 constexpr std::size_t dtype_size(DType) { return 4; }
 
 using Shape = std::vector<std::size_t>;
@@ -19,7 +20,7 @@ using Shape = std::vector<std::size_t>;
 // A view of part of a buffer as an n-d array: element offset, shape and strides
 // (in elements). Strides of 0 repeat an element (broadcast). Views do not own
 // memory beyond sharing the buffer.
-class Tensor {
+class UMWELT_API Tensor {
  public:
   Tensor() = default;
   // A contiguous row-major view starting at element `offset`.
@@ -70,9 +71,9 @@ class Tensor {
 };
 
 // Shape of NumPy broadcasting of a and b; throws invalid_argument if incompatible.
-Shape broadcast_shapes(const Shape& a, const Shape& b);
-std::string to_string(const Shape& s);
+UMWELT_API Shape broadcast_shapes(const Shape& a, const Shape& b);
+UMWELT_API std::string to_string(const Shape& s);
 // Product of the dimensions; throws invalid_argument if it overflows.
-std::size_t checked_numel(const Shape& shape);
+UMWELT_API std::size_t checked_numel(const Shape& shape);
 
 }  // namespace umwelt

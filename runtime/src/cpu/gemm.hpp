@@ -19,6 +19,8 @@
 #include <functional>
 #include <string_view>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt::detail::cpu {
 
 struct GemmEpilogue {
@@ -38,9 +40,9 @@ struct GemmEpilogue {
   }
 };
 
-void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
-           const float* B, std::ptrdiff_t b_rs, std::ptrdiff_t b_cs, float* C, std::size_t ldc,
-           const GemmEpilogue& epilogue = {});
+UMWELT_INTERNAL_API void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs,
+                               std::ptrdiff_t a_cs, const float* B, std::ptrdiff_t b_rs, std::ptrdiff_t b_cs, float* C,
+                               std::size_t ldc, const GemmEpilogue& epilogue = {});
 
 // B supplied by the caller, for products whose B is never stored (implicit-GEMM
 // convolution packs straight from the input volume). pack(k0, kc, j0, cols, nr,
@@ -49,8 +51,9 @@ void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptr
 // threads, for disjoint dst.
 using PackB = std::function<void(std::size_t k0, std::size_t kc, std::size_t j0, std::size_t cols, std::size_t nr,
                                  float* dst)>;
-void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs, std::ptrdiff_t a_cs,
-           const PackB& pack_b, float* C, std::size_t ldc, const GemmEpilogue& epilogue = {});
+UMWELT_INTERNAL_API void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::ptrdiff_t a_rs,
+                               std::ptrdiff_t a_cs, const PackB& pack_b, float* C, std::size_t ldc,
+                               const GemmEpilogue& epilogue = {});
 
 // Row-major convenience form: A [M, K] with leading dimension lda, B [K, N] with ldb.
 inline void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, std::size_t lda, const float* B,
@@ -59,9 +62,9 @@ inline void sgemm(std::size_t M, std::size_t N, std::size_t K, const float* A, s
 }
 
 // The micro-kernel in use: "avx512 8x32", "avx2 6x16" or "portable 4x8".
-const char* sgemm_kernel_name();
+UMWELT_INTERNAL_API const char* sgemm_kernel_name();
 // For tests and benchmarks: use the named micro-kernel ("avx512", "avx2",
 // "portable", or "best") from now on; false when this CPU lacks it.
-bool sgemm_use_kernel(std::string_view name);
+UMWELT_INTERNAL_API bool sgemm_use_kernel(std::string_view name);
 
 }  // namespace umwelt::detail::cpu

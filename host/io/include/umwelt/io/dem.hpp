@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt::io {
 
 struct Dem {
@@ -16,9 +18,9 @@ struct Dem {
 };
 
 // Throws Error(io) naming the file and GDAL's message on failure.
-void write_geotiff(const std::string& path, const Dem& dem);
+UMWELT_API void write_geotiff(const std::string& path, const Dem& dem);
 // Band 1 of any GDAL raster with a north-up geotransform and square samples;
 // Error(invalid_argument) naming the file and the cause otherwise.
-Dem read_dem(const std::string& path);
+UMWELT_API Dem read_dem(const std::string& path);
 
 }  // namespace umwelt::io

@@ -8,12 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::io {
 
 enum class NpyType { f32, i32, u32, i64, f64, boolean };
-std::string to_string(NpyType t);
+UMWELT_API std::string to_string(NpyType t);
 
 struct NpyArray {
   NpyType type = NpyType::f32;
@@ -22,11 +23,11 @@ struct NpyArray {
 };
 
 // `what` names the source in errors.
-NpyArray parse_npy(const void* data, std::size_t size, const std::string& what);
-NpyArray read_npy(const std::string& path);
+UMWELT_API NpyArray parse_npy(const void* data, std::size_t size, const std::string& what);
+UMWELT_API NpyArray read_npy(const std::string& path);
 // The values as f32 (integers and f64 rounded to nearest float; bool as 0/1).
-std::vector<float> to_f32(const NpyArray& a);
+UMWELT_API std::vector<float> to_f32(const NpyArray& a);
 // Writes an f32 array (format version 1).
-void write_npy(const std::string& path, const Shape& shape, const std::vector<float>& values);
+UMWELT_API void write_npy(const std::string& path, const Shape& shape, const std::vector<float>& values);
 
 }  // namespace umwelt::io

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt::io {
 
 // How the coordinates are (or are to be) stored in a file. In memory they are
@@ -21,7 +23,7 @@ enum class CoordType { f32, f64 };
 
 // One point per row; x, y, z always present. An optional column is either
 // empty (absent) or holds exactly size() values.
-struct PointCloud {
+struct UMWELT_API PointCloud {
   std::vector<double> x, y, z;
   CoordType coord_type = CoordType::f32;
 
@@ -48,28 +50,29 @@ enum class PlyFormat { ascii, binary_little_endian, binary_big_endian };
 enum class PcdFormat { ascii, binary, binary_compressed };
 
 // `what` names the source in errors (a path, or "<memory>").
-PointCloud parse_ply(const void* data, std::size_t size, const std::string& what);
-PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what);
-PointCloud parse_las(const void* data, std::size_t size, const std::string& what);
+UMWELT_API PointCloud parse_ply(const void* data, std::size_t size, const std::string& what);
+UMWELT_API PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what);
+UMWELT_API PointCloud parse_las(const void* data, std::size_t size, const std::string& what);
 
 // Chooses the reader by the file's first bytes ("ply", "LASF", a PCD header),
 // then by extension (.ply, .pcd, .las; .laz is refused with a clear message).
-PointCloud read_point_cloud(const std::string& path);
+UMWELT_API PointCloud read_point_cloud(const std::string& path);
 
 // Writers; ascii is written with round-trip precision (17 / 9 significant digits).
-void write_ply(const std::string& path, const PointCloud& cloud, PlyFormat format = PlyFormat::binary_little_endian);
-void write_pcd(const std::string& path, const PointCloud& cloud, PcdFormat format = PcdFormat::binary);
+UMWELT_API void write_ply(const std::string& path, const PointCloud& cloud,
+                          PlyFormat format = PlyFormat::binary_little_endian);
+UMWELT_API void write_pcd(const std::string& path, const PointCloud& cloud, PcdFormat format = PcdFormat::binary);
 
 struct LasOptions {
   // 1.2 writes point formats 0-3, 1.4 formats 6-8 (chosen from the columns present).
   int minor_version = 2;
   double scale = 0.001;  // the coordinate quantum; the offset is the cloud's minimum
 };
-void write_las(const std::string& path, const PointCloud& cloud, const LasOptions& options = {});
+UMWELT_API void write_las(const std::string& path, const PointCloud& cloud, const LasOptions& options = {});
 
 // LZF as PCD's binary_compressed uses it (exposed for tests and the fuzz target).
-std::vector<unsigned char> lzf_compress(const unsigned char* in, std::size_t n);
+UMWELT_API std::vector<unsigned char> lzf_compress(const unsigned char* in, std::size_t n);
 // Decompresses into exactly `out_size` bytes; false on any malformed stream.
-bool lzf_decompress(const unsigned char* in, std::size_t n, unsigned char* out, std::size_t out_size);
+UMWELT_API bool lzf_decompress(const unsigned char* in, std::size_t n, unsigned char* out, std::size_t out_size);
 
 }  // namespace umwelt::io

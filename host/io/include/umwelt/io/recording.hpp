@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/io/point_cloud.hpp"
 
 namespace umwelt::io {
@@ -28,14 +29,14 @@ struct Pose {
   double t = 0, x = 0, y = 0, z = 0, qx = 0, qy = 0, qz = 0, qw = 1;
   bool operator==(const Pose&) const = default;
 };
-void write_poses_csv(const std::string& path, const std::vector<Pose>& poses);
-std::vector<Pose> read_poses_csv(const std::string& path);
+UMWELT_API void write_poses_csv(const std::string& path, const std::vector<Pose>& poses);
+UMWELT_API std::vector<Pose> read_poses_csv(const std::string& path);
 // TUM RGB-D trajectory format: "timestamp tx ty tz qx qy qz qw" per line, '#' comments.
-void write_tum(const std::string& path, const std::vector<Pose>& poses);
-std::vector<Pose> read_tum(const std::string& path);
+UMWELT_API void write_tum(const std::string& path, const std::vector<Pose>& poses);
+UMWELT_API std::vector<Pose> read_tum(const std::string& path);
 // The same from text in memory (`what` names it in errors); also the fuzz target's entry.
-std::vector<Pose> parse_poses_csv(const std::string& text, const std::string& what);
-std::vector<Pose> parse_tum(const std::string& text, const std::string& what);
+UMWELT_API std::vector<Pose> parse_poses_csv(const std::string& text, const std::string& what);
+UMWELT_API std::vector<Pose> parse_tum(const std::string& text, const std::string& what);
 
 struct Calibration {
   std::string sensor;                                  // e.g. "nodding line lidar"
@@ -78,7 +79,7 @@ enum class FrameFormat { ply, pcd, las };
 // recording (its files are removed first); a folder of other files is refused.
 // finish() writes the index files; a writer destroyed without finish() leaves no
 // recording.json (so a half-written folder is not mistaken for a recording).
-class RecordingWriter {
+class UMWELT_API RecordingWriter {
  public:
   RecordingWriter(const std::string& dir, const std::string& scenario, std::uint64_t seed,
                   const Calibration& calibration, FrameFormat format = FrameFormat::ply);
@@ -96,15 +97,15 @@ class RecordingWriter {
 };
 
 // frames.csv / images.csv from text (`what` names it in errors).
-std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::string& what);
-std::vector<ImageInfo> parse_images_csv(const std::string& text, const std::string& what);
+UMWELT_API std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::string& what);
+UMWELT_API std::vector<ImageInfo> parse_images_csv(const std::string& text, const std::string& what);
 
 // Reads the index files (not the frames); throws Error(invalid_argument) naming
 // the file, line and cause on anything malformed.
-Recording read_recording(const std::string& dir);
+UMWELT_API Recording read_recording(const std::string& dir);
 // Reads frame i of a recording.
-PointCloud read_frame(const Recording& recording, std::size_t i);
+UMWELT_API PointCloud read_frame(const Recording& recording, std::size_t i);
 // True when DIR holds a recording.json.
-bool is_recording(const std::string& dir);
+UMWELT_API bool is_recording(const std::string& dir);
 
 }  // namespace umwelt::io

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/nn.hpp"
 
 namespace umwelt::onnx {
@@ -18,7 +19,7 @@ struct OpSupport {
   std::vector<std::string> attributes;  // every attribute the importer understands
   std::string constraints;              // what it accepts beyond that, in words
 };
-const std::vector<OpSupport>& support_table();
+UMWELT_API const std::vector<OpSupport>& support_table();
 // Newest opset of the default domain a model may import (each row has its own range).
 constexpr int kMaxOpset = 17;
 
@@ -33,11 +34,12 @@ struct Model {
 };
 
 // `what` names the source in errors (usually the file path).
-Model parse_model(const void* data, std::size_t bytes, const std::string& what, const ImportOptions& options = {});
-Model load_model(const std::string& path, const ImportOptions& options = {});
+UMWELT_API Model parse_model(const void* data, std::size_t bytes, const std::string& what,
+                             const ImportOptions& options = {});
+UMWELT_API Model load_model(const std::string& path, const ImportOptions& options = {});
 
 // A serialized onnx.TensorProto (the test_data_set_*/*.pb files) as f32.
-nn::HostTensor parse_tensor(const void* data, std::size_t bytes, const std::string& what);
-nn::HostTensor load_tensor(const std::string& path);
+UMWELT_API nn::HostTensor parse_tensor(const void* data, std::size_t bytes, const std::string& what);
+UMWELT_API nn::HostTensor load_tensor(const std::string& path);
 
 }  // namespace umwelt::onnx

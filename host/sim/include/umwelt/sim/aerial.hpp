@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/io/point_cloud.hpp"
 #include "umwelt/io/recording.hpp"
 #include "umwelt/sim/scene.hpp"
@@ -39,7 +40,7 @@ struct AerialConfig {
   PulseOptions pulse;
 };
 
-class AerialSim {
+class UMWELT_API AerialSim {
  public:
   // Builds the scene for `scans` scans of the flight (the covered length only).
   AerialSim(const AerialConfig& config, std::uint64_t seed, int scans);
@@ -62,9 +63,9 @@ class AerialSim {
 
 // The fraction of 0.25 m (or `voxel`) voxels whose majority label is each class,
 // over the points of `clouds` (the statistic of thesis Table 3.2).
-std::vector<double> voxel_label_fractions(const std::vector<io::PointCloud>& clouds, double voxel = 0.25);
+UMWELT_API std::vector<double> voxel_label_fractions(const std::vector<io::PointCloud>& clouds, double voxel = 0.25);
 
 // The calibration record of the aerial sensor (written into calibration.json).
-io::Calibration aerial_calibration(const AerialConfig& config);
+UMWELT_API io::Calibration aerial_calibration(const AerialConfig& config);
 
 }  // namespace umwelt::sim

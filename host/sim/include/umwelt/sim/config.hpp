@@ -5,6 +5,7 @@
 // names the file, the key and the cause.
 #include <string>
 
+#include "umwelt/export.hpp"
 #include "umwelt/sim/aerial.hpp"
 #include "umwelt/sim/lz.hpp"
 #include "umwelt/sim/scout.hpp"
@@ -13,14 +14,14 @@
 namespace umwelt::sim {
 
 // `what` names the source in errors (a path).
-AerialConfig parse_aerial_config(const std::string& json_text, const std::string& what);
-LzConfig parse_lz_config(const std::string& json_text, const std::string& what);
-TrailConfig parse_trail_config(const std::string& json_text, const std::string& what);
-ScoutConfig parse_scout_config(const std::string& json_text, const std::string& what);
+UMWELT_API AerialConfig parse_aerial_config(const std::string& json_text, const std::string& what);
+UMWELT_API LzConfig parse_lz_config(const std::string& json_text, const std::string& what);
+UMWELT_API TrailConfig parse_trail_config(const std::string& json_text, const std::string& what);
+UMWELT_API ScoutConfig parse_scout_config(const std::string& json_text, const std::string& what);
 // Reads the file; an empty path gives the defaults.
-AerialConfig load_aerial_config(const std::string& path);
-LzConfig load_lz_config(const std::string& path);
-TrailConfig load_trail_config(const std::string& path);
-ScoutConfig load_scout_config(const std::string& path);
+UMWELT_API AerialConfig load_aerial_config(const std::string& path);
+UMWELT_API LzConfig load_lz_config(const std::string& path);
+UMWELT_API TrailConfig load_trail_config(const std::string& path);
+UMWELT_API ScoutConfig load_scout_config(const std::string& path);
 
 }  // namespace umwelt::sim

@@ -13,6 +13,8 @@
 #include <limits>
 #include <vector>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt::sim {
 
 struct Vec3 {
@@ -45,30 +47,30 @@ struct Span {
 struct Convex {
   std::vector<std::array<double, 4>> planes;  // nx, ny, nz, d (outward normals)
 };
-Span intersect(const Convex& c, const Ray& r);
+UMWELT_API Span intersect(const Convex& c, const Ray& r);
 
 // A finite cylinder from p0 along unit axis a for length len, radius rad, with caps.
 struct Cylinder {
   Vec3 p0, a;
   double len = 0, rad = 0;
 };
-Span intersect(const Cylinder& c, const Ray& r);
+UMWELT_API Span intersect(const Cylinder& c, const Ray& r);
 
 // An axis-aligned ellipsoid.
 struct Ellipsoid {
   Vec3 c, r;
 };
-Span intersect(const Ellipsoid& e, const Ray& r);
+UMWELT_API Span intersect(const Ellipsoid& e, const Ray& r);
 
 // An oriented box: centre, half sizes, yaw about z.
-Convex make_box(Vec3 centre, Vec3 half, double yaw);
+UMWELT_API Convex make_box(Vec3 centre, Vec3 half, double yaw);
 // A house's gabled roof: the prism over the footprint (centre, half sizes in x/y of
 // the footprint frame, yaw), from z0 up to the ridge at z0 + rise, ridge along x.
 // Faces 0, 1 are the roof slopes, 2, 3 the gable ends, 4 the bottom.
-Convex make_gable(Vec3 centre_bottom, double half_x, double half_y, double rise, double yaw);
+UMWELT_API Convex make_gable(Vec3 centre_bottom, double half_x, double half_y, double rise, double yaw);
 
 // A height field on a regular grid, bilinear between samples.
-struct HeightField {
+struct UMWELT_API HeightField {
   double x0 = 0, y0 = 0, cell = 1;
   int nx = 0, ny = 0;
   std::vector<float> h;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/io/point_cloud.hpp"
 #include "umwelt/io/recording.hpp"
 
@@ -35,7 +36,7 @@ struct LzConfig {
   double rock_min = 0.15, rock_max = 0.40;  // m, rock heights
 };
 
-struct LzPatch {
+struct UMWELT_API LzPatch {
   io::PointCloud cloud;
   std::vector<io::Pose> poses;  // one per scan line
   LzPatchParams params;
@@ -44,13 +45,14 @@ struct LzPatch {
 };
 
 // Scans one patch; the time stamps start at t0.
-LzPatch simulate_lz_patch(const LzConfig& config, const LzPatchParams& params, std::uint64_t seed, double t0 = 0);
+UMWELT_API LzPatch simulate_lz_patch(const LzConfig& config, const LzPatchParams& params, std::uint64_t seed,
+                                     double t0 = 0);
 
 // Patch i of the Table 4.1 sweep: every parameter combination (18 x 4 x 3 x 3 x 2 x 2
 // = 2592) visited in a scattered order, two patches per combination, the second with
 // an obstacle (box or rock, chosen by the seed).
-LzPatchParams lz_sweep(std::size_t i, std::uint64_t seed);
+UMWELT_API LzPatchParams lz_sweep(std::size_t i, std::uint64_t seed);
 
-io::Calibration lz_calibration(const LzConfig& config);
+UMWELT_API io::Calibration lz_calibration(const LzConfig& config);
 
 }  // namespace umwelt::sim

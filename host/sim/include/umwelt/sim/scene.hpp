@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/sim/geometry.hpp"
 #include "umwelt/sim/labels.hpp"
 #include "umwelt/sim/random.hpp"
@@ -40,7 +41,7 @@ struct Return {
   std::uint32_t label;
 };
 
-class Scene {
+class UMWELT_API Scene {
  public:
   HeightField terrain;
   // The terrain's surface class per height-field sample (ground, paved or

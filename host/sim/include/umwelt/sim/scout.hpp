@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/io/dem.hpp"
 #include "umwelt/io/recording.hpp"
 #include "umwelt/sim/scene.hpp"
@@ -45,7 +46,7 @@ struct ScoutFrame {
   std::vector<std::uint8_t> bgr, labels;
 };
 
-class ScoutSim {
+class UMWELT_API ScoutSim {
  public:
   ScoutSim(const ScoutConfig& config, std::uint64_t seed);
   ScoutFrame frame(int index, bool render = true);
@@ -64,6 +65,6 @@ class ScoutSim {
   std::unique_ptr<Scene> scene_;
 };
 
-io::Calibration scout_calibration(const ScoutConfig& config);
+UMWELT_API io::Calibration scout_calibration(const ScoutConfig& config);
 
 }  // namespace umwelt::sim

@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/io/point_cloud.hpp"
 #include "umwelt/io/recording.hpp"
 #include "umwelt/sim/scene.hpp"
@@ -52,7 +53,7 @@ struct TrailFrame {
   std::vector<std::uint8_t> labels;  // image_height x image_width label ids
 };
 
-class TrailSim {
+class UMWELT_API TrailSim {
  public:
   TrailSim(const TrailConfig& config, std::uint64_t seed, int frames);
   // Frame `index`: the lidar revolution; with `render`, the camera image at its start.
@@ -70,6 +71,6 @@ class TrailSim {
   std::unique_ptr<Scene> scene_;
 };
 
-io::Calibration trail_calibration(const TrailConfig& config);
+UMWELT_API io::Calibration trail_calibration(const TrailConfig& config);
 
 }  // namespace umwelt::sim

@@ -9,11 +9,12 @@
 #include <vector>
 
 #include "umwelt/elevation.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/maps/voxel_grid.hpp"
 
 namespace umwelt::maps {
 
-class ElevationMap {
+class UMWELT_API ElevationMap {
  public:
   using ScanStats = std::array<std::uint32_t, ops::kElevationStats>;
 

@@ -15,11 +15,12 @@
 #include <string>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/maps/voxel_box.hpp"
 
 namespace umwelt::maps {
 
-class VdbStore {
+class UMWELT_API VdbStore {
  public:
   explicit VdbStore(float resolution);
   ~VdbStore();

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::maps {
@@ -37,9 +38,9 @@ struct VoxelBox {
 };
 
 // The voxels of `a` not in `b`, as at most 6 disjoint boxes (axis by axis).
-std::vector<VoxelBox> box_minus(const VoxelBox& a, const VoxelBox& b);
+UMWELT_API std::vector<VoxelBox> box_minus(const VoxelBox& a, const VoxelBox& b);
 // The voxels in both (empty size when disjoint).
-VoxelBox box_intersection(const VoxelBox& a, const VoxelBox& b);
+UMWELT_API VoxelBox box_intersection(const VoxelBox& a, const VoxelBox& b);
 
 inline VoxelCoord world_to_voxel(const std::array<float, 3>& w, float resolution) {
   VoxelCoord v{};
@@ -59,7 +60,7 @@ inline VoxelBox patch_box(const std::array<float, 3>& world_center, float resolu
 
 // A dense host block of one channel: box.count() voxels in z, y, x order
 // (x fastest), each as its 32 bits (u32, i32 or f32, `dtype` says which).
-struct DenseBlock {
+struct UMWELT_API DenseBlock {
   VoxelBox box;
   DType dtype = DType::u32;
   std::vector<std::uint32_t> bits;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/maps/voxel_box.hpp"
 #include "umwelt/raycast.hpp"
@@ -34,9 +35,9 @@ struct ChannelSpec {
 
 // hits (u32), passes (u32), optionally log_odds (f32) and marks (u32, the
 // per-scan update rule's scratch).
-std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = false);
+UMWELT_API std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = false);
 
-class VoxelGrid {
+class UMWELT_API VoxelGrid {
  public:
   // geometry.roi_min is rounded to whole voxels of the resolution (the grid is
   // world-aligned); geometry.ring is kept.
@@ -118,7 +119,7 @@ class VoxelGrid {
 // A dense size^3 patch around world_center (maps::patch_box): voxels from the
 // dense grid where its ROI holds them, from the store elsewhere (zeros where
 // neither has them, or where store is nullptr).
-DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
-                         const std::array<float, 3>& world_center, std::uint32_t size = 32);
+UMWELT_API DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
+                                    const std::array<float, 3>& world_center, std::uint32_t size = 32);
 
 }  // namespace umwelt::maps

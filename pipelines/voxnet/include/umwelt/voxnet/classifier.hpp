@@ -7,12 +7,13 @@
 #include <cstddef>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/nn.hpp"
 #include "umwelt/ops.hpp"
 
 namespace umwelt::voxnet {
 
-class Classifier {
+class UMWELT_API Classifier {
  public:
   // Throws Error(invalid_argument) unless `graph` has one input [B, 1, S, S, S]
   // and one output [B, K], and runs at any batch size.
