@@ -477,7 +477,8 @@ std::uint64_t last_index(const Tensor& t) {
 
 // True when two views of one buffer may share elements (their index ranges intersect).
 bool may_overlap(const Tensor& x, const Tensor& y) {
-  if (x.buffer().impl() != y.buffer().impl() || x.numel() == 0 || y.numel() == 0) return false;
+  if (detail::Access::impl(x.buffer()) != detail::Access::impl(y.buffer()) || x.numel() == 0 || y.numel() == 0)
+    return false;
   return x.offset() <= last_index(y) && y.offset() <= last_index(x);
 }
 }  // namespace

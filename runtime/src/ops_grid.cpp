@@ -31,7 +31,7 @@ std::string coord(const GridCoord& c) {
 
 void check_tensor(Context& ctx, const Tensor& t, const std::string& op, const char* name) {
   if (!t.buffer().valid()) fail(op, std::string(name) + " has no buffer");
-  if (t.buffer().impl()->owner.get() != &ctx.impl())
+  if (detail::Access::impl(t.buffer())->owner.get() != &detail::Access::impl(ctx))
     fail(op, std::string(name) + " " + t.describe() + " belongs to another context");
   if (!t.is_contiguous()) fail(op, std::string(name) + " " + t.describe() + " must be contiguous");
   if (t.offset() + t.numel() > std::numeric_limits<std::uint32_t>::max())

@@ -29,7 +29,7 @@ using support::u32;
 // A contiguous view of this context with one of the dtypes.
 void check_view(Context& ctx, const Tensor& t, DType dtype, const std::string& op, const char* name) {
   if (!t.buffer().valid()) fail(op, std::string(name) + " has no buffer");
-  if (t.buffer().impl()->owner.get() != &ctx.impl())
+  if (detail::Access::impl(t.buffer())->owner.get() != &detail::Access::impl(ctx))
     fail(op, std::string(name) + " " + t.describe() + " belongs to another context");
   if (t.dtype() != dtype) fail(op, std::string(name) + " " + t.describe() + " has an unsupported dtype");
   if (!t.is_contiguous()) fail(op, std::string(name) + " " + t.describe() + " must be contiguous");

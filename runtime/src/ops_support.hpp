@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "access.hpp"
 #include "backend.hpp"
 #include "registry.hpp"
 #include "umwelt/context.hpp"
@@ -31,7 +32,7 @@ inline std::uint32_t u32(std::size_t v, const std::string& op, const char* what)
 
 inline void check_owner(Context& ctx, const Tensor& t, const std::string& op, const char* name) {
   if (!t.buffer().valid()) fail(op, std::string(name) + " has no buffer");
-  if (t.buffer().impl()->owner.get() != &ctx.impl())
+  if (detail::Access::impl(t.buffer())->owner.get() != &detail::Access::impl(ctx))
     fail(op, std::string(name) + " " + t.describe() + " belongs to another context");
 }
 
@@ -47,12 +48,12 @@ template <class P>
 Event launch(Context& ctx, std::string_view entry_name, std::initializer_list<const Buffer*> buffers, P params,
              std::uint32_t items) {
   const detail::KernelEntry& entry = detail::kernel_entry(entry_name);
-  detail::BackendImpl& impl = ctx.impl();
+  detail::BackendImpl& impl = detail::Access::impl(ctx);
   params.base = 0;
   params.items = items;
   Launch l;
   l.entry = &entry;
-  for (const Buffer* b : buffers) l.buffers.push_back(b->shared_impl());
+  for (const Buffer* b : buffers) l.buffers.push_back(detail::Access::shared_impl(*b));
   const std::uint64_t wg = impl.work_group_size();
   const std::uint64_t per_dispatch = std::max<std::uint64_t>(wg, std::uint64_t(impl.info().max_group_count[0]) * wg);
   std::vector<std::shared_ptr<detail::DispatchRecord>> records;
@@ -64,7 +65,7 @@ Event launch(Context& ctx, std::string_view entry_name, std::initializer_list<co
     l.count = static_cast<std::uint32_t>(std::min<std::uint64_t>(per_dispatch, items - first));
     records.push_back(impl.dispatch(l));
   }
-  return ctx.make_event(std::move(records));
+  return detail::Access::make_event(ctx, std::move(records));
 }
 
 }  // namespace umwelt::ops::support

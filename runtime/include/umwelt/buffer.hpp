@@ -10,8 +10,10 @@
 namespace umwelt {
 namespace detail {
 struct BufferImpl;
-}
+struct Access;
+}  // namespace detail
 
+class Context;
 class Mapping;
 
 // A block of device memory, shared by copies of this handle; freed when the last
@@ -20,7 +22,6 @@ class Mapping;
 class UMWELT_API Buffer {
  public:
   Buffer() = default;
-  explicit Buffer(std::shared_ptr<detail::BufferImpl> impl) : impl_(std::move(impl)) {}
 
   bool valid() const { return impl_ != nullptr; }
   std::size_t bytes() const;
@@ -49,10 +50,14 @@ class UMWELT_API Buffer {
   // through it are visible to work submitted after the Mapping is gone.
   Mapping map() const;
 
+ private:
+  // Internal: made by Context::alloc; the runtime reaches the device buffer
+  // through detail::Access (runtime/src/access.hpp).
+  friend class Context;
+  friend struct detail::Access;
+  explicit Buffer(std::shared_ptr<detail::BufferImpl> impl) : impl_(std::move(impl)) {}
   detail::BufferImpl* impl() const { return impl_.get(); }
   const std::shared_ptr<detail::BufferImpl>& shared_impl() const { return impl_; }
-
- private:
   std::shared_ptr<detail::BufferImpl> impl_;
 };
 

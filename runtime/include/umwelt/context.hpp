@@ -14,6 +14,7 @@ namespace umwelt {
 namespace detail {
 class BackendImpl;
 struct DispatchRecord;
+struct Access;
 }  // namespace detail
 
 // How a context is chosen and set up. Empty / zero fields take the environment
@@ -70,11 +71,12 @@ class UMWELT_API Context {
   void flush();   // start everything recorded so far, without waiting
   void finish();  // wait for everything submitted so far
 
-  // Internal: used by the kernel calls in ops.hpp.
+ private:
+  // Internal: the kernel calls reach these through detail::Access (runtime/src/access.hpp).
+  friend struct detail::Access;
   detail::BackendImpl& impl() const { return *impl_; }
   Event make_event(std::vector<std::shared_ptr<detail::DispatchRecord>> records) const;
 
- private:
   std::shared_ptr<detail::BackendImpl> impl_;
   std::string fallback_reason_;
 };
