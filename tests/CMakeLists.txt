@@ -337,6 +337,7 @@ if(TARGET umwelt_maps)
   add_test(NAME package.exports_maps COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_maps>
     "-DINTERNAL=^umwelt::maps::VdbStore::Impl|::detail::" "-DREQUIRE=umwelt::maps::VoxelGrid::insert_scan("
     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+  set_tests_properties(package.exports_maps PROPERTIES LABELS package)
 endif()
 set_tests_properties(package.exports_runtime package.exports_onnx package.exports_io package.exports_voxnet
                      package.exports_sim PROPERTIES LABELS package)
