@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "commands/commands.hpp"
-#include "maps/mapper.hpp"
-#include "maps/vdb_store.hpp"
-#include "recording.hpp"
+#include "umwelt/io/recording.hpp"
+#include "umwelt/maps/mapper.hpp"
+#include "umwelt/maps/vdb_store.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace umwelt::cli {

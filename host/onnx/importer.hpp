@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "onnx_import.hpp"
 #include "tensor_proto.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/nn.hpp"
+#include "umwelt/onnx/import.hpp"
 
 // Every supported op, in the order of the support table (docs/ONNX.md). Adding an
 // op: its file in ops/ defining `const OpEntry op_<Name>{...}`, and one line here.

@@ -3,7 +3,7 @@
 // builder, and at the end rewrites the graph with nn::optimize (batch-norm
 // folding, MatMul + Add bias, activation fusion). Every check that can fail names
 // the node, the op and the attribute or input.
-#include "onnx_import.hpp"
+#include "umwelt/onnx/import.hpp"
 
 #include <onnx/onnx_pb.h>
 
@@ -13,6 +13,7 @@
 #include "importer.hpp"
 #include "tensor_proto.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/onnx/import.hpp"
 
 namespace umwelt::onnx {
 namespace {

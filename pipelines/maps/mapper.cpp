@@ -1,4 +1,4 @@
-#include "maps/mapper.hpp"
+#include "umwelt/maps/mapper.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -7,11 +7,11 @@
 #include <map>
 #include <memory>
 
-#include "maps/elevation_map.hpp"
 #include "flight.hpp"
-#include "maps/vdb_store.hpp"
-#include "maps/voxel_grid.hpp"
 #include "support/backends.hpp"
+#include "umwelt/maps/elevation_map.hpp"
+#include "umwelt/maps/vdb_store.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 
 namespace umwelt::test {
 namespace {

@@ -6,8 +6,8 @@
 #include <map>
 
 #include "flight.hpp"
-#include "maps/mapper.hpp"
 #include "support/backends.hpp"
+#include "umwelt/maps/mapper.hpp"
 
 namespace umwelt::test {
 namespace {

@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
-#include "npy.hpp"
-#include "onnx_import.hpp"
 #include "support/backends.hpp"
 #include "support/compare.hpp"
-#include "voxnet/classifier.hpp"
+#include "umwelt/io/npy.hpp"
+#include "umwelt/onnx/import.hpp"
+#include "umwelt/voxnet/classifier.hpp"
 
 namespace umwelt::test {
 namespace {
@@ -128,8 +128,9 @@ TEST_P(VoxNet, ClassifiesOccupancyGridsPreparedOnTheDevice) {
   // Into the caller's tensor; a wrong one is refused by name.
   Tensor mine = ctx().tensor(DType::f32, {n, 10});
   const Tensor got = classifier.classify_on_device(ops::OccupancyModel::density, th, tp, mine);
-  EXPECT_EQ(got.buffer().impl(), mine.buffer().impl());
   EXPECT_TRUE(all_same(mine.download<float>(), round_trip.data));
+  ops::fill(ctx(), mine, 7.0);  // the same memory: what is written through one is read through the other
+  EXPECT_EQ(got.download<float>().back(), 7.f);
   try {
     classifier.classify_on_device(ops::OccupancyModel::density, th, tp, ctx().tensor(DType::f32, {n, 2}));
     ADD_FAILURE() << "a [3, 2] output was accepted";

@@ -6,12 +6,15 @@
 #include <vector>
 
 #include "umwelt/event.hpp"
+#include "umwelt/export.hpp"
 
 namespace umwelt {
 namespace detail {
 struct BufferImpl;
-}
+struct Access;
+}  // namespace detail
 
+class Context;
 class Mapping;
 
 // A block of device memory, shared by copies of this handle; freed when the last
@@ -32,10 +35,9 @@ class Mapping;
 //     the ring is full of data still in flight.)
 // Zero bytes: nothing is queued and the Event is complete. Out-of-range
 // offset/size: Error(invalid_argument) naming both and the buffer's size.
-class Buffer {
+class UMWELT_API Buffer {
  public:
   Buffer() = default;
-  explicit Buffer(std::shared_ptr<detail::BufferImpl> impl) : impl_(std::move(impl)) {}
 
   bool valid() const { return impl_ != nullptr; }
   std::size_t bytes() const;
@@ -66,14 +68,18 @@ class Buffer {
   // through it are visible to work submitted after the Mapping is gone.
   Mapping map() const;
 
+ private:
+  // Internal: made by Context::alloc; the runtime reaches the device buffer
+  // through detail::Access (runtime/src/access.hpp).
+  friend class Context;
+  friend struct detail::Access;
+  explicit Buffer(std::shared_ptr<detail::BufferImpl> impl) : impl_(std::move(impl)) {}
   detail::BufferImpl* impl() const { return impl_.get(); }
   const std::shared_ptr<detail::BufferImpl>& shared_impl() const { return impl_; }
-
- private:
   std::shared_ptr<detail::BufferImpl> impl_;
 };
 
-class Mapping {
+class UMWELT_API Mapping {
  public:
   Mapping(const Mapping&) = delete;
   Mapping& operator=(const Mapping&) = delete;

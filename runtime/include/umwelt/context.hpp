@@ -16,12 +16,14 @@
 #include "umwelt/buffer.hpp"
 #include "umwelt/device.hpp"
 #include "umwelt/event.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt {
 namespace detail {
 class BackendImpl;
 struct DispatchRecord;
+struct Access;
 }  // namespace detail
 
 // How a context is chosen and set up. Empty / zero fields take the environment
@@ -43,12 +45,12 @@ struct ContextOptions {
 };
 
 // Whether this build has test fault injection (ContextOptions::fail, UMWELT_FAIL).
-bool fault_injection_enabled();
+UMWELT_API bool fault_injection_enabled();
 
 // Networks, grids and maps keep a reference to the Context they were made on,
 // so a Context cannot be copied or moved: create it where it lives (or hold it
 // in a std::unique_ptr / std::optional that is never reassigned while in use).
-class Context {
+class UMWELT_API Context {
  public:
   explicit Context(const ContextOptions& options = {});
   ~Context();
@@ -71,11 +73,12 @@ class Context {
   void flush();   // start everything recorded so far, without waiting
   void finish();  // wait for everything submitted so far (async downloads have then written their host memory)
 
-  // Internal: used by the kernel calls in ops.hpp.
+ private:
+  // Internal: the kernel calls reach these through detail::Access (runtime/src/access.hpp).
+  friend struct detail::Access;
   detail::BackendImpl& impl() const { return *impl_; }
   Event make_event(std::vector<std::shared_ptr<detail::DispatchRecord>> records) const;
 
- private:
   std::shared_ptr<detail::BackendImpl> impl_;
   std::string fallback_reason_;
 };

@@ -6,6 +6,8 @@
 #include <memory>
 #include <vector>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt {
 namespace detail {
 struct DispatchRecord;
@@ -13,7 +15,7 @@ struct DispatchRecord;
 
 // Completion and timing of submitted work. Cheap to copy. An Event with no
 // operations (default, or a zero-byte transfer) is complete.
-class Event {
+class UMWELT_API Event {
  public:
   Event() = default;
   // Blocks until every operation behind the event completed; rethrows a device error.

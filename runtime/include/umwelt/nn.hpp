@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/tensor.hpp"
 
@@ -64,13 +65,13 @@ struct Layer {
 };
 
 // The registered op names, sorted.
-std::vector<std::string> registered_ops();
+UMWELT_API std::vector<std::string> registered_ops();
 
 // A network description. Shapes are full shapes at the declared batch; the
 // first input's dim 0 is the batch dimension. Every builder call checks its
 // operands and throws Error(invalid_argument) naming the layer; input names and
 // output names are each unique.
-class Graph {
+class UMWELT_API Graph {
  public:
   ValueId input(const std::string& name, Shape shape);
   ValueId constant(const std::string& name, HostTensor value);
@@ -129,16 +130,16 @@ class Graph {
 
 // Conv (no activation yet, constant weight and bias) whose only reader is a
 // batch_norm with constant scale and shift: w' = w * scale[k], b' = b * scale[k] + shift[k].
-std::size_t fold_batch_norm(Graph& graph);
+UMWELT_API std::size_t fold_batch_norm(Graph& graph);
 // A gemm of two operands (no activation, beta 1) whose only reader adds a constant c
 // (c of rank <= 1, or 2 for a 2-D output, broadcasting to the output): c becomes its bias.
-std::size_t fuse_matmul_bias(Graph& graph);
+UMWELT_API std::size_t fuse_matmul_bias(Graph& graph);
 // Conv or gemm (no activation yet) whose only reader is a relu / leaky_relu unary:
 // the activation runs inside the conv / gemm.
-std::size_t fuse_activations(Graph& graph);
+UMWELT_API std::size_t fuse_activations(Graph& graph);
 // The passes above in the order the ONNX importer uses (folds before fusions, so
 // Conv -> BatchNormalization -> Relu becomes one conv); returns the groups replaced.
-std::size_t optimize(Graph& graph);
+UMWELT_API std::size_t optimize(Graph& graph);
 
 // Writing a pass. `layers` are indices into the graph being rewritten, ascending,
 // the first being the layer the rule was asked about; the group's value is the
@@ -153,7 +154,7 @@ struct Fusion {
 };
 using Rule = std::function<std::optional<Fusion>(const Graph& graph, std::size_t layer)>;
 // Applies `rule` until it matches nothing; errors name `pass` and the layer.
-std::size_t rewrite(Graph& graph, const std::string& pass, const Rule& rule);
+UMWELT_API std::size_t rewrite(Graph& graph, const std::string& pass, const Rule& rule);
 
 // Where each activation lives in the arena, for one batch size.
 struct MemoryPlan {
@@ -174,7 +175,7 @@ struct MemoryPlan {
 // batch-separable (else it must be the declared batch); a run is split into
 // sub-batches (slices along dim 0) when the activations of all N would not fit
 // the device's max buffer or the context's memory budget.
-class Network {
+class UMWELT_API Network {
  public:
   Network(Context& ctx, Graph graph);
 

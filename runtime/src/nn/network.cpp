@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <limits>
 
+#include "../access.hpp"
 #include "../backend.hpp"
 #include "op.hpp"
 #include "umwelt/error.hpp"
@@ -22,7 +23,7 @@ constexpr std::uint64_t kAlign = 256;  // bytes; keeps every activation aligned 
 
 // Whether two contiguous views share an element.
 bool overlap(const Tensor& a, const Tensor& b) {
-  return a.buffer().impl() == b.buffer().impl() && a.offset() < b.offset() + b.numel() &&
+  return umwelt::detail::Access::impl(a.buffer()) == umwelt::detail::Access::impl(b.buffer()) && a.offset() < b.offset() + b.numel() &&
          b.offset() < a.offset() + a.numel();
 }
 
@@ -250,7 +251,7 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
   // A tensor the run can read or write: this context's, f32, contiguous.
   auto check_tensor = [&](const Tensor& t, const std::string& what) {
     if (!t.buffer().valid()) fail(what, "has no buffer");
-    if (t.buffer().impl()->owner.get() != &ctx_->impl())
+    if (umwelt::detail::Access::impl(t.buffer())->owner.get() != &umwelt::detail::Access::impl(*ctx_))
       fail(what, t.describe() + " belongs to another context than the network's");
     if (t.dtype() != DType::f32) fail(what, t.describe() + " must be f32");
     if (!t.is_contiguous()) fail(what, t.describe() + " must be contiguous");

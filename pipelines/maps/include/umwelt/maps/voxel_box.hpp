@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::maps {
@@ -41,9 +42,9 @@ struct VoxelBox {
 };
 
 // The voxels of `a` not in `b`, as at most 6 disjoint boxes (axis by axis).
-std::vector<VoxelBox> box_minus(const VoxelBox& a, const VoxelBox& b);
+UMWELT_API std::vector<VoxelBox> box_minus(const VoxelBox& a, const VoxelBox& b);
 // The voxels in both (empty size when disjoint).
-VoxelBox box_intersection(const VoxelBox& a, const VoxelBox& b);
+UMWELT_API VoxelBox box_intersection(const VoxelBox& a, const VoxelBox& b);
 
 inline VoxelCoord world_to_voxel(const WorldPoint& w, double resolution) {
   VoxelCoord v{};
@@ -68,7 +69,7 @@ inline VoxelBox patch_box(const WorldPoint& world_center, double resolution, std
 
 // A dense host block of one channel: box.count() voxels in z, y, x order
 // (x fastest), each as its 32 bits (u32, i32 or f32, `dtype` says which).
-struct DenseBlock {
+struct UMWELT_API DenseBlock {
   VoxelBox box;
   DType dtype = DType::u32;
   std::vector<std::uint32_t> bits;

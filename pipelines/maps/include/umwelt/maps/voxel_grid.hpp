@@ -14,9 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "maps/voxel_box.hpp"
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
+#include "umwelt/maps/voxel_box.hpp"
 #include "umwelt/raycast.hpp"
 #include "umwelt/tensor.hpp"
 
@@ -36,7 +37,7 @@ struct ChannelSpec {
 
 // hits (u32), passes (u32), optionally log_odds (f32) and marks (u32, the
 // per-scan update rule's scratch).
-std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = false);
+UMWELT_API std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = false);
 
 // World positions are double (WorldPoint). Each grid keeps a world origin, a
 // whole number of voxels in double precision; the device (GridGeometry's
@@ -44,7 +45,7 @@ std::vector<ChannelSpec> counter_channels(bool log_odds = false, bool marks = fa
 // the float magnitudes stay those of the ROI even at UTM coordinates, and a
 // map at (589 000, 4 477 000) equals the same map at (0, 0). Global voxel
 // coordinates (origin(), roi(), VoxelBox, the VDB store) do not depend on it.
-class VoxelGrid {
+class UMWELT_API VoxelGrid {
  public:
   // geometry.roi_min is relative to world_origin; both are rounded to whole
   // voxels of the resolution (the grid is world-aligned); geometry.ring is kept.
@@ -140,11 +141,11 @@ class VoxelGrid {
 // A dense size^3 patch around world_center (maps::patch_box, world metres): voxels from the
 // dense grid where its ROI holds them, from the store elsewhere (zeros where
 // neither has them, or where store is nullptr).
-DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
-                         const WorldPoint& world_center, std::uint32_t size = 32);
+UMWELT_API DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,
+                                    const WorldPoint& world_center, std::uint32_t size = 32);
 
 // x, y, z triples of world positions relative to world_origin (taken off in
 // double), as the f32 the device takes.
-std::vector<float> local_f32(std::span<const double> xyz, const WorldPoint& world_origin);
+UMWELT_API std::vector<float> local_f32(std::span<const double> xyz, const WorldPoint& world_origin);
 
 }  // namespace umwelt::maps

@@ -13,9 +13,10 @@
 #include <optional>
 #include <span>
 
-#include "maps/vdb_store.hpp"
-#include "maps/voxel_grid.hpp"
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
+#include "umwelt/maps/vdb_store.hpp"
+#include "umwelt/maps/voxel_grid.hpp"
 #include "umwelt/raycast.hpp"
 
 namespace umwelt::maps {
@@ -34,7 +35,7 @@ struct MapperOptions {
 
 // One frame: x, y, z triples in world metres (double). The spans are read
 // during insert() only.
-struct MapperFrame {
+struct UMWELT_API MapperFrame {
   std::span<const double> points;
   // One origin per point, or a single sensor position for every ray.
   std::span<const double> origins;
@@ -44,7 +45,7 @@ struct MapperFrame {
   double time = std::numeric_limits<double>::quiet_NaN();  // seconds, if known (reported back)
 };
 
-struct MapperFrameStats {
+struct UMWELT_API MapperFrameStats {
   std::uint64_t index = 0;   // 0-based, counting every frame fed
   double time = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t points = 0;
@@ -61,7 +62,7 @@ struct MapperTotals {
   double cast_seconds = 0;
 };
 
-class Mapper {
+class UMWELT_API Mapper {
  public:
   explicit Mapper(Context& ctx, const MapperOptions& options = {});
 
