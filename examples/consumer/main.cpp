@@ -4,9 +4,11 @@
 //   1. runtime: a fill and a reduction on whatever device `auto` picks;
 //   2. ONNX import + network executor: ONNX's own Conv3d test case (Debian libonnx-testdata)
 //      against its reference output;
+//   2b. the same network run on device tensors by name (Network::run(inputs, outputs));
 //   3. a map pipeline: three scans of rays from a moving sensor, written through a PLY file
 //      (umwelt::io), cast into a scrolling maps::VoxelGrid that spills to a maps::VdbStore;
-//      the stored hit counts must equal the rays' end voxels counted on the host;
+//      the stored hit counts must equal the rays' end voxels counted on the host; the
+//      same frames fed to maps::Mapper (the per-frame mapping stage) store the same hits;
 //   4. voxnet and sim: a network of the wrong shape is refused by voxnet::Classifier (its
 //      Error is caught here, across the library boundary), and a simulated ray hits a box
 //      where it must.
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include <umwelt/io/point_cloud.hpp>
+#include <umwelt/maps/mapper.hpp>
 #include <umwelt/maps/vdb_store.hpp>
 #include <umwelt/maps/voxel_grid.hpp>
 #include <umwelt/onnx/import.hpp>
@@ -62,10 +65,20 @@ void onnx_part(Context& ctx, const fs::path& dir) {
   const nn::HostTensor input = onnx::load_tensor((dir / "test_data_set_0" / "input_0.pb").string());
   const nn::HostTensor want = onnx::load_tensor((dir / "test_data_set_0" / "output_0.pb").string());
   nn::Network net(ctx, std::move(model.graph));
-  const std::vector<nn::HostTensor> got = net.run({input});
-  check(got.size() == 1 && close(got[0], want),
-        "onnx: " + dir.filename().string() + " output " + (got.empty() ? "?" : to_string(got[0].shape)) +
-            " matches ONNX's reference " + to_string(want.shape));
+  // On device tensors, by name: the input is uploaded once, the output stays on the
+  // device until it is downloaded (a pipeline would hand it to its next stage).
+  const nn::Graph& g = net.graph();
+  Tensor x = ctx.tensor(DType::f32, input.shape);
+  x.upload(input.data);
+  std::map<std::string, Tensor> outputs;
+  net.run({{g.values()[g.inputs()[0]].name, x}}, outputs);
+  const std::string out_name = g.outputs()[0].second;
+  const nn::HostTensor got{outputs.at(out_name).shape(), outputs.at(out_name).download<float>()};
+  check(close(got, want), "onnx: " + dir.filename().string() + " output `" + out_name + "` " + to_string(got.shape) +
+                              " (device tensors) matches ONNX's reference " + to_string(want.shape));
+  // The host convenience gives the same bits.
+  const std::vector<nn::HostTensor> host = net.run({input});
+  check(host.size() == 1 && host[0].data == got.data, "onnx: the host-tensor run equals the device-tensor run");
 
   // voxnet::Classifier wants [B, 1, S, S, S] -> [B, K]; this model is not one.
   onnx::Model again = onnx::load_model((dir / "model.onnx").string());
@@ -83,6 +96,12 @@ void map_part(Context& ctx, const fs::path& scratch) {
   maps::VoxelGrid grid(ctx, {0.f, 0.f, 0.f}, kRes, dims);
   maps::VdbStore store(kRes);
   grid.set_store(&store);
+
+  // The same frames also go to the embeddable mapping stage, as a ROS node would feed it.
+  maps::MapperOptions mo;
+  mo.resolution = kRes;
+  mo.dims = dims;
+  maps::Mapper mapper(ctx, mo);
 
   std::map<maps::VoxelCoord, std::uint32_t> expected;  // end voxel -> rays ending there
   std::uint64_t rays = 0;
@@ -103,17 +122,24 @@ void map_part(Context& ctx, const fs::path& scratch) {
     io::write_ply(ply.string(), cloud);
     const io::PointCloud frame = io::read_point_cloud(ply.string());
 
-    std::vector<float> points;
+    // World coordinates stay double up to the map (georeferenced data would lose
+    // its 0.25 m voxels in float32 at UTM magnitudes).
+    std::vector<double> xyz;
     for (std::size_t k = 0; k < frame.size(); ++k) {
-      const std::array<float, 3> p{float(frame.x[k]), float(frame.y[k]), float(frame.z[k])};
-      points.insert(points.end(), p.begin(), p.end());
+      const maps::WorldPoint p{frame.x[k], frame.y[k], frame.z[k]};
+      xyz.insert(xyz.end(), p.begin(), p.end());
       ++expected[maps::world_to_voxel(p, kRes)];
     }
     rays += frame.size();
-    grid.scroll_to({sensor[0], sensor[1], 0.f});  // voxels that leave the ROI go to the store
-    const maps::VoxelGrid::ScanStats st = grid.insert_scan(points, {sensor.begin(), sensor.end()});
+    const std::vector<double> origin{sensor[0], sensor[1], sensor[2]};
+    grid.scroll_to({sensor[0], sensor[1], 0.0});  // voxels that leave the ROI go to the store
+    const maps::VoxelGrid::ScanStats st = grid.insert_scan(xyz, origin);
     stats_ok = stats_ok && st[ops::kRaysIn] == frame.size() && st[ops::kHitVisits] == frame.size();
+
+    const maps::MapperFrameStats fs = mapper.insert({xyz, origin});
+    stats_ok = stats_ok && fs.rays[ops::kHitVisits] == frame.size();
   }
+  mapper.spill();
   check(stats_ok, "maps: every ray of every scan ended in the ROI with one hit");
   grid.spill();
 
@@ -136,6 +162,13 @@ void map_part(Context& ctx, const fs::path& scratch) {
         stored += got;
         wrong += got != (it == expected.end() ? 0u : it->second);
       }
+  const maps::DenseBlock mapped = mapper.store().load("hits", box);
+  std::uint64_t differ = 0;
+  for (std::int64_t z = box.lo[2]; z < box.hi(2); ++z)
+    for (std::int64_t y = box.lo[1]; y < box.hi(1); ++y)
+      for (std::int64_t x = box.lo[0]; x < box.hi(0); ++x) differ += mapped.at(x, y, z) != hits.at(x, y, z);
+  check(differ == 0 && mapper.totals().frames == 3,
+        "maps: maps::Mapper fed the same 3 frames stores the same hits (" + std::to_string(differ) + " voxels differ)");
   check(stored == rays && wrong == 0 && store.active_voxels("hits") == expected.size(),
         "maps: " + std::to_string(rays) + " rays, " + std::to_string(stored) + " hits in the VDB store on " +
             std::to_string(store.active_voxels("hits")) + " voxels (" + std::to_string(expected.size()) +
