@@ -132,6 +132,18 @@ set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
 set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[2,3,5,5,5\\]")
 
+# Without --backend the commands take UMWELT_BACKEND, and an unknown name is an error.
+add_test(NAME cli.infer_env_backend COMMAND umwelt_cli infer ${infer_model} --input ${infer_dir}/x.npy)
+set_tests_properties(cli.infer_env_backend PROPERTIES FIXTURES_REQUIRED infer_x
+  ENVIRONMENT "${test_env};UMWELT_BACKEND=cpu" PASS_REGULAR_EXPRESSION "bytes of weights on cpu `")
+add_test(NAME cli.infer_bogus_backend COMMAND umwelt_cli infer ${infer_model} --input ${infer_dir}/x.npy)
+set_tests_properties(cli.infer_bogus_backend PROPERTIES FIXTURES_REQUIRED infer_x
+  ENVIRONMENT "${test_env};UMWELT_BACKEND=bogus" PASS_REGULAR_EXPRESSION "backend `bogus` is not one of auto, cpu, opencl, vulkan")
+add_test(NAME cli.bench_env_backend COMMAND umwelt_cli bench
+  /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --batch 1 --runs 2)
+set_tests_properties(cli.bench_env_backend PROPERTIES ENVIRONMENT "${test_env};UMWELT_BACKEND=cpu"
+  PASS_REGULAR_EXPRESSION "\ncpu_0 " FAIL_REGULAR_EXPRESSION "opencl_0|vulkan_0")
+
 # `umwelt bench`: percentiles per backend; a batch that is not a count is refused.
 add_test(NAME cli.bench COMMAND umwelt_cli bench
   /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --batch 3 --runs 4 --backend cpu)
@@ -318,6 +330,9 @@ if(TARGET umwelt_maps)
     PASS_REGULAR_EXPRESSION "map: 2 frames, [1-9][0-9]+ rays, [1-9][0-9]+ voxel visits on [a-z]+ .*; 0 rays dropped.*vdb: [^\n]*aerial-map/map.vdb.*picture: [^\n]*aerial-map/map.png")
   add_test(NAME map.cli_not_a_recording COMMAND umwelt_cli map ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(map.cli_not_a_recording PROPERTIES PASS_REGULAR_EXPRESSION "is not a recording")
+  add_test(NAME map.cli_bogus_backend COMMAND umwelt_cli map ${sim_dir}/aerial --out ${sim_dir}/bogus-map)
+  set_tests_properties(map.cli_bogus_backend PROPERTIES FIXTURES_REQUIRED sim_aerial
+    ENVIRONMENT "${test_env};UMWELT_BACKEND=bogus" PASS_REGULAR_EXPRESSION "backend `bogus` is not one of")
   add_test(NAME map.cli_bad_size COMMAND umwelt_cli map ${sim_dir}/aerial --size 10,x,3)
   set_tests_properties(map.cli_bad_size PROPERTIES FIXTURES_REQUIRED sim_aerial PASS_REGULAR_EXPRESSION "--size `x`")
 endif()

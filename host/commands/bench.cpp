@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -18,7 +19,8 @@ namespace umwelt::cli {
 namespace {
 
 constexpr const char* kBenchUsage =
-    "usage: umwelt bench MODEL.onnx --batch N [--runs R] [--backend auto|cpu|opencl|vulkan]\n";
+    "usage: umwelt bench MODEL.onnx --batch N [--runs R] [--backend auto|cpu|opencl|vulkan]\n"
+    "  (without --backend: UMWELT_BACKEND, else every device)\n";
 
 // Nearest-rank percentile of sorted values.
 double percentile(const std::vector<double>& sorted, double p) {
@@ -78,6 +80,8 @@ int bench(const std::vector<std::string>& args) {
   for (float& v : x.data) v = uniform(rng);
 
   std::vector<ContextOptions> targets;
+  // No --backend: the one UMWELT_BACKEND names, else every device.
+  if (const char* env = std::getenv("UMWELT_BACKEND"); backend.empty() && env && *env) backend = env;
   if (!backend.empty()) {
     ContextOptions o;
     o.backend = backend;

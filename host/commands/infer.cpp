@@ -34,7 +34,7 @@ void summarize(const std::string& name, const nn::HostTensor& t) {
 }  // namespace
 
 int infer(const std::vector<std::string>& args) {
-  std::string model_path, input_path, output_path, backend = "auto";
+  std::string model_path, input_path, output_path, backend;  // empty: UMWELT_BACKEND, else auto
   for (std::size_t i = 0; i < args.size(); ++i) {
     const bool has_value = i + 1 < args.size();
     if (args[i] == "--input" && has_value) {

@@ -105,7 +105,7 @@ void write_picture(const maps::VdbStore& store, float res, const std::string& pa
 }  // namespace
 
 int map(const std::vector<std::string>& args) {
-  std::string dir, out, backend = "auto";
+  std::string dir, out, backend;  // empty: UMWELT_BACKEND, else auto
   float res = 0.25f, max_range = 0.f;
   std::array<std::uint32_t, 3> size{400, 240, 160};
   for (std::size_t i = 0; i < args.size(); ++i) {
