@@ -1,7 +1,7 @@
 /* conv3d family: direct 3-D convolution, NCDHW f32, one work-item per output
  * element. The correct baseline every faster variant is checked against.
  * Contract: docs/KERNELS.md. */
-#include "umwelt_abi.h"
+#include "umwelt_conv3d.h"
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void conv3d_direct(__global const float* in, __global const float* w, __global const float* bias, __global float* out,

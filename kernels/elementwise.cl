@@ -1,7 +1,7 @@
 /* elementwise family: fill, copy, unary, binary. Contract: docs/KERNELS.md.
  * One work-item per element; items past p.items return. UMW_WG is the
  * work-group size, passed as a build option. */
-#include "umwelt_abi.h"
+#include "umwelt_elementwise.h"
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void fill(__global uint* out, FillParams p) {

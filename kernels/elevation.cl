@@ -4,8 +4,6 @@
  * atomic_min / atomic_max on int) make a scan's aggregates independent of the
  * order in which work-items run. */
 #pragma OPENCL FP_CONTRACT OFF
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
 #define UMW_ELEV_SCAN __global int*
 #define UMW_ELEV_ATOMIC_MIN(s, i, v) atomic_min(&(s)[i], (v))
 #define UMW_ELEV_ATOMIC_MAX(s, i, v) atomic_max(&(s)[i], (v))
@@ -19,8 +17,7 @@ void elevation_rays(__global const float* pts, __global const float* org, __glob
   const uint a = p.pts_off + 3u * i;
   const uint b = p.org_off + p.org_stride * i;
   const uint r = umw_elev_ray(org[b], org[b + 1u], org[b + 2u], pts[a], pts[a + 1u], pts[a + 2u], p.roi_x, p.roi_y,
-                              p.roi_z, p.inv_res, p.dimx, p.dimy, p.ringx, p.ringy, p.nbx, p.nby, p.rmin, p.rmax, scan,
-                              p.scan_off, p.chan);
+                              p.roi_z, p.inv_res, p.grid_x, p.grid_y, p.rmin, p.rmax, scan, p.scan_off, p.chan);
   for (uint k = 0u; k < UMW_ELEV_STATS; ++k)
     if ((r >> k) & 1u) atomic_inc(&stats[p.stats_off + k]);
 }

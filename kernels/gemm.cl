@@ -3,7 +3,7 @@
  * tile (geometry in umwelt_abi.h): each step stages BK k-values of the a and
  * b tiles in local memory, then every item updates its RM x RN register block.
  * Contract: docs/KERNELS.md. */
-#include "umwelt_abi.h"
+#include "umwelt_gemm.h"
 
 #define TILE_M UMW_GEMM_TILE_M
 #define TILE_N UMW_GEMM_TILE_N(UMW_WG)

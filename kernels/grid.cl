@@ -1,7 +1,6 @@
 /* grid family: fill, read and write boxes of a ring-buffered, brick-major
- * dense grid (layout: kernels/shared/umwelt_ray.h). Contract: docs/KERNELS.md. */
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
+ * dense grid (layout: kernels/shared/umwelt_grid.h). Contract: docs/KERNELS.md. */
+#include "umwelt_grid.h"
 
 /* Storage index of box item i, or 0xffffffff where the voxel lies outside the ROI. */
 uint grid_cell(const GridBoxParams* p, uint i) {
@@ -10,10 +9,10 @@ uint grid_cell(const GridBoxParams* p, uint i) {
   const uint y = t % p->ext_y;
   const uint z = t / p->ext_y;
   const int vx = p->lo_x + (int)x, vy = p->lo_y + (int)y, vz = p->lo_z + (int)z;
-  if (vx < 0 || vy < 0 || vz < 0 || (uint)vx >= p->dim_x || (uint)vy >= p->dim_y || (uint)vz >= p->dim_z)
+  if (vx < 0 || vy < 0 || vz < 0 || (uint)vx >= umw_grid_dim(p->grid_x) || (uint)vy >= umw_grid_dim(p->grid_y) ||
+      (uint)vz >= umw_grid_dim(p->grid_z))
     return 0xffffffffu;
-  return umw_grid_index(umw_grid_wrap((uint)vx, p->ring_x, p->dim_x), umw_grid_wrap((uint)vy, p->ring_y, p->dim_y),
-                        umw_grid_wrap((uint)vz, p->ring_z, p->dim_z), p->nbx, p->nby, p->bz_shift);
+  return umw_grid_voxel((uint)vx, (uint)vy, (uint)vz, p->grid_x, p->grid_y, p->grid_z);
 }
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))

@@ -1,6 +1,6 @@
 /* occupancy_input family: an occupancy grid (or a strided patch view of one)
  * to the network input, one work-item per voxel. Contract: docs/KERNELS.md. */
-#include "umwelt_abi.h"
+#include "umwelt_occupancy_input.h"
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void occupancy_input(__global float* out, __global const uint* grid, __global const uint* passes,

@@ -1,7 +1,7 @@
 /* pool3d family: max / average pooling over 3-D windows (pool3d) and the mean
  * over all spatial positions (global_avgpool). NCDHW f32. Contract:
  * docs/KERNELS.md. */
-#include "umwelt_abi.h"
+#include "umwelt_pool3d.h"
 
 /* One work-item per output element; the window is clipped to the input up
  * front, so the loops carry no bounds checks (padding never contributes). */

@@ -1,6 +1,6 @@
 /* reduce family: reduce_blocks (one pass of a whole-buffer reduction) and
  * reduce_axis. Contract: docs/KERNELS.md. */
-#include "umwelt_abi.h"
+#include "umwelt_reduce.h"
 
 /* Work-group g folds elements [g*WG*ITEMS, (g+1)*WG*ITEMS): each item folds
  * ITEMS elements spaced WG apart, then a fixed tree in local memory. The order

@@ -1,7 +1,7 @@
 /* scatter_add family: grid[idx[i]] += value. Contract: docs/KERNELS.md.
  * 32-bit integer atomics (core since OpenCL 1.1) make the result independent
  * of the order in which work-items run. */
-#include "umwelt_abi.h"
+#include "umwelt_scatter_add.h"
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void scatter_add(__global const uint* idx, __global const uint* val, __global uint* grid, __global uint* dropped,

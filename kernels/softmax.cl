@@ -1,6 +1,6 @@
 /* softmax family: softmax / log-softmax along one axis, numerically stable
  * (the line's maximum is subtracted before exp). Contract: docs/KERNELS.md. */
-#include "umwelt_abi.h"
+#include "umwelt_softmax.h"
 
 /* One work-item per line: three passes (max, sum of exp, write) in index
  * order. For short lines, e.g. class scores per voxel. */

@@ -1,65 +1,6 @@
 # The runtime library: backends, kernel registry, CPU kernels, and the embedded
 # device code (SPIR-V compiled from shaders/, OpenCL C from kernels/).
 
-# Kernel families and their entry points. Each entry is one SPIR-V module
-# (shaders/<family>.comp compiled with -DUMW_ENTRY_<entry>) and one kernel
-# function of that name in kernels/<family>.cl.
-set(UMWELT_KERNEL_FAMILIES elementwise reduce scatter_add conv3d pool3d gemm softmax occupancy_input elevation grid
-    raycast)
-set(UMWELT_ENTRIES_elementwise fill copy unary binary)
-set(UMWELT_ENTRIES_reduce reduce_blocks reduce_axis)
-set(UMWELT_ENTRIES_scatter_add scatter_add)
-set(UMWELT_ENTRIES_conv3d conv3d_direct conv3d_tiled)
-set(UMWELT_ENTRIES_pool3d pool3d global_avgpool)
-set(UMWELT_ENTRIES_gemm gemm_tiled gemm_small)
-set(UMWELT_ENTRIES_softmax softmax softmax_wide)
-set(UMWELT_ENTRIES_occupancy_input occupancy_input)
-set(UMWELT_ENTRIES_elevation elevation_rays elevation_merge)
-set(UMWELT_ENTRIES_grid grid_fill grid_read grid_write)
-set(UMWELT_ENTRIES_raycast ray_count ray_mark ray_visits point_count scan_logodds)
-
-set(shared_dir ${PROJECT_SOURCE_DIR}/kernels/shared)
-file(GLOB shared_headers CONFIGURE_DEPENDS ${shared_dir}/*.h)
-set(embed_entries "")
-set(embed_deps ${shared_headers})
-
-if(UMWELT_WITH_OPENCL)
-  foreach(family IN LISTS UMWELT_KERNEL_FAMILIES)
-    list(APPEND embed_entries "cl:${family}=${PROJECT_SOURCE_DIR}/kernels/${family}.cl")
-    list(APPEND embed_deps ${PROJECT_SOURCE_DIR}/kernels/${family}.cl)
-  endforeach()
-endif()
-
-if(UMWELT_WITH_VULKAN)
-  set(spv_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
-  file(MAKE_DIRECTORY ${spv_dir})
-  foreach(family IN LISTS UMWELT_KERNEL_FAMILIES)
-    foreach(entry IN LISTS UMWELT_ENTRIES_${family})
-      set(src ${PROJECT_SOURCE_DIR}/shaders/${family}.comp)
-      set(spv ${spv_dir}/${entry}.spv)
-      add_custom_command(
-        OUTPUT ${spv}
-        COMMAND ${GLSLANG_VALIDATOR} -V --quiet --target-env vulkan1.2 -DUMW_ENTRY_${entry}=1 -I${shared_dir}
-                -o ${spv} ${src}
-        COMMAND ${SPIRV_VAL} --target-env vulkan1.2 ${spv}
-        DEPENDS ${src} ${shared_headers}
-        COMMENT "glslang: ${family}.comp -> ${entry}.spv (validated)"
-        VERBATIM)
-      list(APPEND embed_entries "spv:${entry}=${spv}")
-      list(APPEND embed_deps ${spv})
-    endforeach()
-  endforeach()
-endif()
-
-set(embedded_cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_files.cpp)
-add_custom_command(
-  OUTPUT ${embedded_cpp}
-  COMMAND ${CMAKE_COMMAND} "-DOUT=${embedded_cpp}" "-DENTRIES=${embed_entries}" "-DINCLUDE_DIRS=${shared_dir}"
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-  DEPENDS ${embed_deps} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-  COMMENT "Embedding device code"
-  VERBATIM)
-
 configure_file(include/umwelt/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/umwelt/version.hpp @ONLY)
 
 add_library(umwelt SHARED
@@ -67,28 +8,13 @@ add_library(umwelt SHARED
   src/cache.cpp
   src/context.cpp
   src/device.cpp
+  src/grid.cpp
   src/ops.cpp
   src/registry.cpp
   src/tensor.cpp
   src/cpu/backend_cpu.cpp
-  src/cpu/elementwise.cpp
-  src/cpu/reduce.cpp
-  src/cpu/scatter_add.cpp
-  src/cpu/conv3d.cpp
   src/nn/graph.cpp
-  src/nn/network.cpp
-  src/cpu/pool3d.cpp
-  src/cpu/gemm.cpp
-  src/cpu/conv3d_tiled_generic.cpp
-  src/cpu/softmax.cpp
-  src/cpu/occupancy_input.cpp
-  src/cpu/elevation.cpp
-  src/ops_elevation.cpp
-  src/cpu/grid.cpp
-  src/ops_grid.cpp
-  src/cpu/raycast.cpp
-  src/ops_raycast.cpp
-  ${embedded_cpp})
+  src/nn/network.cpp)
 add_library(umwelt::umwelt ALIAS umwelt)
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                         CXX_VISIBILITY_PRESET default)
@@ -96,11 +22,53 @@ target_include_directories(umwelt
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${shared_dir})
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(umwelt PUBLIC cxx_std_20)
 target_link_libraries(umwelt PRIVATE TBB::tbb Threads::Threads $<BUILD_INTERFACE:umwelt_warnings>)
 target_compile_definitions(umwelt PRIVATE UMWELT_HAVE_OPENCL=$<BOOL:${UMWELT_WITH_OPENCL}>
                                           UMWELT_HAVE_VULKAN=$<BOOL:${UMWELT_WITH_VULKAN}>)
+
+# Kernel families (cmake/umwelt_families.cmake): one declaration each, from
+# which the build generates the registry, the GLSL parameter blocks, the SPIR-V
+# rules and the embedded OpenCL sources, and adds src/cpu/<family>.cpp and
+# src/ops_<family>.cpp. Each entry: its parameter struct and its buffers in order.
+include(${PROJECT_SOURCE_DIR}/cmake/umwelt_families.cmake)
+umwelt_add_family(elementwise
+  ENTRY fill PARAMS FillParams BUFFERS out
+  ENTRY copy PARAMS CopyParams BUFFERS in out
+  ENTRY unary PARAMS ElementwiseParams BUFFERS out a
+  ENTRY binary PARAMS ElementwiseParams BUFFERS out a b)
+umwelt_add_family(reduce
+  ENTRY reduce_blocks PARAMS ReduceBlocksParams BUFFERS in_val in_idx out_val out_idx
+  ENTRY reduce_axis PARAMS ReduceAxisParams BUFFERS in out_val out_idx)
+umwelt_add_family(scatter_add ENTRY scatter_add PARAMS ScatterAddParams BUFFERS idx val grid dropped)
+umwelt_add_family(conv3d SOURCES src/cpu/conv3d_tiled_generic.cpp
+  ENTRY conv3d_direct PARAMS Conv3dParams BUFFERS in w bias out
+  ENTRY conv3d_tiled PARAMS Conv3dParams BUFFERS in w bias out)
+umwelt_add_family(pool3d
+  ENTRY pool3d PARAMS Pool3dParams BUFFERS in out
+  ENTRY global_avgpool PARAMS GlobalPoolParams BUFFERS in out)
+umwelt_add_family(gemm
+  ENTRY gemm_tiled PARAMS GemmParams BUFFERS a b c out
+  ENTRY gemm_small PARAMS GemmParams BUFFERS a b c out)
+umwelt_add_family(softmax
+  ENTRY softmax PARAMS SoftmaxParams BUFFERS in out
+  ENTRY softmax_wide PARAMS SoftmaxParams BUFFERS in out)
+umwelt_add_family(occupancy_input ENTRY occupancy_input PARAMS ElementwiseParams BUFFERS out grid passes)
+umwelt_add_family(elevation INT64
+  ENTRY elevation_rays PARAMS ElevationRaysParams BUFFERS pts org scan stats
+  ENTRY elevation_merge PARAMS ElevationMergeParams BUFFERS scan min max)
+umwelt_add_family(grid
+  ENTRY grid_fill PARAMS GridBoxParams BUFFERS grid
+  ENTRY grid_read PARAMS GridBoxParams BUFFERS grid dense
+  ENTRY grid_write PARAMS GridBoxParams BUFFERS grid dense)
+umwelt_add_family(raycast INT64
+  ENTRY ray_count PARAMS RayParams BUFFERS pts org a b stats
+  ENTRY ray_mark PARAMS RayParams BUFFERS pts org a b stats
+  ENTRY ray_visits PARAMS RayParams BUFFERS pts org a b stats
+  ENTRY point_count PARAMS RayParams BUFFERS pts a stats
+  ENTRY scan_logodds PARAMS ScanLogoddsParams BUFFERS marks touched stats logodds)
+umwelt_build_families(umwelt)
 
 # Per-ISA micro-kernels (runtime dispatch in src/cpu/conv3d.cpp): one portable
 # library that uses AVX-512 or AVX2 where the CPU has it.

@@ -4,19 +4,9 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "common.glsl"
+#include "conv3d_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_conv3d_direct)
-layout(push_constant) uniform Params {
-  uvec2 in_addr, w_addr, bias_addr, out_addr;
-  uint base, items;
-  uint channels, in_d, in_h, in_w;
-  uint out_channels, k_d, k_h, k_w;
-  uint out_d, out_h, out_w;
-  uint geo_d, geo_h, geo_w;
-  uint in_off, w_off, b_off, out_off;
-  uint groups, flags;
-  float slope;
-} p;
 void main() {
   const uint o = umw_item(p.base);
   if (o >= p.items) return;
@@ -63,17 +53,6 @@ void main() {
 // conv3d_tiled: the same work split as kernels/conv3d.cl — an invocation
 // computes UMW_CONV3D_TILE_K channels times UMW_CONV3D_TILE_W (16) outputs
 // along w, as four vec4 accumulators per channel.
-layout(push_constant) uniform Params {
-  uvec2 in_addr, w_addr, bias_addr, out_addr;
-  uint base, items;
-  uint channels, in_d, in_h, in_w;
-  uint out_channels, k_d, k_h, k_w;
-  uint out_d, out_h, out_w;
-  uint geo_d, geo_h, geo_w;
-  uint in_off, w_off, b_off, out_off;
-  uint groups, flags;
-  float slope;
-} p;
 #define TK UMW_CONV3D_TILE_K
 #define TW UMW_CONV3D_TILE_W
 // Loops over the tile are unrolled so the accumulators stay in registers

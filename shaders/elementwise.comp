@@ -3,9 +3,9 @@
 // selected by -DUMW_ENTRY_<name>). Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "elementwise_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_fill)
-layout(push_constant) uniform Params { uvec2 out_addr; uint base, items, out_off, value_bits; } p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
@@ -14,7 +14,6 @@ void main() {
 #endif
 
 #if defined(UMW_ENTRY_copy)
-layout(push_constant) uniform Params { uvec2 in_addr, out_addr; uint base, items, in_off, out_off; } p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
@@ -23,18 +22,6 @@ void main() {
 #endif
 
 #if defined(UMW_ENTRY_unary) || defined(UMW_ENTRY_binary)
-layout(push_constant) uniform Params {
-#if defined(UMW_ENTRY_unary)
-  uvec2 out_addr, a_addr;
-#else
-  uvec2 out_addr, a_addr, b_addr;
-#endif
-  uint base, items, op, d1, d2, d3;
-  uint out_off, out_s0, out_s1, out_s2, out_s3;
-  uint a_off, a_s0, a_s1, a_s2, a_s3;
-  uint b_off, b_s0, b_s1, b_s2, b_s3;
-  float alpha, beta;
-} p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;

@@ -5,21 +5,15 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "common.glsl"
-#include "umwelt_ray.h"
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer ElevInts { int v[]; };
 #define UMW_ELEV_SCAN ElevInts
 #define UMW_ELEV_ATOMIC_MIN(s, i, val) atomicMin((s).v[i], (val))
 #define UMW_ELEV_ATOMIC_MAX(s, i, val) atomicMax((s).v[i], (val))
 #include "umwelt_elevation.h"
+#include "elevation_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_elevation_rays)
-layout(push_constant) uniform Params {
-  uvec2 pts_addr, org_addr, scan_addr, stats_addr;
-  uint base, items, pts_off, org_off, org_stride, scan_off, chan, stats_off;
-  float roi_x, roi_y, roi_z, inv_res;
-  uint dimx, dimy, ringx, ringy, nbx, nby, rmin, rmax;
-} p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
@@ -28,19 +22,14 @@ void main() {
   Floats pts = Floats(p.pts_addr);
   Floats org = Floats(p.org_addr);
   const uint r = umw_elev_ray(org.v[b], org.v[b + 1u], org.v[b + 2u], pts.v[a], pts.v[a + 1u], pts.v[a + 2u], p.roi_x,
-                              p.roi_y, p.roi_z, p.inv_res, p.dimx, p.dimy, p.ringx, p.ringy, p.nbx, p.nby, p.rmin,
-                              p.rmax, ElevInts(p.scan_addr), p.scan_off, p.chan);
+                              p.roi_y, p.roi_z, p.inv_res, p.grid_x, p.grid_y, p.rmin, p.rmax, ElevInts(p.scan_addr),
+                              p.scan_off, p.chan);
   for (uint k = 0u; k < UMW_ELEV_STATS; ++k)
     if (((r >> k) & 1u) != 0u) atomicAdd(Uints(p.stats_addr).v[p.stats_off + k], 1u);
 }
 #endif
 
 #if defined(UMW_ENTRY_elevation_merge)
-layout(push_constant) uniform Params {
-  uvec2 scan_addr, min_addr, max_addr;
-  uint base, items, scan_off, chan, min_off, max_off;
-  float z0, zscale;
-} p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;

@@ -5,18 +5,9 @@
 // Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "gemm_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_gemm_tiled)
-layout(push_constant) uniform Params {
-  uvec2 a_addr, b_addr, c_addr, out_addr;
-  uint base, items;
-  uint m, n, k;
-  uint a_off, a_sb, a_sm, a_sk;
-  uint b_off, b_sb, b_sk, b_sn;
-  uint c_off, c_sb, c_sm, c_sn;
-  uint out_off, has_c, act;
-  float alpha, beta, slope;
-} p;
 
 const uint TILE_M = UMW_GEMM_TILE_M;
 const uint TILE_N = UMW_GEMM_TILE_N(WG);
@@ -80,16 +71,6 @@ void main() {
 
 #if defined(UMW_ENTRY_gemm_small)
 // Thin products: one item per output element, as gemm_small in kernels/gemm.cl.
-layout(push_constant) uniform Params {
-  uvec2 a_addr, b_addr, c_addr, out_addr;
-  uint base, items;
-  uint m, n, k;
-  uint a_off, a_sb, a_sm, a_sk;
-  uint b_off, b_sb, b_sk, b_sn;
-  uint c_off, c_sb, c_sm, c_sn;
-  uint out_off, has_c, act;
-  float alpha, beta, slope;
-} p;
 void main() {
   const uint o = umw_item(p.base);
   if (o >= p.items) return;

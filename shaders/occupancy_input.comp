@@ -3,16 +3,9 @@
 // Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "occupancy_input_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_occupancy_input)
-layout(push_constant) uniform Params {
-  uvec2 out_addr, grid_addr, passes_addr;
-  uint base, items, op, d1, d2, d3;
-  uint out_off, out_s0, out_s1, out_s2, out_s3;
-  uint a_off, a_s0, a_s1, a_s2, a_s3;
-  uint b_off, b_s0, b_s1, b_s2, b_s3;
-  float alpha, beta;
-} p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;

@@ -3,18 +3,9 @@
 // kernels/pool3d.cl. Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pool3d_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_pool3d)
-layout(push_constant) uniform Params {
-  uvec2 in_addr, out_addr;
-  uint base, items, op;
-  uint in_d, in_h, in_w;
-  uint out_d, out_h, out_w;
-  uint k_d, k_h, k_w;
-  uint geo_d, geo_h, geo_w;
-  uint end_d, end_h, end_w;
-  uint in_off, out_off;
-} p;
 void main() {
   const uint o = umw_item(p.base);
   if (o >= p.items) return;
@@ -59,10 +50,6 @@ void main() {
 #endif
 
 #if defined(UMW_ENTRY_global_avgpool)
-layout(push_constant) uniform Params {
-  uvec2 in_addr, out_addr;
-  uint base, items, spatial, in_off, out_off;
-} p;
 shared float lanes[WG];
 void main() {
   const uint lid = gl_LocalInvocationID.x;

@@ -6,38 +6,14 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "common.glsl"
-#include "umwelt_ray.h"
 #include "umwelt_raycast.h"
-
-#define RAY_FIELDS                                   \
-  uint base, items;                                  \
-  float min_x, min_y, min_z, inv_res;                \
-  uint dim_ring_x, dim_ring_y, dim_ring_z;           \
-  uint pts_off, org_off;                             \
-  uint r_min, r_max, flags;                          \
-  uint a_off, b_off, c_off, stats_off, extra;
+#include "raycast_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_ray_count) || defined(UMW_ENTRY_ray_mark) || defined(UMW_ENTRY_ray_visits)
-layout(push_constant) uniform Params {
-  uvec2 pts_addr, org_addr, a_addr, b_addr, stats_addr;
-  RAY_FIELDS
-} p;
 #define UMW_HAS_RAYS 1
-#elif defined(UMW_ENTRY_point_count)
-layout(push_constant) uniform Params {
-  uvec2 pts_addr, a_addr, stats_addr;
-  RAY_FIELDS
-} p;
 #endif
 
 #if defined(UMW_ENTRY_scan_logodds)
-layout(push_constant) uniform Params {
-  uvec2 marks_addr, touched_addr, stats_addr, logodds_addr;
-  uint base, items, full, scan2;
-  uint marks_off, touched_off, stats_off, logodds_off, touched_cap;
-  float l_occ, l_free, l_min, l_max;
-  uint size;
-} p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;
@@ -54,15 +30,6 @@ void main() {
   }
 }
 #else
-
-uint dim_of(uint v) { return v & 0xffffu; }
-uint ring_of(uint v) { return v >> 16; }
-
-uint cell_of(int v[3]) {
-  return umw_ray_index(v[0], v[1], v[2], dim_of(p.dim_ring_x), dim_of(p.dim_ring_y), dim_of(p.dim_ring_z),
-                       ring_of(p.dim_ring_x), ring_of(p.dim_ring_y), ring_of(p.dim_ring_z),
-                       (p.flags & UMW_RAYF_TWO_D) != 0u ? 0u : 3u);
-}
 
 void add_stat(uint k, uint v) {
   if (v != 0u) atomicAdd(Uints(p.stats_addr).v[p.stats_off + k], v);
@@ -95,36 +62,27 @@ void main() {
   int64_t q0[3];
   int64_t q1[3];
   uint flags = umw_ray_prepare(pts.v[q], pts.v[q + 1u], pts.v[q + 2u], org.v[o], org.v[o + 1u], org.v[o + 2u],
-                               p.min_x, p.min_y, p.min_z, p.inv_res, p.r_min, p.r_max, q0, q1);
+                               p.roi_x, p.roi_y, p.roi_z, p.inv_res, p.r_min, p.r_max, q0, q1);
   uint n = 0u;
   uint npass = 0u;
   uint nhit = 0u;
   if ((flags & UMW_RAY_DROPPED) == 0u) {
-    int cur[3];
-    int64_t num[3];
-    int64_t den[3];
-    int step[3];
-    int left[3];
-    int vox[3];
-    const uint dx = dim_of(p.dim_ring_x), dy = dim_of(p.dim_ring_y), dz = dim_of(p.dim_ring_z);
-    int k = umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], dx, dy, dz, cur, num, den, step, left);
-    const bool end_counts = (flags & UMW_RAY_CUT) == 0u && (p.flags & UMW_RAYF_IGNORE_END) == 0u;
-#if defined(UMW_ENTRY_ray_count) || defined(UMW_ENTRY_ray_mark)
-    // The fast walk of umwelt_raycast.h (same voxels as the general one below).
-    int rem[3];
-    int exits[3];
-    uint phys[3];
-    int64_t e[3];
-    int64_t s[3];
-    if (k == 1)
-      k = umw_ray_enter(cur, num, den, step, left, dx, dy, dz, ring_of(p.dim_ring_x), ring_of(p.dim_ring_y),
-                        ring_of(p.dim_ring_z), rem, exits, phys, e, s);
+    const uint dx = umw_grid_dim(p.grid_x), dy = umw_grid_dim(p.grid_y), dz = umw_grid_dim(p.grid_z);
+    // The ray walker of umwelt_ray.h (the same voxels on every backend).
+    UmwRay ray;
+    int k = umw_ray_begin(ray, q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], dx, dy, dz, umw_grid_ring(p.grid_x),
+                          umw_grid_ring(p.grid_y), umw_grid_ring(p.grid_z));
     if (k == 0) flags |= UMW_RAY_MISSED;
-    const uint nbx = umw_grid_bricks(dx), nby = umw_grid_bricks(dy);
-    const uint bz = (p.flags & UMW_RAYF_TWO_D) != 0u ? 0u : 3u;
+    const bool end_counts = (flags & UMW_RAY_CUT) == 0u && (p.flags & UMW_RAYF_IGNORE_END) == 0u;
+    const uint nbx = umw_grid_bricks(dx), nby = umw_grid_bricks(dy), bz = umw_grid_bz_shift(p.grid_z);
     while (k == 1) {
-      const uint cell = umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, bz);
-      k = umw_ray_advance(rem, exits, phys, step, e, s, dx, dy, dz);
+      const uint cell = umw_ray_cell(ray, nbx, nby, bz);
+#if defined(UMW_ENTRY_ray_visits)
+      const int vx = umw_ray_roi(ray, 0, dx, umw_grid_ring(p.grid_x));
+      const int vy = umw_ray_roi(ray, 1, dy, umw_grid_ring(p.grid_y));
+      const int vz = umw_ray_roi(ray, 2, dz, umw_grid_ring(p.grid_z));
+#endif
+      k = umw_ray_step(ray, dx, dy, dz);
       const bool hit = k == 2;
       if (hit && !end_counts) break;
 #if defined(UMW_ENTRY_ray_count)
@@ -132,7 +90,7 @@ void main() {
         atomicAdd(Uints(p.a_addr).v[p.a_off + cell], 1u);
       else
         atomicAdd(Uints(p.b_addr).v[p.b_off + cell], 1u);
-#else
+#elif defined(UMW_ENTRY_ray_mark)
       const uint old = atomicMax(Uints(p.a_addr).v[p.a_off + cell], hit ? p.extra + 1u : p.extra);
       if (old < p.extra) {
         const uint slot = atomicAdd(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_TOUCHED], 1u);
@@ -141,35 +99,21 @@ void main() {
         else
           atomicAdd(Uints(p.stats_addr).v[p.stats_off + UMW_STAT_OVERFLOW], 1u);
       }
-#endif
-      if (hit)
-        nhit = 1u;
-      else
-        npass += 1u;
-    }
 #else
-    bool any = false;
-    while (k == 1) {
-      k = umw_ray_walk(cur, num, den, step, left, dx, dy, dz, vox);
-      if (k == 0) break;
-      any = true;
-      const bool hit = k == 2;
-      if (hit && !end_counts) break;
       if (n < p.extra) {
         const uint at = p.a_off + (i * p.extra + n) * 3u;
-        Uints(p.a_addr).v[at] = uint(vox[0]);
-        Uints(p.a_addr).v[at + 1u] = uint(vox[1]);
-        Uints(p.a_addr).v[at + 2u] = uint(vox[2]);
+        Uints(p.a_addr).v[at] = uint(vx);
+        Uints(p.a_addr).v[at + 1u] = uint(vy);
+        Uints(p.a_addr).v[at + 2u] = uint(vz);
       }
       if (hit) flags |= UMW_RAY_HIT;
       n += 1u;
+#endif
       if (hit)
         nhit = 1u;
       else
         npass += 1u;
     }
-    if (!any) flags |= UMW_RAY_MISSED;
-#endif
   }
 #if defined(UMW_ENTRY_ray_visits)
   if (n > p.extra) flags |= UMW_RAY_TRUNCATED;
@@ -191,7 +135,7 @@ void main() {
   const uint q = p.pts_off + 3u * i;
   Floats pts = Floats(p.pts_addr);
   int64_t g[3];
-  const uint flags = umw_ray_quantize(pts.v[q], pts.v[q + 1u], pts.v[q + 2u], p.min_x, p.min_y, p.min_z, p.inv_res, g);
+  const uint flags = umw_ray_quantize(pts.v[q], pts.v[q + 1u], pts.v[q + 2u], p.roi_x, p.roi_y, p.roi_z, p.inv_res, g);
   if (flags != 0u) {
     count_flags(flags);
     return;
@@ -200,12 +144,12 @@ void main() {
   v[0] = umw_ray_voxel(g[0]);
   v[1] = umw_ray_voxel(g[1]);
   v[2] = umw_ray_voxel(g[2]);
-  if (v[0] < 0 || v[1] < 0 || v[2] < 0 || v[0] >= int(dim_of(p.dim_ring_x)) || v[1] >= int(dim_of(p.dim_ring_y)) ||
-      v[2] >= int(dim_of(p.dim_ring_z))) {
+  if (v[0] < 0 || v[1] < 0 || v[2] < 0 || v[0] >= int(umw_grid_dim(p.grid_x)) || v[1] >= int(umw_grid_dim(p.grid_y)) ||
+      v[2] >= int(umw_grid_dim(p.grid_z))) {
     add_stat(UMW_STAT_MISSED, 1u);
     return;
   }
-  atomicAdd(Uints(p.a_addr).v[p.a_off + cell_of(v)], 1u);
+  atomicAdd(Uints(p.a_addr).v[p.a_off + umw_grid_voxel(uint(v[0]), uint(v[1]), uint(v[2]), p.grid_x, p.grid_y, p.grid_z)], 1u);
   add_stat(UMW_STAT_HITS, 1u);
 }
 #endif

@@ -3,12 +3,9 @@
 // kernels/reduce.cl. Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "reduce_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_reduce_blocks)
-layout(push_constant) uniform Params {
-  uvec2 in_val, in_idx, out_val, out_idx;
-  uint base, items, op, n, in_off, has_idx;
-} p;
 shared float sv[WG];
 shared uint si[WG];
 void main() {
@@ -20,8 +17,8 @@ void main() {
   for (uint k = 0; k < UMW_REDUCE_ITEMS; ++k) {
     const uint i = start + k * WG + lid;
     if (i < p.n) {
-      const float v = Floats(p.in_val).v[p.in_off + i];
-      const uint vi = p.has_idx != 0u ? Uints(p.in_idx).v[p.in_off + i] : i;
+      const float v = Floats(p.in_val_addr).v[p.in_off + i];
+      const uint vi = p.has_idx != 0u ? Uints(p.in_idx_addr).v[p.in_off + i] : i;
       if (p.op == UMW_REDUCE_SUM) {
         acc += v;
       } else if (p.op == UMW_REDUCE_MAX) {
@@ -49,17 +46,13 @@ void main() {
     barrier();
   }
   if (lid == 0) {
-    Floats(p.out_val).v[g] = sv[0];
-    Uints(p.out_idx).v[g] = si[0];
+    Floats(p.out_val_addr).v[g] = sv[0];
+    Uints(p.out_idx_addr).v[g] = si[0];
   }
 }
 #endif
 
 #if defined(UMW_ENTRY_reduce_axis)
-layout(push_constant) uniform Params {
-  uvec2 in_addr, out_val, out_idx;
-  uint base, items, op, inner, len, in_off, s_outer, s_axis, s_inner, out_off;
-} p;
 void main() {
   const uint o = umw_item(p.base);
   if (o >= p.items) return;
@@ -75,7 +68,7 @@ void main() {
         best_k = k;
       }
     }
-    Uints(p.out_idx).v[p.out_off + o] = best_k;
+    Uints(p.out_idx_addr).v[p.out_off + o] = best_k;
     return;
   }
   float acc = p.op == UMW_REDUCE_SUM ? 0.0f : UMW_NEG_INF;
@@ -83,6 +76,6 @@ void main() {
     const float v = x.v[x0 + k * p.s_axis];
     acc = p.op == UMW_REDUCE_SUM ? acc + v : umw_max_nan(acc, v);
   }
-  Floats(p.out_val).v[p.out_off + o] = acc;
+  Floats(p.out_val_addr).v[p.out_off + o] = acc;
 }
 #endif

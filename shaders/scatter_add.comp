@@ -3,12 +3,9 @@
 // does not depend on invocation order. Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "scatter_add_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
 #if defined(UMW_ENTRY_scatter_add)
-layout(push_constant) uniform Params {
-  uvec2 idx_addr, val_addr, grid_addr, dropped_addr;
-  uint base, items, idx_off, val_off, grid_off, grid_size, has_values, dropped_off;
-} p;
 void main() {
   const uint i = umw_item(p.base);
   if (i >= p.items) return;

@@ -3,11 +3,8 @@
 // kernels/softmax.cl. Contract: docs/KERNELS.md.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "softmax_params.glsl"  // the push-constant blocks (generated from the family declaration)
 
-layout(push_constant) uniform Params {
-  uvec2 in_addr, out_addr;
-  uint base, items, len, inner, in_off, out_off, log_out;
-} p;
 
 #if defined(UMW_ENTRY_softmax)
 void main() {

@@ -7,20 +7,10 @@ add_library(umwelt_test_support STATIC support/backends.cpp support/compare.cpp)
 target_include_directories(umwelt_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(umwelt_test_support PUBLIC umwelt::umwelt GTest::gtest umwelt_warnings)
 
-add_executable(umwelt_conformance
-  conformance/elementwise_test.cpp
-  conformance/reduce_test.cpp
-  conformance/scatter_add_test.cpp
-  conformance/limits_test.cpp
-  conformance/queue_test.cpp
-  conformance/conv3d_test.cpp
-  conformance/pool3d_test.cpp
-  conformance/gemm_test.cpp
-  conformance/softmax_test.cpp
-  conformance/occupancy_input_test.cpp
-  conformance/elevation_test.cpp
-  conformance/grid_test.cpp
-  conformance/raycast_test.cpp)
+# Every conformance/<family>_test.cpp; the peer tests get their own setup below.
+file(GLOB conformance_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/conformance/*_test.cpp)
+list(FILTER conformance_tests EXCLUDE REGEX "_(octomap|libtorch)_test\\.cpp$")
+add_executable(umwelt_conformance ${conformance_tests})
 target_link_libraries(umwelt_conformance PRIVATE umwelt_test_support GTest::gtest_main)
 # The traversal against OctoMap's computeRayKeys / insertPointCloud (Debian
 # liboctomap-dev): without OctoMap the tests skip, or fail under UMWELT_REQUIRE_PEERS=1.

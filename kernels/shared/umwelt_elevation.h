@@ -1,7 +1,6 @@
 /* umwelt 2.5-D elevation rays, shared by OpenCL C, GLSL and C++.
  *
- * Include after umwelt_abi.h and umwelt_ray.h. For umw_elev_ray, define these
- * first (host code that only converts or merges needs none of them):
+ * For umw_elev_ray, define these before including it (host code that only converts or merges needs none of them):
  *   UMW_ELEV_SCAN                 the parameter type of the scan buffer
  *                                 (OpenCL `__global int*`, C++ `int*`, GLSL `ElevInts`)
  *   UMW_ELEV_ATOMIC_MIN(s, i, v)  atomic s[i] = min(s[i], v) on int
@@ -24,6 +23,7 @@
  */
 #ifndef UMWELT_ELEVATION_H
 #define UMWELT_ELEVATION_H
+#include "umwelt_ray.h"
 
 #if defined(__cplusplus)
 namespace umwelt::abi {
@@ -79,113 +79,75 @@ UMW_FN void umw_elev_merge(int lo_pass, int hi_end, int lo_end, float z0, float 
   }
 }
 
-/* Storage index of ROI cell (cx, cy) of a 2-D grid. */
-UMW_FN uint umw_elev_cell(int cx, int cy, uint dimx, uint dimy, uint ringx, uint ringy, uint nbx, uint nby) {
-  return umw_grid_index(umw_grid_wrap(UMW_UINT(cx), ringx, dimx), umw_grid_wrap(UMW_UINT(cy), ringy, dimy), 0u, nbx,
-                        nby, 0u);
-}
+/* elevation_rays: one item per ray (points[i], origins[i * org_stride / 3]),
+ * f32 xyz triples; updates the i32 scan aggregates (3 channels of `chan`
+ * cells at scan_off) and the u32 stats counters. roi_x..z, inv_res: the
+ * ROI's low corner and 1 / resolution; grid_x..z: the 2-D geometry
+ * (umwelt_grid.h, dims z == 1). rmin / rmax: ranges in fixed-point voxels
+ * (2^-15), 0 = no limit. */
+#define UMW_FIELDS_ElevationRaysParams(U, I, F)                                                             \
+  U(base) U(items) U(pts_off) U(org_off) U(org_stride) U(scan_off) U(chan) U(stats_off) F(roi_x) F(roi_y) \
+  F(roi_z) F(inv_res) UMW_GRID_FIELDS(U) U(rmin) U(rmax)
+UMW_PARAMS(ElevationRaysParams)
+/* elevation_merge: one item per storage cell; folds the scan aggregates into
+ * the f32 min_z / max_z maps and resets them. Height of fixed-point q:
+ * z0 + float(q) * zscale (zscale = resolution * 2^-15). */
+#define UMW_FIELDS_ElevationMergeParams(U, I, F) \
+  U(base) U(items) U(scan_off) U(chan) U(min_off) U(max_off) F(z0) F(zscale)
+UMW_PARAMS(ElevationMergeParams)
 
 #if defined(UMW_ELEV_SCAN) /* host code without atomics gets the rest */
 /* One ray from origin o to point p (world coordinates): traverse the 2-D grid
  * and update the scan aggregates. rx, ry, rz: the ROI's low corner; inv_res:
- * 1 / resolution; rmin, rmax: ranges in fixed-point voxels (0: no limit).
- * Returns UMW_ELEV_* bits (0: an ordinary ray that touched the ROI). */
+ * 1 / resolution; gx, gy: the grid geometry (umwelt_grid.h); rmin, rmax:
+ * ranges in fixed-point voxels (0: no limit). The ends, the drops and the
+ * max-range cut are umw_ray_prepare's, the walk is the ray walker of
+ * umwelt_ray.h. Returns UMW_ELEV_* bits (0: an ordinary ray that touched the ROI). */
 UMW_FN uint umw_elev_ray(float ox, float oy, float oz, float px, float py, float pz, float rx, float ry, float rz,
-                         float inv_res, uint dimx, uint dimy, uint ringx, uint ringy, uint nbx, uint nby, uint rmin,
-                         uint rmax, UMW_ELEV_SCAN scan, uint scan_off, uint chan) {
-  const float g0x = umw_ray_grid(ox, rx, inv_res), g0y = umw_ray_grid(oy, ry, inv_res),
-              g0z = umw_ray_grid(oz, rz, inv_res);
-  const float g1x = umw_ray_grid(px, rx, inv_res), g1y = umw_ray_grid(py, ry, inv_res),
-              g1z = umw_ray_grid(pz, rz, inv_res);
-  if (!(umw_ray_coord_ok(g0x) && umw_ray_coord_ok(g0y) && umw_ray_coord_ok(g0z) && umw_ray_coord_ok(g1x) &&
-        umw_ray_coord_ok(g1y) && umw_ray_coord_ok(g1z)))
-    return UMW_ELEV_BAD;
-  const umw_i64 q0x = umw_ray_fixed(g0x), q0y = umw_ray_fixed(g0y), q0z = umw_ray_fixed(g0z);
-  umw_i64 q1x = umw_ray_fixed(g1x), q1y = umw_ray_fixed(g1y), q1z = umw_ray_fixed(g1z);
-  const umw_i64 len2 = (q1x - q0x) * (q1x - q0x) + (q1y - q0y) * (q1y - q0y) + (q1z - q0z) * (q1z - q0z);
-  if (len2 == UMW_I64(0)) return UMW_ELEV_BAD;
-  if (rmin != 0u && len2 < UMW_I64(rmin) * UMW_I64(rmin)) return UMW_ELEV_SHORT;
-  uint flags = 0u;
-  bool hit = true;
-  if (rmax != 0u && len2 > UMW_I64(rmax) * UMW_I64(rmax)) {
-    const umw_i64 len = umw_isqrt(len2);
-    q1x = umw_ray_cut(q0x, q1x, UMW_I64(rmax), len);
-    q1y = umw_ray_cut(q0y, q1y, UMW_I64(rmax), len);
-    q1z = umw_ray_cut(q0z, q1z, UMW_I64(rmax), len);
-    hit = false;
-    flags = UMW_ELEV_CUT;
+                         float inv_res, uint gx, uint gy, uint rmin, uint rmax, UMW_ELEV_SCAN scan, uint scan_off,
+                         uint chan) {
+  umw_i64 q0[3];
+  umw_i64 q1[3];
+  for (int a = 0; a < 3; ++a) { /* set by umw_ray_prepare unless the ray is dropped */
+    q0[a] = UMW_I64(0);
+    q1[a] = UMW_I64(0);
   }
-  const umw_i64 dz = q1z - q0z;
-
-  int cur[3];
-  umw_i64 num[3];
-  umw_i64 den[3];
-  int step[3];
-  int left[3];
+  const uint prep = umw_ray_prepare(px, py, pz, ox, oy, oz, rx, ry, rz, inv_res, rmin, rmax, q0, q1);
+  if ((prep & UMW_RAY_SHORT) != 0u) return UMW_ELEV_SHORT;
+  if ((prep & UMW_RAY_DROPPED) != 0u) return UMW_ELEV_BAD;
+  const bool hit = (prep & UMW_RAY_CUT) == 0u;
+  const uint flags = hit ? 0u : UMW_ELEV_CUT;
+  const umw_i64 dz = q1[2] - q0[2];
+  const uint dimx = umw_grid_dim(gx), dimy = umw_grid_dim(gy);
   /* z equal at both ends and inside [0, ONE) of a one-voxel-high ROI: the walk
    * is the 2-D walk over x-y cells (z never steps), with the 3-D parameter t. */
-  if (umw_ray_setup(q0x, q0y, UMW_I64(0), q1x, q1y, UMW_I64(0), dimx, dimy, 1u, cur, num, den, step, left) == 0)
+  UmwRay ray;
+  if (umw_ray_begin(UMW_RAY_ADDR(ray), q0[0], q0[1], UMW_I64(0), q1[0], q1[1], UMW_I64(0), dimx, dimy, 1u,
+                    umw_grid_ring(gx), umw_grid_ring(gy), 0u) == 0)
     return flags | UMW_ELEV_MISS;
-  /* Entry parameter tn / td: the largest x-y slab entry, as umw_ray_setup. */
-  umw_i64 tn = UMW_I64(0);
-  umw_i64 td = UMW_I64(1);
-  {
-    umw_i64 q0[2];
-    q0[0] = q0x;
-    q0[1] = q0y;
-    for (int i = 0; i < 2; ++i) {
-      const umw_i64 lim = UMW_I64(i == 0 ? dimx : dimy) * UMW_I64(UMW_RAY_ONE);
-      umw_i64 n = UMW_I64(-1);
-      if (q0[i] < UMW_I64(0))
-        n = -q0[i];
-      else if (q0[i] >= lim)
-        n = q0[i] - lim;
-      if (n >= UMW_I64(0) && n * td > tn * den[i]) {
-        tn = n;
-        td = den[i];
-      }
-    }
-  }
-  umw_i64 za = q0z + umw_floordiv(tn * dz, td); /* z where the walk entered the current cell */
-  bool touched = false;
-  /* One loop, and no loops inside it (umw_ray_inside / umw_ray_next are
-   * loop-free; z never steps here): llvmpipe
+  const uint nbx = umw_grid_bricks(dimx), nby = umw_grid_bricks(dimy);
+  umw_i64 za = umw_ray_at(q0[2], dz, ray.t_in[0], ray.t_in[1]); /* z where the walk entered the current cell */
+  /* One loop, and no loops inside it (umw_ray_step is loop-free): llvmpipe
    * (lavapipe) ends an invocation's loops after 65535 iterations in all, so a
    * walk may take at most that many steps there; inside the ROI it takes at
    * most dims[0] + dims[1] + 1 <= 32769. */
-  bool done = false;
-  while (!done) {
-    const int state = umw_ray_inside(cur[0], cur[1], cur[2], step[0], step[1], step[2], dimx, dimy, 1u);
-    const int axis = state < 0 ? -1 : umw_ray_next(num, den, left);
-    if (state < 0) {
-      done = true; /* left the ROI for good */
-    } else if (axis < 0 && hit) {
-      if (state == 1) { /* the endpoint cell */
-        const uint c = scan_off + umw_elev_cell(cur[0], cur[1], dimx, dimy, ringx, ringy, nbx, nby);
-        UMW_ELEV_ATOMIC_MAX(scan, c + UMW_ELEV_CH_HI * chan, UMW_INT(q1z));
-        UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_LO * chan, UMW_INT(q1z));
-        touched = true;
-      }
-      done = true;
+  int k = 1;
+  while (k == 1) {
+    const uint c = scan_off + umw_ray_cell(UMW_RAY_ADDR(ray), nbx, nby, 0u);
+    k = umw_ray_step(UMW_RAY_ADDR(ray), dimx, dimy, 1u);
+    if (k == 2 && hit) { /* the endpoint cell */
+      UMW_ELEV_ATOMIC_MAX(scan, c + UMW_ELEV_CH_HI * chan, UMW_INT(q1[2]));
+      UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_LO * chan, UMW_INT(q1[2]));
     } else {
-      /* a passed cell: z at the exit (the next crossing, or the cut end) */
-      const umw_i64 zb = axis < 0 ? q1z : q0z + umw_floordiv(num[axis] * dz, den[axis]);
-      if (state == 1) {
-        const uint c = scan_off + umw_elev_cell(cur[0], cur[1], dimx, dimy, ringx, ringy, nbx, nby);
-        UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_PASS * chan, UMW_INT(za > zb ? za : zb));
-        touched = true;
-      }
-      if (axis < 0) {
-        done = true;
-      } else {
-        za = zb;
-        cur[axis] += step[axis];
-        num[axis] += UMW_I64(UMW_RAY_ONE);
-        left[axis] -= 1;
-      }
+      /* a passed cell: z at the exit (the crossing of the step, or the cut end) */
+      const umw_i64 zb = k == 2 ? q1[2]
+                                : umw_ray_at(q0[2], dz, umw_ray_crossing_num(UMW_RAY_ADDR(ray)),
+                                             umw_ray_crossing_den(UMW_RAY_ADDR(ray)));
+      UMW_ELEV_ATOMIC_MIN(scan, c + UMW_ELEV_CH_PASS * chan, UMW_INT(za > zb ? za : zb));
+      za = zb;
     }
   }
-  return touched ? flags : flags | UMW_ELEV_MISS;
+  return flags;
 }
 #endif /* UMW_ELEV_SCAN */
 

@@ -11,6 +11,13 @@
 #include "ops_support.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_conv3d.h"
+#include "umwelt_elementwise.h"
+#include "umwelt_gemm.h"
+#include "umwelt_pool3d.h"
+#include "umwelt_reduce.h"
+#include "umwelt_scatter_add.h"
+#include "umwelt_softmax.h"
 
 namespace umwelt::ops {
 namespace {

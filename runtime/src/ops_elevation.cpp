@@ -8,8 +8,6 @@
 
 #include "ops_support.hpp"
 #include "umwelt/ops.hpp"
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
 #include "umwelt_elevation.h"
 
 namespace umwelt::ops {
@@ -17,22 +15,14 @@ namespace {
 namespace abi = umwelt::abi;
 using namespace support;
 
-void check_geometry(const GridGeometry& g, const std::string& name) {
+// The grid check every grid op makes, and what a 2-D elevation grid adds.
+GridWords check_geometry(const GridGeometry& g, const std::string& name) {
   if (g.dims[2] != 1) fail(name, "the grid must be 2-D (dims[2] == 1), got dims[2] = " + std::to_string(g.dims[2]));
-  for (int a = 0; a < 2; ++a) {
-    const auto i = static_cast<std::size_t>(a);
-    if (g.dims[i] < 1 || g.dims[i] > 16384)
-      fail(name, "grid dims[" + std::to_string(a) + "] = " + std::to_string(g.dims[i]) + " must be in [1, 16384]");
-    if (g.ring[i] >= g.dims[i])
-      fail(name, "ring offset " + std::to_string(g.ring[i]) + " must be below dims " + std::to_string(g.dims[i]));
-  }
   if (g.ring[2] != 0) fail(name, "ring[2] of a 2-D grid must be 0");
-  if (!(g.resolution > 0.f) || !std::isfinite(g.resolution) || !std::isfinite(1.f / g.resolution))
-    fail(name, "resolution " + std::to_string(g.resolution) + " must be positive and finite");
-  for (float r : g.roi_min)
-    if (!std::isfinite(r)) fail(name, "roi_min must be finite");
+  const GridWords w = check_grid(g, name);
   if (g.storage_size() * kElevationScanChannels > std::numeric_limits<std::uint32_t>::max())
     fail(name, "grid of " + std::to_string(g.storage_size()) + " cells exceeds what a kernel indexes");
+  return w;
 }
 
 void check_map(Context& ctx, const GridGeometry& g, const Tensor& t, const std::string& name, const char* what) {
@@ -90,7 +80,7 @@ Event elevation_map_clear(Context& ctx, const Tensor& min_z, const Tensor& max_z
 Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& origins,
                      const Tensor& scan, const Tensor& stats, const ElevationRayOptions& o) {
   const std::string name = "elevation_rays";
-  check_geometry(g, name);
+  const GridWords w = check_geometry(g, name);
   check_owner(ctx, points, name, "points");
   check_owner(ctx, origins, name, "origins");
   check_owner(ctx, stats, name, "stats");
@@ -124,12 +114,9 @@ Event elevation_rays(Context& ctx, const GridGeometry& g, const Tensor& points, 
   p.roi_y = g.roi_min[1];
   p.roi_z = g.roi_min[2];
   p.inv_res = 1.f / g.resolution;
-  p.dimx = g.dims[0];
-  p.dimy = g.dims[1];
-  p.ringx = g.ring[0];
-  p.ringy = g.ring[1];
-  p.nbx = g.bricks(0);
-  p.nby = g.bricks(1);
+  p.grid_x = w.x;
+  p.grid_y = w.y;
+  p.grid_z = w.z;
   p.rmin = elevation_fixed_range(g, o.min_range);
   if (o.min_range > 0.f && p.rmin == 0) fail(name, "min_range " + std::to_string(o.min_range) + " exceeds any ray");
   p.rmax = elevation_fixed_range(g, o.max_range);

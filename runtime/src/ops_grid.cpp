@@ -11,6 +11,7 @@
 #include "umwelt/error.hpp"
 #include "umwelt/grid_ops.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_grid.h"
 
 namespace umwelt::ops {
 namespace {
@@ -39,32 +40,18 @@ void check_tensor(Context& ctx, const Tensor& t, const std::string& op, const ch
 }
 
 abi::GridBoxParams geometry_params(Context& ctx, const GridGeometry& g, const Tensor& channel, const std::string& op) {
-  for (int a = 0; a < 3; ++a) {
-    const auto i = static_cast<std::size_t>(a);
-    if (g.dims[i] == 0) fail(op, "grid dims must be positive");
-    if (g.ring[i] >= g.dims[i]) fail(op, "grid ring offset " + std::to_string(g.ring[i]) + " must be below dims");
-    if (g.dims[i] > (1u << 24)) fail(op, "grid dims beyond 2^24 voxels per axis");
-  }
+  const support::GridWords w = support::check_grid(g, op);
   check_tensor(ctx, channel, op, "channel");
-  if (g.storage_size() > std::numeric_limits<std::uint32_t>::max())
-    fail(op, "grid storage of " + std::to_string(g.storage_size()) + " elements exceeds 2^32");
   if (channel.numel() != g.storage_size())
     fail(op, "channel " + channel.describe() + " does not hold the grid's " + std::to_string(g.storage_size()) +
                  " storage elements");
   abi::GridBoxParams p{};
-  p.dim_x = g.dims[0];
-  p.dim_y = g.dims[1];
-  p.dim_z = g.dims[2];
-  p.ring_x = g.ring[0];
-  p.ring_y = g.ring[1];
-  p.ring_z = g.ring[2];
-  p.nbx = g.bricks(0);
-  p.nby = g.bricks(1);
-  p.bz_shift = g.two_d() ? 0u : 3u;
+  p.grid_x = w.x;
+  p.grid_y = w.y;
+  p.grid_z = w.z;
   p.grid_off = static_cast<std::uint32_t>(channel.offset());
   return p;
 }
-
 
 // The box of a dense block: [D, H, W] or [1, D, H, W] -> extents (x, y, z).
 std::array<std::uint32_t, 3> block_extent(const Tensor& t, const Tensor& channel,

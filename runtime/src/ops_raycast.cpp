@@ -11,8 +11,6 @@
 #include "backend.hpp"
 #include "ops_support.hpp"
 #include "umwelt/error.hpp"
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
 #include "umwelt_raycast.h"
 
 namespace umwelt::ops {
@@ -43,20 +41,6 @@ void check_channel(Context& ctx, const GridGeometry& g, const Tensor& t, DType d
                  std::to_string(g.storage_size()) + " elements");
 }
 
-void check_geometry(const GridGeometry& g, const std::string& op) {
-  if (!(g.resolution > 0.f) || !std::isfinite(g.resolution) || !std::isfinite(1.0f / g.resolution))
-    fail(op, "grid resolution " + std::to_string(g.resolution) + " must be positive and finite");
-  for (int a = 0; a < 3; ++a) {
-    const auto i = static_cast<std::size_t>(a);
-    if (!std::isfinite(g.roi_min[i])) fail(op, "grid roi_min must be finite");
-    if (g.dims[i] < 1 || g.dims[i] > 16384)
-      fail(op, "grid dims[" + std::to_string(a) + "] = " + std::to_string(g.dims[i]) + " must be 1..16384");
-    if (g.ring[i] >= g.dims[i])
-      fail(op, "grid ring[" + std::to_string(a) + "] = " + std::to_string(g.ring[i]) + " must be below dims");
-  }
-  u32(g.storage_size(), op, "grid storage size");
-}
-
 void check_stats(Context& ctx, const Tensor& stats, const std::string& op) {
   check_view(ctx, stats, DType::u32, op, "stats");
   if (stats.numel() < kRayStats)
@@ -79,16 +63,16 @@ std::uint32_t check_rays(Context& ctx, const Tensor& points, const Tensor* origi
 
 abi::RayParams ray_params(const GridGeometry& g, const Tensor& points, const Tensor* origins, const RayOptions* o,
                           const std::string& op) {
+  const support::GridWords w = support::check_grid(g, op);
   abi::RayParams p{};
-  p.min_x = g.roi_min[0];
-  p.min_y = g.roi_min[1];
-  p.min_z = g.roi_min[2];
+  p.roi_x = g.roi_min[0];
+  p.roi_y = g.roi_min[1];
+  p.roi_z = g.roi_min[2];
   p.inv_res = 1.0f / g.resolution;
-  p.dim_ring_x = g.dims[0] | g.ring[0] << 16;
-  p.dim_ring_y = g.dims[1] | g.ring[1] << 16;
-  p.dim_ring_z = g.dims[2] | g.ring[2] << 16;
+  p.grid_x = w.x;
+  p.grid_y = w.y;
+  p.grid_z = w.z;
   p.pts_off = u32(points.offset(), op, "points offset");
-  if (g.two_d()) p.flags |= UMW_RAYF_TWO_D;
   if (origins) {
     p.org_off = u32(origins->offset(), op, "origins offset");
     if (origins->shape()[0] == 1) p.flags |= UMW_RAYF_ORIGIN_ONE;
@@ -117,7 +101,7 @@ Event ray_count(Context& ctx, const GridGeometry& g, const Tensor& points, const
                 const RayOptions& o, const Tensor& hits, const Tensor& passes, const Tensor& stats,
                 const ScanMarks* marks) {
   const std::string name = "ray_count";
-  check_geometry(g, name);
+  support::check_grid(g, name);
   const std::uint32_t n = check_rays(ctx, points, &origins, name);
   check_stats(ctx, stats, name);
   const bool counters = hits.buffer().valid() || passes.buffer().valid();
@@ -159,7 +143,7 @@ Event ray_count(Context& ctx, const GridGeometry& g, const Tensor& points, const
 Event scan_logodds(Context& ctx, const GridGeometry& g, const ScanMarks& marks, const Tensor& stats,
                    const Tensor& logodds, const LogOddsParams& lp) {
   const std::string name = "scan_logodds";
-  check_geometry(g, name);
+  support::check_grid(g, name);
   check_channel(ctx, g, marks.marks, DType::u32, name, "marks");
   check_view(ctx, marks.touched, DType::u32, name, "touched");
   check_stats(ctx, stats, name);
@@ -192,7 +176,7 @@ Event scan_logodds(Context& ctx, const GridGeometry& g, const ScanMarks& marks, 
 
 Event point_count(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& hits, const Tensor& stats) {
   const std::string name = "point_count";
-  check_geometry(g, name);
+  support::check_grid(g, name);
   const std::uint32_t n = check_rays(ctx, points, nullptr, name);
   check_channel(ctx, g, hits, DType::u32, name, "hits");
   check_stats(ctx, stats, name);
@@ -205,7 +189,7 @@ Event point_count(Context& ctx, const GridGeometry& g, const Tensor& points, con
 Event ray_visits(Context& ctx, const GridGeometry& g, const Tensor& points, const Tensor& origins,
                  const RayOptions& o, const Tensor& visits, const Tensor& info, const Tensor& stats) {
   const std::string name = "ray_visits";
-  check_geometry(g, name);
+  support::check_grid(g, name);
   const std::uint32_t n = check_rays(ctx, points, &origins, name);
   check_stats(ctx, stats, name);
   check_view(ctx, visits, DType::u32, name, "visits");

@@ -14,6 +14,7 @@
 #include "registry.hpp"
 #include "umwelt/context.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/grid.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::ops::support {
@@ -40,6 +41,14 @@ inline void check_dtype(const Tensor& t, std::initializer_list<DType> allowed, c
     if (t.dtype() == d) return;
   fail(op, std::string(name) + " " + t.describe() + " has an unsupported dtype");
 }
+
+// The one check of a grid geometry that every grid, raycast and elevation op
+// makes (runtime/src/grid.cpp; the limits: docs/RAYCAST.md), and the geometry
+// encoded as the kernels' UMW_GRID_FIELDS (kernels/shared/umwelt_grid.h).
+struct GridWords {
+  std::uint32_t x, y, z;
+};
+GridWords check_grid(const GridGeometry& g, const std::string& op);
 
 // Enqueues `entry` over `items` invocations, split so no dispatch exceeds the
 // device's work-group count limit. P starts with base, items.

@@ -1,6 +1,6 @@
 #pragma once
 // The kernel registry: every kernel family, its entry points, and the CPU
-// implementation of each. The OpenCL source ("cl:<family>") and the SPIR-V of
+// implementation of each (generated: see below). The OpenCL source ("cl:<family>") and the SPIR-V of
 // each entry ("spv:<entry>") are embedded under the same names.
 #include <cstdint>
 #include <span>
@@ -36,35 +36,11 @@ struct KernelFamily {
 std::span<const KernelFamily> kernel_families();
 const KernelEntry& kernel_entry(std::string_view name);
 
-// CPU implementations (runtime/src/cpu/*.cpp).
+// The tables are generated from the umwelt_add_family() declarations in
+// runtime/CMakeLists.txt (cmake/umwelt_families.cmake: families.cpp in the build
+// tree, which also declares the CPU implementations cpu::<entry>).
 namespace cpu {
-void fill(const CpuCall&);
-void copy(const CpuCall&);
-void unary(const CpuCall&);
-void binary(const CpuCall&);
-void reduce_blocks(const CpuCall&);
-void reduce_axis(const CpuCall&);
-void scatter_add(const CpuCall&);
-void conv3d_direct(const CpuCall&);
-void pool3d(const CpuCall&);
-void global_avgpool(const CpuCall&);
-void gemm_tiled(const CpuCall&);
-void conv3d_tiled(const CpuCall&);
 const char* conv3d_tiled_isa();  // the micro-kernel set in use: avx512, avx2 or generic
-void softmax(const CpuCall&);
-void softmax_wide(const CpuCall&);
-void gemm_small(const CpuCall&);
-void occupancy_input(const CpuCall&);
-void elevation_rays(const CpuCall&);
-void elevation_merge(const CpuCall&);
-void grid_fill(const CpuCall&);
-void grid_read(const CpuCall&);
-void grid_write(const CpuCall&);
-void ray_count(const CpuCall&);
-void ray_mark(const CpuCall&);
-void ray_visits(const CpuCall&);
-void point_count(const CpuCall&);
-void scan_logodds(const CpuCall&);
 }  // namespace cpu
 
 }  // namespace umwelt::detail

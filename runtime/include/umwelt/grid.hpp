@@ -2,7 +2,9 @@
 // Dense region-of-interest grids on the device: the geometry that the grid,
 // raycast and elevation kernel families share. Storage is a ring buffer of
 // 8x8x8 bricks (8x8 for 2-D grids); the layout and the exact traversal rules
-// are in kernels/shared/umwelt_ray.h and docs/RAYCAST.md.
+// are in kernels/shared/umwelt_grid.h, umwelt_ray.h and docs/RAYCAST.md; the
+// limits every op checks (dims 1..16384, ring < dims, storage < 2^32, a
+// positive finite resolution, a finite roi_min) in docs/RAYCAST.md.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -26,19 +28,10 @@ struct GridGeometry {
     return std::size_t{bricks(0)} * bricks(1) * (two_d() ? 1u : bricks(2)) * brick;
   }
   std::size_t voxels() const { return std::size_t{dims[0]} * dims[1] * dims[2]; }
-  // Storage index of ROI voxel (x, y, z); the caller keeps v < dims.
-  std::size_t index(std::uint32_t x, std::uint32_t y, std::uint32_t z) const {
-    const std::uint32_t v[3] = {x, y, z};
-    std::uint32_t p[3];
-    for (int i = 0; i < 3; ++i) {
-      const std::uint32_t w = v[i] + ring[static_cast<std::size_t>(i)];
-      p[i] = w >= dims[static_cast<std::size_t>(i)] ? w - dims[static_cast<std::size_t>(i)] : w;
-    }
-    const std::uint32_t zs = two_d() ? 0u : 3u;
-    const std::size_t brick = (std::size_t{p[2] >> zs} * bricks(1) + (p[1] >> 3)) * bricks(0) + (p[0] >> 3);
-    const std::size_t inner = ((std::size_t{p[2] & ((1u << zs) - 1u)} << 3 | (p[1] & 7u)) << 3) | (p[0] & 7u);
-    return (brick << (6 + zs)) | inner;
-  }
+  // Storage index of ROI voxel (x, y, z); the caller keeps v < dims. The
+  // layout of kernels/shared/umwelt_grid.h (umw_grid_index), for geometries
+  // within the limits every grid op checks (storage_size() < 2^32).
+  std::size_t index(std::uint32_t x, std::uint32_t y, std::uint32_t z) const;
 };
 
 }  // namespace umwelt

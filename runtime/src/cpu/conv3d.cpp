@@ -12,6 +12,7 @@
 #include "conv3d_tiled.hpp"
 #include "parallel.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_conv3d.h"
 
 namespace umwelt::detail::cpu {
 namespace {

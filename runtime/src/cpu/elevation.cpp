@@ -8,8 +8,6 @@
 #include <atomic>
 
 #include "parallel.hpp"
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
 
 namespace umwelt::detail::cpu {
 namespace {
@@ -52,8 +50,8 @@ void elevation_rays(const CpuCall& c) {
       const float* q = pts + 3u * std::size_t{i};
       const float* o = org + std::size_t{p.org_stride} * i;
       const std::uint32_t r =
-          abi::umw_elev_ray(o[0], o[1], o[2], q[0], q[1], q[2], p.roi_x, p.roi_y, p.roi_z, p.inv_res, p.dimx, p.dimy,
-                            p.ringx, p.ringy, p.nbx, p.nby, p.rmin, p.rmax, scan, p.scan_off, p.chan);
+          abi::umw_elev_ray(o[0], o[1], o[2], q[0], q[1], q[2], p.roi_x, p.roi_y, p.roi_z, p.inv_res, p.grid_x, p.grid_y,
+                            p.rmin, p.rmax, scan, p.scan_off, p.chan);
       for (std::uint32_t k = 0; k < UMW_ELEV_STATS; ++k) counts[k] += (r >> k) & 1u;
     }
     for (std::uint32_t k = 0; k < UMW_ELEV_STATS; ++k)

@@ -26,6 +26,7 @@
 
 #include "parallel.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_gemm.h"
 
 namespace umwelt::detail::cpu {
 namespace {

@@ -10,8 +10,7 @@
 #include <vector>
 
 #include "parallel.hpp"
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
+#include "umwelt_grid.h"
 
 namespace umwelt::detail::cpu {
 namespace {
@@ -30,16 +29,22 @@ void grid_box(const CpuCall& c) {
   const auto& p = params<abi::GridBoxParams>(c);
   std::uint32_t* grid = buffer<std::uint32_t>(c, 0) + p.grid_off;
   std::uint32_t* dense = op == BoxOp::fill ? nullptr : buffer<std::uint32_t>(c, 1) + p.dense_off;
-  const std::uint32_t brick_shift = 6u + p.bz_shift;
+  const std::uint32_t dim_x = abi::umw_grid_dim(p.grid_x), dim_y = abi::umw_grid_dim(p.grid_y),
+                      dim_z = abi::umw_grid_dim(p.grid_z);
+  const std::uint32_t ring_x = abi::umw_grid_ring(p.grid_x), ring_y = abi::umw_grid_ring(p.grid_y),
+                      ring_z = abi::umw_grid_ring(p.grid_z);
+  const std::uint32_t nbx = abi::umw_grid_bricks(dim_x), nby = abi::umw_grid_bricks(dim_y);
+  const std::uint32_t bz_shift = abi::umw_grid_bz_shift(p.grid_z);
+  const std::uint32_t brick_shift = 6u + bz_shift;
   // The part of a row inside the ROI, [k_lo, k_hi), and its runs.
   const std::int64_t vx0 = p.lo_x;
   const std::uint32_t k_lo = static_cast<std::uint32_t>(std::clamp<std::int64_t>(-vx0, 0, p.ext_x));
   const std::uint32_t k_hi =
-      static_cast<std::uint32_t>(std::clamp<std::int64_t>(std::int64_t{p.dim_x} - vx0, k_lo, p.ext_x));
+      static_cast<std::uint32_t>(std::clamp<std::int64_t>(std::int64_t{dim_x} - vx0, k_lo, p.ext_x));
   std::vector<Run> runs;
   for (std::uint32_t k = k_lo; k < k_hi;) {
-    const std::uint32_t px = abi::umw_grid_wrap(static_cast<std::uint32_t>(vx0 + k), p.ring_x, p.dim_x);
-    const std::uint32_t len = std::min({k_hi - k, 8u - (px & 7u), p.dim_x - px});
+    const std::uint32_t px = abi::umw_grid_wrap(static_cast<std::uint32_t>(vx0 + k), ring_x, dim_x);
+    const std::uint32_t len = std::min({k_hi - k, 8u - (px & 7u), dim_x - px});
     runs.push_back({k, ((px >> 3) << brick_shift) + (px & 7u), len});
     k += len;
   }
@@ -49,15 +54,15 @@ void grid_box(const CpuCall& c) {
   std::vector<std::uint32_t> ytab(p.ext_y), ztab(p.ext_z);
   for (std::uint32_t y = 0; y < p.ext_y; ++y) {
     const std::int64_t v = std::int64_t{p.lo_y} + y;
-    ytab[y] = v < 0 || v >= p.dim_y ? kOut
-                                    : abi::umw_grid_index(0, abi::umw_grid_wrap(static_cast<std::uint32_t>(v), p.ring_y, p.dim_y),
-                                                          0, p.nbx, p.nby, p.bz_shift);
+    ytab[y] = v < 0 || v >= dim_y ? kOut
+                                    : abi::umw_grid_index(0, abi::umw_grid_wrap(static_cast<std::uint32_t>(v), ring_y, dim_y),
+                                                          0, nbx, nby, bz_shift);
   }
   for (std::uint32_t z = 0; z < p.ext_z; ++z) {
     const std::int64_t v = std::int64_t{p.lo_z} + z;
-    ztab[z] = v < 0 || v >= p.dim_z ? kOut
-                                    : abi::umw_grid_index(0, 0, abi::umw_grid_wrap(static_cast<std::uint32_t>(v), p.ring_z, p.dim_z),
-                                                          p.nbx, p.nby, p.bz_shift);
+    ztab[z] = v < 0 || v >= dim_z ? kOut
+                                    : abi::umw_grid_index(0, 0, abi::umw_grid_wrap(static_cast<std::uint32_t>(v), ring_z, dim_z),
+                                                          nbx, nby, bz_shift);
   }
   // One row (y, z) of the box, x in [x0, x1).
   auto do_row = [&](std::uint32_t y, std::uint32_t z, std::uint32_t x0, std::uint32_t x1) {

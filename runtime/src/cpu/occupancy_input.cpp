@@ -4,6 +4,7 @@
 
 #include "parallel.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_occupancy_input.h"
 
 namespace umwelt::detail::cpu {
 namespace {

@@ -1,4 +1,4 @@
-// CPU implementation of the raycast family: the shared traversal of
+// CPU implementation of the raycast family: the shared ray walker of
 // umwelt_ray.h / umwelt_raycast.h (the same calls the devices make, so the
 // same voxels), oneTBB over rays, relaxed 32-bit atomic adds / max (integer
 // updates commute, so the grids do not depend on thread order).
@@ -10,8 +10,6 @@
 #include <vector>
 
 #include "parallel.hpp"
-#include "umwelt_abi.h"
-#include "umwelt_ray.h"
 #include "umwelt_raycast.h"
 
 namespace umwelt::detail::cpu {
@@ -34,18 +32,23 @@ inline std::uint32_t atomic_max(std::uint32_t& w, std::uint32_t v) {
   return old;
 }
 
+// The grid geometry of RayParams, decoded once per call.
 struct Geometry {
-  std::uint32_t dim[3], ring[3], bz_shift;
+  std::uint32_t word[3], dim[3], ring[3], nbx, nby, bz_shift;
   explicit Geometry(const abi::RayParams& p) {
-    const std::uint32_t dr[3] = {p.dim_ring_x, p.dim_ring_y, p.dim_ring_z};
+    const std::uint32_t w[3] = {p.grid_x, p.grid_y, p.grid_z};
     for (int i = 0; i < 3; ++i) {
-      dim[i] = dr[i] & 0xffffu;
-      ring[i] = dr[i] >> 16;
+      word[i] = w[i];
+      dim[i] = abi::umw_grid_dim(w[i]);
+      ring[i] = abi::umw_grid_ring(w[i]);
     }
-    bz_shift = (p.flags & UMW_RAYF_TWO_D) ? 0u : 3u;
+    nbx = abi::umw_grid_bricks(dim[0]);
+    nby = abi::umw_grid_bricks(dim[1]);
+    bz_shift = abi::umw_grid_bz_shift(p.grid_z);
   }
   std::uint32_t index(const int v[3]) const {
-    return abi::umw_ray_index(v[0], v[1], v[2], dim[0], dim[1], dim[2], ring[0], ring[1], ring[2], bz_shift);
+    return abi::umw_grid_voxel(static_cast<std::uint32_t>(v[0]), static_cast<std::uint32_t>(v[1]),
+                               static_cast<std::uint32_t>(v[2]), word[0], word[1], word[2]);
   }
 };
 
@@ -63,43 +66,9 @@ struct LocalStats {
   }
 };
 
-// Walks ray i and calls visit(voxel, is_hit) for every counted visit.
-// Returns the ray's flags (MISSED added when the walk reached no ROI voxel).
-// The general walk of umwelt_ray.h / umwelt_raycast.h, as the devices run it.
-template <class Visit>
-std::uint32_t walk_ray(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
-                       std::uint32_t i, Visit&& visit) {
-  const float* q = pts + 3u * std::size_t{i};
-  const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
-  umw_i64 q0[3] = {0, 0, 0}, q1[3] = {0, 0, 0};
-  std::uint32_t flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.min_x, p.min_y, p.min_z,
-                                             p.inv_res, p.r_min, p.r_max, q0, q1);
-  if (flags & UMW_RAY_DROPPED) return flags;
-  int cur[3], step[3], left[3], vox[3];
-  umw_i64 num[3], den[3];
-  int k = abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den,
-                             step, left);
-  const bool end_counts = !(flags & UMW_RAY_CUT) && !(p.flags & UMW_RAYF_IGNORE_END);
-  bool any = false;
-  while (k == 1) {
-    k = abi::umw_ray_walk(cur, num, den, step, left, g.dim[0], g.dim[1], g.dim[2], vox);
-    if (k == 0) break;
-    any = true;
-    if (k == 2 && !end_counts) break;
-    visit(vox, k == 2);
-  }
-  if (!any) flags |= UMW_RAY_MISSED;
-  return flags;
-}
-
-// The fast walk of umwelt_raycast.h (umw_ray_enter / umw_ray_advance, as
-// the devices run it in ray_count and ray_mark): the same decisions as the
-// general walk, with per-axis remaining steps, the wrapped physical
-// coordinate and exact crossing differences instead of per-step products.
+// Ray i on the walker of umwelt_ray.h, as the devices run it.
 struct Walker {
-  int rem[3], exits[3], step[3];
-  std::uint32_t phys[3];
-  umw_i64 e[3], s[3];
+  abi::UmwRay ray;
   std::uint32_t flags;
   bool end_counts;
 
@@ -108,15 +77,11 @@ struct Walker {
     const float* q = pts + 3u * std::size_t{i};
     const float* o = org + ((p.flags & UMW_RAYF_ORIGIN_ONE) ? 0u : 3u * std::size_t{i});
     umw_i64 q0[3] = {0, 0, 0}, q1[3] = {0, 0, 0};
-    flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.min_x, p.min_y, p.min_z, p.inv_res, p.r_min,
+    flags = abi::umw_ray_prepare(q[0], q[1], q[2], o[0], o[1], o[2], p.roi_x, p.roi_y, p.roi_z, p.inv_res, p.r_min,
                                  p.r_max, q0, q1);
     if (flags & UMW_RAY_DROPPED) return false;
-    int cur[3], left[3];
-    umw_i64 num[3], den[3];
-    if (!abi::umw_ray_setup(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], cur, num, den,
-                            step, left) ||
-        !abi::umw_ray_enter(cur, num, den, step, left, g.dim[0], g.dim[1], g.dim[2], g.ring[0], g.ring[1], g.ring[2],
-                            rem, exits, phys, e, s)) {
+    if (!abi::umw_ray_begin(&ray, q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], g.dim[0], g.dim[1], g.dim[2], g.ring[0],
+                            g.ring[1], g.ring[2])) {
       flags |= UMW_RAY_MISSED;
       return false;
     }
@@ -126,9 +91,9 @@ struct Walker {
 
   // One visit: visit(storage_index, is_hit). False when the ray is done.
   template <class Visit>
-  bool next(const Geometry& g, std::uint32_t nbx, std::uint32_t nby, Visit& visit) {
-    const std::uint32_t cell = abi::umw_grid_index(phys[0], phys[1], phys[2], nbx, nby, g.bz_shift);
-    const int k = abi::umw_ray_advance(rem, exits, phys, step, e, s, g.dim[0], g.dim[1], g.dim[2]);
+  bool next(const Geometry& g, Visit& visit) {
+    const std::uint32_t cell = abi::umw_ray_cell(&ray, g.nbx, g.nby, g.bz_shift);
+    const int k = abi::umw_ray_step(&ray, g.dim[0], g.dim[1], g.dim[2]);
     if (k == 2) {
       if (end_counts) visit(cell, true);
       return false;
@@ -146,11 +111,10 @@ template <class Visit>
 void walk_rays(const abi::RayParams& p, const Geometry& g, const float* pts, const float* org,
                const std::vector<std::uint32_t>& order, std::uint32_t begin, std::uint32_t b, std::uint32_t e,
                LocalStats& s, Visit&& visit) {
-  const std::uint32_t nbx = abi::umw_grid_bricks(g.dim[0]), nby = abi::umw_grid_bricks(g.dim[1]);
   Walker w;
   for (std::uint32_t k = b; k < e; ++k) {
     if (w.begin(p, g, pts, org, order.empty() ? begin + k : order[k]))
-      while (w.next(g, nbx, nby, visit)) {
+      while (w.next(g, visit)) {
       }
     s.count(w.flags);
   }
@@ -307,14 +271,23 @@ void ray_visits(const CpuCall& c) {
     for (std::uint32_t i = b; i < e; ++i) {
       std::uint32_t n = 0, extra = 0;
       std::uint32_t* out = visits + std::size_t{i} * max_visits * 3u;
-      std::uint32_t f = walk_ray(p, g, pts, org, i, [&](const int* v, bool hit) {
-        if (n < max_visits)
-          for (int a = 0; a < 3; ++a) out[3u * n + std::uint32_t(a)] = static_cast<std::uint32_t>(v[a]);
-        ++n;
-        ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
-        if (hit) extra |= UMW_RAY_HIT;
-      });
-      f |= extra;
+      Walker w;
+      if (w.begin(p, g, pts, org, i)) {
+        int k = 1;
+        while (k == 1) {
+          int v[3];
+          for (int a = 0; a < 3; ++a) v[a] = abi::umw_ray_roi(&w.ray, a, g.dim[a], g.ring[a]);
+          k = abi::umw_ray_step(&w.ray, g.dim[0], g.dim[1], g.dim[2]);
+          const bool hit = k == 2;
+          if (hit && !w.end_counts) break;
+          if (n < max_visits)
+            for (int a = 0; a < 3; ++a) out[3u * n + std::uint32_t(a)] = static_cast<std::uint32_t>(v[a]);
+          ++n;
+          ++s.c[hit ? UMW_STAT_HITS : UMW_STAT_PASSES];
+          if (hit) extra |= UMW_RAY_HIT;
+        }
+      }
+      std::uint32_t f = w.flags | extra;
       if (n > max_visits) f |= UMW_RAY_TRUNCATED;
       info[2u * i] = n;
       info[2u * i + 1u] = f;
@@ -335,7 +308,7 @@ void point_count(const CpuCall& c) {
     for (std::uint32_t i = b; i < e; ++i) {
       const float* q = pts + 3u * std::size_t{i};
       umw_i64 gq[3] = {0, 0, 0};
-      const std::uint32_t f = abi::umw_ray_quantize(q[0], q[1], q[2], p.min_x, p.min_y, p.min_z, p.inv_res, gq);
+      const std::uint32_t f = abi::umw_ray_quantize(q[0], q[1], q[2], p.roi_x, p.roi_y, p.roi_z, p.inv_res, gq);
       if (f) {
         s.count(f);
         continue;

@@ -7,6 +7,7 @@
 
 #include "parallel.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_reduce.h"
 
 namespace umwelt::detail::cpu {
 namespace {

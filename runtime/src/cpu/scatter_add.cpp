@@ -4,6 +4,7 @@
 
 #include "parallel.hpp"
 #include "umwelt_abi.h"
+#include "umwelt_scatter_add.h"
 
 namespace umwelt::detail::cpu {
 
