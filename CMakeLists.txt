@@ -22,6 +22,9 @@ option(UMWELT_WITH_VULKAN "Build the Vulkan backend" ${_vk_default})
 option(UMWELT_BUILD_TESTS "Build the tests" ON)
 option(UMWELT_BUILD_BENCH "Build the benchmarks" ON)
 option(UMWELT_WERROR "Treat warnings as errors" OFF)
+# Test fault injection (ContextOptions::fail, UMWELT_FAIL) is compiled in only when
+# asked for: scripts/run-tests and CI turn it on; a production build ignores UMWELT_FAIL.
+option(UMWELT_TEST_HOOKS "Compile in test-only fault injection" OFF)
 set(UMWELT_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
 if(UMWELT_WITH_OPENCL AND NOT OpenCL_FOUND)
@@ -36,6 +39,9 @@ find_package(Threads REQUIRED)
 # ONNX import (host/onnx): Debian's libonnx-dev and libprotobuf-dev.
 find_package(Protobuf REQUIRED)
 find_package(ONNX CONFIG REQUIRED)
+# Kernel-cache entries carry an HMAC-SHA256 (runtime/src/cache.cpp): Debian's libsodium-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
 
 add_library(umwelt_warnings INTERFACE)
 target_compile_options(umwelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
@@ -46,7 +52,10 @@ if(UMWELT_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+include(${PROJECT_SOURCE_DIR}/cmake/components.cmake)
 add_subdirectory(runtime)
+target_compile_definitions(umwelt PRIVATE UMWELT_TEST_HOOKS=$<BOOL:${UMWELT_TEST_HOOKS}>)
+target_link_libraries(umwelt PRIVATE PkgConfig::SODIUM)
 add_subdirectory(pipelines)
 add_subdirectory(host)
 if(UMWELT_BUILD_TESTS)
@@ -57,7 +66,9 @@ if(UMWELT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Package config so another project can find_package(umwelt) and link umwelt::umwelt.
+# Package config so another project can find_package(umwelt [COMPONENTS onnx io maps voxnet sim])
+# and link umwelt::umwelt and the components (cmake/umweltConfig.cmake.in).
+get_property(UMWELT_COMPONENTS GLOBAL PROPERTY UMWELT_COMPONENTS)
 include(CMakePackageConfigHelpers)
 install(EXPORT umweltTargets NAMESPACE umwelt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
 configure_package_config_file(cmake/umweltConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/umweltConfig.cmake
@@ -66,4 +77,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/umweltConfigVersion
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/umweltConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/umweltConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/umwelt)
 
-message(STATUS "umwelt ${PROJECT_VERSION}: opencl=${UMWELT_WITH_OPENCL} vulkan=${UMWELT_WITH_VULKAN}")
+message(STATUS "umwelt ${PROJECT_VERSION}: opencl=${UMWELT_WITH_OPENCL} vulkan=${UMWELT_WITH_VULKAN} test_hooks=${UMWELT_TEST_HOOKS}")

@@ -14,10 +14,24 @@ add_library(umwelt SHARED
   src/tensor.cpp
   src/cpu/backend_cpu.cpp
   src/nn/graph.cpp
-  src/nn/network.cpp)
+  src/nn/network.cpp
+  src/nn/passes.cpp
+  src/nn/registry.cpp
+  src/nn/ops/avgpool.cpp
+  src/nn/ops/batch_norm.cpp
+  src/nn/ops/binary.cpp
+  src/nn/ops/concat.cpp
+  src/nn/ops/conv.cpp
+  src/nn/ops/gemm.cpp
+  src/nn/ops/global_avgpool.cpp
+  src/nn/ops/maxpool.cpp
+  src/nn/ops/softmax.cpp
+  src/nn/ops/transpose.cpp
+  src/nn/ops/unary.cpp)
 add_library(umwelt::umwelt ALIAS umwelt)
+# Hidden by default: the ABI is what the public headers mark UMWELT_API (umwelt/export.hpp).
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-                                        CXX_VISIBILITY_PRESET default)
+                                        CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(umwelt
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>

@@ -29,6 +29,7 @@ target_link_libraries(umwelt_runtime_tests PRIVATE umwelt_test_support GTest::gt
 # The cache tests read the on-disk format directly.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_sources(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/cache.cpp)
+target_link_libraries(umwelt_runtime_tests PRIVATE PkgConfig::SODIUM)
 # The sgemm test calls the CPU GEMM (exported by the library) and reads the ABI header.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/kernels/shared)
 
@@ -60,6 +61,15 @@ add_test(NAME runtime COMMAND umwelt_runtime_tests)
 set_tests_properties(runtime PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600)
 add_test(NAME cli.devices COMMAND umwelt_cli devices)
 add_test(NAME cli.demo COMMAND umwelt_cli demo --size 300)
+# A production build ignores UMWELT_FAIL and says so; a test build reports it on.
+add_test(NAME cli.devices_fault_injection COMMAND umwelt_cli devices)
+if(UMWELT_TEST_HOOKS)
+  set(_fault_line "fault injection: on")
+else()
+  set(_fault_line "UMWELT_FAIL is set and ignored")
+endif()
+set_tests_properties(cli.devices_fault_injection PROPERTIES ENVIRONMENT "UMWELT_FAIL=alloc:1000000;UMWELT_LOG=quiet"
+                     PASS_REGULAR_EXPRESSION "${_fault_line}")
 add_test(NAME cli.bad_backend COMMAND umwelt_cli devices extra)
 set_tests_properties(cli.bad_backend PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.devices cli.demo PROPERTIES ENVIRONMENT "${test_env}")
@@ -76,13 +86,13 @@ endif()
 set_tests_properties(cli.devices_without_drivers PROPERTIES PASS_REGULAR_EXPRESSION "${why_missing}")
 
 # Network executor and ONNX import (with ONNX's own backend tests), once per backend.
-add_executable(umwelt_nn_tests nn/network_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp)
+add_executable(umwelt_nn_tests nn/network_test.cpp nn/passes_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp)
 target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx umwelt_io onnx_proto GTest::gtest_main)
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME nn.${backend} COMMAND umwelt_nn_tests --gtest_filter=*/${backend}_*:*/${backend})
   set_tests_properties(nn.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS nn)
 endforeach()
-add_test(NAME nn.files COMMAND umwelt_nn_tests --gtest_filter=OnnxImport.*:Npy.*)
+add_test(NAME nn.files COMMAND umwelt_nn_tests --gtest_filter=OnnxImport.*:Npy.*:Graph.*:PassRules.*)
 # `umwelt infer` on a model of ONNX's test data with an input written by numpy.
 set(infer_model /usr/share/libonnx-testdata/data/pytorch-converted/test_Conv2d/model.onnx)
 set(infer_dir ${CMAKE_CURRENT_BINARY_DIR}/infer)
@@ -230,6 +240,8 @@ if(TARGET umwelt_maps)
     set(UMWELT_VDB_PRINT "")
   endif()
   add_executable(umwelt_maps_tests maps/voxel_grid_test.cpp maps/elevation_map_test.cpp maps/vdb_store_test.cpp)
+  target_sources(umwelt_maps_tests PRIVATE maps/georeferenced_test.cpp)  # UTM-shifted maps equal maps at the origin
+  target_sources(umwelt_maps_tests PRIVATE maps/mapper_test.cpp)  # maps::Mapper, frame by frame
   target_link_libraries(umwelt_maps_tests PRIVATE umwelt_test_support umwelt_maps GTest::gtest_main)
   target_compile_definitions(umwelt_maps_tests PRIVATE UMWELT_MAPS_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/maps-scratch"
                                                        UMWELT_VDB_PRINT="${UMWELT_VDB_PRINT}")
@@ -240,7 +252,7 @@ if(TARGET umwelt_maps)
   add_test(NAME maps.vdb COMMAND umwelt_maps_tests --gtest_filter=VdbStore.*)
   set_tests_properties(maps.vdb PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 300 LABELS maps)
 endif()
-# The scene/sensor simulator (host/sim) and recordings (host/io/recording.hpp).
+# The scene/sensor simulator (host/sim) and recordings (umwelt/io/recording.hpp).
 add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp)
 target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io opencv_core opencv_imgcodecs GTest::gtest_main umwelt_warnings)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # the picture test reads the PNGs back
@@ -304,3 +316,30 @@ set_tests_properties(sim.cli_info_label_image PROPERTIES FIXTURES_REQUIRED sim_t
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png "PNG? no: text")
 add_test(NAME sim.cli_info_bad_image COMMAND umwelt_cli info ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png)
 set_tests_properties(sim.cli_info_bad_image PROPERTIES PASS_REGULAR_EXPRESSION "not an image OpenCV can read")
+
+# What each shared library exports (nm -D): the API its headers mark UMWELT_API, no
+# internals; libumwelt also the few internals tests/runtime calls (umwelt/export.hpp).
+add_test(NAME package.exports_runtime COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt>
+  "-DINTERNAL=^umwelt::(detail|ops::support)::" "-DALLOW=^umwelt::detail::(kernel_families|cpu::sgemm)"
+  "-DREQUIRE=umwelt::Context::Context(,umwelt::ops::conv3d(,umwelt::nn::Network::run(,typeinfo for umwelt::Error"
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_onnx COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_onnx>
+  "-DINTERNAL=^umwelt::onnx::(decode|dtype_name|read_file)\\(|::detail::" "-DREQUIRE=umwelt::onnx::load_model("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_io COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_io>
+  "-DINTERNAL=^umwelt::io::detail::" "-DREQUIRE=umwelt::io::read_point_cloud(,umwelt::io::RecordingWriter::finish("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_voxnet COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_voxnet>
+  "-DINTERNAL=::detail::" "-DREQUIRE=umwelt::voxnet::Classifier::classify("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+add_test(NAME package.exports_sim COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_sim>
+  "-DINTERNAL=^umwelt::sim::(render_camera|Camera|Appearance)|::detail::" "-DREQUIRE=umwelt::sim::AerialSim::scan("
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+if(TARGET umwelt_maps)
+  add_test(NAME package.exports_maps COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_maps>
+    "-DINTERNAL=^umwelt::maps::VdbStore::Impl|::detail::" "-DREQUIRE=umwelt::maps::VoxelGrid::insert_scan("
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+  set_tests_properties(package.exports_maps PROPERTIES LABELS package)
+endif()
+set_tests_properties(package.exports_runtime package.exports_onnx package.exports_io package.exports_voxnet
+                     package.exports_sim PROPERTIES LABELS package)

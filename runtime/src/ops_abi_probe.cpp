@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstring>
 
+#include "access.hpp"
 #include "backend.hpp"
 #include "ops_support.hpp"
 #include "umwelt/ops.hpp"
@@ -41,11 +42,11 @@ std::vector<std::uint32_t> abi_probe(Context& ctx, const std::string& params, co
     fill(ctx, out, 0xffffffffu);
     detail::Launch l;
     l.entry = &detail::kernel_entry("abi_probe_" + params);
-    l.buffers.push_back(out.buffer().shared_impl());
+    l.buffers.push_back(detail::Access::shared_impl(out.buffer()));
     l.params.resize(layout.size);
     std::memcpy(l.params.data(), words.data(), layout.size);
     l.count = 1;  // one invocation writes every field; base and items are probed like the rest
-    ctx.make_event({ctx.impl().dispatch(l)}).wait();
+    detail::Access::make_event(ctx, {detail::Access::impl(ctx).dispatch(l)}).wait();
     return out.download<std::uint32_t>();
   }
   support::fail(name, "no kernel parameter struct named `" + params + "`");

@@ -10,6 +10,9 @@ endif()
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 add_executable(fuzz_disk_cache disk_cache_fuzz.cpp ${root}/runtime/src/cache.cpp)
 target_include_directories(fuzz_disk_cache PRIVATE ${root}/runtime/src)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+target_link_libraries(fuzz_disk_cache PRIVATE PkgConfig::SODIUM)
 target_compile_options(fuzz_disk_cache PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
 target_link_options(fuzz_disk_cache PRIVATE -fsanitize=fuzzer,address,undefined)
 
@@ -37,7 +40,7 @@ foreach(format PLY PCD LAS)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
 
-# The recording index parsers and the simulator's configs (host/io/recording.hpp, host/sim/config.hpp).
+# The recording index parsers and the simulator's configs (umwelt/io/recording.hpp, umwelt/sim/config.hpp).
 add_executable(fuzz_recording recording_fuzz.cpp)
 target_link_libraries(fuzz_recording PRIVATE umwelt_sim umwelt_io)
 target_compile_options(fuzz_recording PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)

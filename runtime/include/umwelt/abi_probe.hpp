@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "umwelt/context.hpp"
+#include "umwelt/export.hpp"
 
 namespace umwelt {
 
@@ -28,13 +29,13 @@ struct AbiLayout {
 namespace ops {
 
 // Every kernel parameter struct with the C++ offset of each field.
-std::vector<AbiLayout> abi_layouts();
+UMWELT_API std::vector<AbiLayout> abi_layouts();
 
 // Dispatches the probe of struct `params` with `words` (the struct's bytes,
 // size / 4 words) as its parameters; returns each field's bits as the device
 // read it, in declaration order. Throws Error(invalid_argument) for an unknown
 // struct or a wrong word count.
-std::vector<std::uint32_t> abi_probe(Context& ctx, const std::string& params, const std::vector<std::uint32_t>& words);
+UMWELT_API std::vector<std::uint32_t> abi_probe(Context& ctx, const std::string& params, const std::vector<std::uint32_t>& words);
 
 }  // namespace ops
 }  // namespace umwelt

@@ -1,5 +1,13 @@
 #pragma once
 // A Context is one device of one backend, with its in-order work queue.
+//
+// Threads: a Context, and everything made on it (buffers, tensors, events,
+// networks, grids, maps), is used by one thread at a time; hand it to another
+// thread only with a happens-before (a mutex, a join). Separate contexts are
+// independent and may be created and used from parallel threads, on the same
+// device or on different backends (creation and discover_devices() are
+// serialised inside the library, because drivers such as PoCL do not allow
+// concurrent discovery). Error objects and DeviceInfo are plain values.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -7,12 +15,15 @@
 
 #include "umwelt/buffer.hpp"
 #include "umwelt/device.hpp"
+#include "umwelt/event.hpp"
+#include "umwelt/export.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt {
 namespace detail {
 class BackendImpl;
 struct DispatchRecord;
+struct Access;
 }  // namespace detail
 
 // How a context is chosen and set up. Empty / zero fields take the environment
@@ -27,37 +38,30 @@ struct ContextOptions {
   std::string cache_dir;             // kernel caches (UMWELT_CACHE_DIR; default $XDG_CACHE_HOME/umwelt)
   // Test-only fault injection (UMWELT_FAIL), comma separated: "opencl" makes that backend
   // fail to start, "vulkan:reduce" makes that kernel family fail to build there,
-  // "alloc:3" makes the 3rd allocation of the context fail.
+  // "alloc:3" makes the 3rd allocation of the context fail. Only in builds configured
+  // with -DUMWELT_TEST_HOOKS=ON (fault_injection_enabled()); elsewhere a non-empty
+  // value is an Error and UMWELT_FAIL is ignored.
   std::string fail;
 };
 
-// Completion and timing of submitted work. Cheap to copy.
-class Event {
- public:
-  Event() = default;
-  void wait() const;
-  bool done() const;
-  // Device time of the dispatches behind this event, in nanoseconds (waits first).
-  // OpenCL profiling events, Vulkan timestamp queries, or the CPU clock.
-  std::uint64_t device_ns() const;
-  std::size_t dispatch_count() const { return records_.size(); }
-  void append(const Event& other);
+// Whether this build has test fault injection (ContextOptions::fail, UMWELT_FAIL).
+UMWELT_API bool fault_injection_enabled();
 
- private:
-  friend class Context;
-  std::vector<std::shared_ptr<detail::DispatchRecord>> records_;
-};
-
-class Context {
+// Networks, grids and maps keep a reference to the Context they were made on,
+// so a Context cannot be copied or moved: create it where it lives (or hold it
+// in a std::unique_ptr / std::optional that is never reassigned while in use).
+class UMWELT_API Context {
  public:
   explicit Context(const ContextOptions& options = {});
   ~Context();
-  Context(Context&&) noexcept;
-  Context& operator=(Context&&) noexcept;
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
 
   Backend backend() const;
   const DeviceInfo& device() const;
-  // Why `auto` ran on cpu instead of the device it chose; empty otherwise.
+  // Why `auto` did not run on its first choice (each candidate that failed, in
+  // order: Vulkan GPUs, OpenCL GPUs, then software devices when allowed, then
+  // cpu); empty when the first choice started.
   const std::string& fallback_reason() const { return fallback_reason_; }
   std::uint32_t work_group_size() const;
 
@@ -67,13 +71,14 @@ class Context {
   std::uint64_t memory_budget() const;
 
   void flush();   // start everything recorded so far, without waiting
-  void finish();  // wait for everything submitted so far
+  void finish();  // wait for everything submitted so far (async downloads have then written their host memory)
 
-  // Internal: used by the kernel calls in ops.hpp.
+ private:
+  // Internal: the kernel calls reach these through detail::Access (runtime/src/access.hpp).
+  friend struct detail::Access;
   detail::BackendImpl& impl() const { return *impl_; }
   Event make_event(std::vector<std::shared_ptr<detail::DispatchRecord>> records) const;
 
- private:
   std::shared_ptr<detail::BackendImpl> impl_;
   std::string fallback_reason_;
 };

@@ -9,9 +9,11 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "umwelt/export.hpp"
+
 namespace umwelt {
 
-struct GridGeometry {
+struct UMWELT_API GridGeometry {
   // World position of the low corner of ROI voxel (0, 0, 0), and the voxel edge.
   std::array<float, 3> roi_min{0.f, 0.f, 0.f};
   float resolution = 0.25f;

@@ -3,15 +3,17 @@
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "umwelt/buffer.hpp"
+#include "umwelt/export.hpp"
 
 namespace umwelt {
 
 enum class DType { f32, i32, u32 };
-std::string_view to_string(DType t);
+UMWELT_API std::string_view to_string(DType t);
 constexpr std::size_t dtype_size(DType) { return 4; }
 
 using Shape = std::vector<std::size_t>;
@@ -19,7 +21,7 @@ using Shape = std::vector<std::size_t>;
 // A view of part of a buffer as an n-d array: element offset, shape and strides
 // (in elements). Strides of 0 repeat an element (broadcast). Views do not own
 // memory beyond sharing the buffer.
-class Tensor {
+class UMWELT_API Tensor {
  public:
   Tensor() = default;
   // A contiguous row-major view starting at element `offset`.
@@ -58,6 +60,32 @@ class Tensor {
     check_transfer(sizeof(T), numel());
     return buffer_.download_as<T>(offset_, numel());
   }
+  // Queued whole-view transfers (the contract of Buffer::upload_async): `data`
+  // stays alive and unchanged, and `out` untouched, until the Event completed.
+  template <class T>
+  Event upload_async(std::span<const T> data) const {
+    check_transfer(sizeof(T), data.size());
+    return buffer_.upload_async(data.data(), data.size_bytes(), offset_ * sizeof(T));
+  }
+  template <class T>
+  Event upload_async(const std::vector<T>& data) const {
+    return upload_async(std::span<const T>(data));
+  }
+  template <class T>
+  Event upload_async(std::vector<T>&& data) const = delete;  // a temporary is gone before the copy runs
+  // `out` must hold numel() elements.
+  template <class T>
+  Event download_async(std::span<T> out) const {
+    check_transfer(sizeof(T), out.size());
+    return buffer_.download_async(out.data(), out.size_bytes(), offset_ * sizeof(T));
+  }
+  // Resizes `out` to numel() elements, then queues the copy into it.
+  template <class T>
+  Event download_async(std::vector<T>& out) const {
+    check_transfer(sizeof(T), numel());
+    out.resize(numel());
+    return download_async(std::span<T>(out));
+  }
 
  private:
   void check_bounds() const;
@@ -70,9 +98,9 @@ class Tensor {
 };
 
 // Shape of NumPy broadcasting of a and b; throws invalid_argument if incompatible.
-Shape broadcast_shapes(const Shape& a, const Shape& b);
-std::string to_string(const Shape& s);
+UMWELT_API Shape broadcast_shapes(const Shape& a, const Shape& b);
+UMWELT_API std::string to_string(const Shape& s);
 // Product of the dimensions; throws invalid_argument if it overflows.
-std::size_t checked_numel(const Shape& shape);
+UMWELT_API std::size_t checked_numel(const Shape& shape);
 
 }  // namespace umwelt
