@@ -48,4 +48,14 @@ inline RaySet aerial_scan(std::uint64_t seed, std::size_t n = 20000) {
   return s;
 }
 
+// The benchmarks' scans: `count` seeds from 1000 on, made once and cycled.
+inline const std::vector<RaySet>& aerial_scans(int count = 4) {
+  static const std::vector<RaySet> s = [count] {
+    std::vector<RaySet> v;
+    for (int i = 0; i < count; ++i) v.push_back(aerial_scan(1000 + static_cast<std::uint64_t>(i)));
+    return v;
+  }();
+  return s;
+}
+
 }  // namespace umwelt::bench

@@ -41,14 +41,7 @@ constexpr std::uint32_t kSmallDim = 64;
 constexpr float kRes = 0.25f;
 constexpr int kScans = 4;  // different seeds, cycled
 
-const std::vector<RaySet>& scans() {
-  static const std::vector<RaySet> s = [] {
-    std::vector<RaySet> v;
-    for (int i = 0; i < kScans; ++i) v.push_back(umwelt::bench::aerial_scan(1000 + static_cast<std::uint64_t>(i)));
-    return v;
-  }();
-  return s;
-}
+const std::vector<RaySet>& scans() { return umwelt::bench::aerial_scans(kScans); }
 const RaySet& scan(std::size_t frame) { return scans()[frame % kScans]; }
 const std::vector<float>& origin(std::size_t frame) {
   static const std::vector<std::vector<float>> o = [] {

@@ -40,14 +40,7 @@ constexpr float kRes = 0.25f;
 constexpr float kRoiMin[3] = {-50.f, -50.f, -20.f};  // the sensor (40 m up) sits inside
 constexpr int kScans = 4;                            // different seeds, cycled
 
-const std::vector<RaySet>& scans() {
-  static const std::vector<RaySet> s = [] {
-    std::vector<RaySet> v;
-    for (int i = 0; i < kScans; ++i) v.push_back(umwelt::bench::aerial_scan(1000 + static_cast<std::uint64_t>(i)));
-    return v;
-  }();
-  return s;
-}
+const std::vector<RaySet>& scans() { return umwelt::bench::aerial_scans(kScans); }
 
 struct Result {
   std::vector<double> seconds;

@@ -17,14 +17,13 @@ add_library(umwelt SHARED
   src/nn/network.cpp
   src/nn/passes.cpp
   src/nn/registry.cpp
-  src/nn/ops/avgpool.cpp
   src/nn/ops/batch_norm.cpp
   src/nn/ops/binary.cpp
   src/nn/ops/concat.cpp
   src/nn/ops/conv.cpp
   src/nn/ops/gemm.cpp
   src/nn/ops/global_avgpool.cpp
-  src/nn/ops/maxpool.cpp
+  src/nn/ops/pool.cpp
   src/nn/ops/softmax.cpp
   src/nn/ops/transpose.cpp
   src/nn/ops/unary.cpp)
