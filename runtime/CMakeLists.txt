@@ -8,6 +8,7 @@ add_library(umwelt SHARED
   src/cache.cpp
   src/context.cpp
   src/device.cpp
+  src/file.cpp
   src/grid.cpp
   src/ops.cpp
   src/registry.cpp

@@ -24,7 +24,8 @@ add_executable(umwelt_runtime_tests
   runtime/fallback_test.cpp
   runtime/cache_test.cpp
   runtime/required_backends_test.cpp
-  runtime/sgemm_test.cpp)
+  runtime/sgemm_test.cpp
+  runtime/file_test.cpp)
 target_link_libraries(umwelt_runtime_tests PRIVATE umwelt_test_support GTest::gtest_main)
 # The cache tests read the on-disk format directly.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
