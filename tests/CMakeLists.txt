@@ -200,12 +200,13 @@ endif()
 # own (PCL's headers are slow to compile). A missing peer skips, or fails under
 # UMWELT_REQUIRE_PEERS=1 (CI).
 set(io_scratch ${CMAKE_CURRENT_BINARY_DIR}/io-scratch)
-add_executable(umwelt_io_tests io/point_cloud_test.cpp io/peers_test.cpp)
+add_executable(umwelt_io_tests io/point_cloud_test.cpp io/peers_test.cpp io/write_test.cpp)
 target_link_libraries(umwelt_io_tests PRIVATE umwelt_test_support umwelt_io GTest::gtest_main)
 target_compile_definitions(umwelt_io_tests PRIVATE UMWELT_IO_SCRATCH="${io_scratch}/main"
   UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_IO_PEERS_PY="${CMAKE_CURRENT_SOURCE_DIR}/io/peers.py")
 add_test(NAME io.point_cloud COMMAND umwelt_io_tests --gtest_filter=PointCloudIo.*:Lzf.*)
 add_test(NAME io.peers COMMAND umwelt_io_tests --gtest_filter=Peers*)
+add_test(NAME io.writes COMMAND umwelt_io_tests --gtest_filter=Writes.*)  # failed writes: all or nothing
 set_tests_properties(io.point_cloud PROPERTIES TIMEOUT 300 LABELS io)
 set_tests_properties(io.peers PROPERTIES TIMEOUT 300 LABELS "io;peer" ENVIRONMENT "${test_env}")
 # PCL's own CMake config drags in VTK, whose Debian config fails without MPI's

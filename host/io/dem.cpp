@@ -5,10 +5,12 @@
 #include <ogr_spatialref.h>
 
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <mutex>
 
 #include "umwelt/error.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::io {
 
@@ -35,8 +37,12 @@ void write_geotiff(const std::string& path, const Dem& dem) {
     throw Error(ErrorCode::invalid_argument, path + ": DEM size does not match its samples");
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
   if (!drv) throw Error(ErrorCode::io, path + ": GDAL has no GTiff driver");
+  // All or nothing (umwelt/file.hpp): GDAL writes the temporary file, which is
+  // checked after GDALClose and read back before it is renamed into place.
+  OutputFile file(path);
   CPLErrorReset();
-  std::unique_ptr<GDALDataset, Close> ds(drv->Create(path.c_str(), dem.width, dem.height, 1, GDT_Float32, nullptr));
+  std::unique_ptr<GDALDataset, Close> ds(
+      drv->Create(file.temp_path().c_str(), dem.width, dem.height, 1, GDT_Float32, nullptr));
   if (!ds) throw Error(ErrorCode::io, path + ": cannot create: " + last_error());
   double gt[6] = {dem.west, dem.resolution, 0, dem.north, 0, -dem.resolution};
   ds->SetGeoTransform(gt);
@@ -48,6 +54,19 @@ void write_geotiff(const std::string& path, const Dem& dem) {
   if (ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, dem.width, dem.height, const_cast<float*>(dem.z.data()), dem.width,
                                      dem.height, GDT_Float32, 0, 0) != CE_None)
     throw Error(ErrorCode::io, path + ": write failed: " + last_error());
+  CPLErrorReset();
+  ds.reset();  // GDALClose writes what GDAL buffered; it reports failure only through CPLError
+  if (CPLGetLastErrorType() >= CE_Failure) throw Error(ErrorCode::io, path + ": write failed: " + last_error());
+  Dem back;
+  try {
+    back = read_dem(file.temp_path());
+  } catch (const Error& e) {
+    throw Error(ErrorCode::io, path + ": write failed: the file written does not read back: " + e.what());
+  }
+  if (back.width != dem.width || back.height != dem.height ||
+      std::memcmp(back.z.data(), dem.z.data(), dem.z.size() * sizeof(float)) != 0)
+    throw Error(ErrorCode::io, path + ": write failed: the file written does not read back the same");
+  file.commit();
 }
 
 Dem read_dem(const std::string& path) {

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "point_cloud_detail.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::io {
 namespace {
@@ -179,8 +180,8 @@ void write_las(const std::string& path, const PointCloud& cloud, const LasOption
     for (int r = 0; r < 15; ++r) put<std::uint64_t>(h, 255 + 8 * r, by_return[r]);
   }
 
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(ErrorCode::io, path + ": cannot open for writing");
+  OutputFile file(path);  // all or nothing: a temporary file renamed into place, every write checked
+  std::ostream& out = file.stream();
   out.write(reinterpret_cast<const char*>(h.data()), static_cast<std::streamsize>(h.size()));
   std::vector<unsigned char> buf;
   const bool legacy = format < 6;
@@ -222,7 +223,7 @@ void write_las(const std::string& path, const PointCloud& cloud, const LasOption
     }
     out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
   }
-  if (!out) throw Error(ErrorCode::io, path + ": write failed");
+  file.commit();
 }
 
 }  // namespace umwelt::io

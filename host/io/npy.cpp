@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "umwelt/error.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::io {
 namespace {
@@ -159,14 +160,14 @@ void write_npy(const std::string& path, const Shape& shape, const std::vector<fl
   const std::size_t total = (10 + header.size() + 1 + 63) / 64 * 64;
   header.append(total - 10 - header.size() - 1, ' ');
   header += '\n';
-  std::ofstream f(path, std::ios::binary);
-  if (!f) throw Error(ErrorCode::io, path + ": cannot create");
+  OutputFile file(path);  // all or nothing: a temporary file renamed into place, every write checked
+  std::ostream& f = file.stream();
   const unsigned char pre[10] = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0, static_cast<unsigned char>(header.size() & 255),
                                  static_cast<unsigned char>(header.size() >> 8)};
   f.write(reinterpret_cast<const char*>(pre), 10);
   f << header;
   f.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(float)));
-  if (!f) throw Error(ErrorCode::io, path + ": write failed");
+  file.commit();
 }
 
 }  // namespace umwelt::io

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "point_cloud_detail.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::io {
 namespace {
@@ -245,8 +246,8 @@ void write_pcd(const std::string& path, const PointCloud& cloud, PcdFormat forma
   const std::size_t n = cloud.size();
   h += "\nWIDTH " + std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA ";
   h += format == PcdFormat::ascii ? "ascii\n" : format == PcdFormat::binary ? "binary\n" : "binary_compressed\n";
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(ErrorCode::io, path + ": cannot open for writing");
+  OutputFile file(path);  // all or nothing: a temporary file renamed into place, every write checked
+  std::ostream& out = file.stream();
   out << h;
   std::size_t stride = 0;
   for (const auto& f : fields) stride += scalar_size(f.type);
@@ -292,7 +293,7 @@ void write_pcd(const std::string& path, const PointCloud& cloud, PcdFormat forma
     out.write(reinterpret_cast<const char*>(sizes), 8);
     out.write(reinterpret_cast<const char*>(packed.data()), static_cast<std::streamsize>(packed.size()));
   }
-  if (!out) throw Error(ErrorCode::io, path + ": write failed");
+  file.commit();
 }
 
 }  // namespace umwelt::io

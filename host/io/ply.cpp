@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "point_cloud_detail.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::io {
 namespace {
@@ -232,8 +233,8 @@ void write_ply(const std::string& path, const PointCloud& cloud, PlyFormat forma
   static const char* names[] = {"char", "uchar", "short", "ushort", "int", "uint", "int64", "uint64", "float", "double"};
   for (const auto& f : fields) h += std::string("property ") + names[int(f.type)] + " " + f.name + "\n";
   h += "end_header\n";
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(ErrorCode::io, path + ": cannot open for writing");
+  OutputFile file(path);  // all or nothing: a temporary file renamed into place, every write checked
+  std::ostream& out = file.stream();
   out << h;
   const std::size_t n = cloud.size();
   if (format == PlyFormat::ascii) {
@@ -265,7 +266,7 @@ void write_ply(const std::string& path, const PointCloud& cloud, PlyFormat forma
       out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
     }
   }
-  if (!out) throw Error(ErrorCode::io, path + ": write failed");
+  file.commit();
 }
 
 }  // namespace umwelt::io

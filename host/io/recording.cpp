@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "umwelt/error.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::io {
 namespace fs = std::filesystem;
@@ -36,12 +37,8 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-void spill(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(ErrorCode::io, path + ": cannot open for writing");
-  out << text;
-  if (!out) throw Error(ErrorCode::io, path + ": write failed");
-}
+// All or nothing (umwelt/file.hpp): a failed write throws, naming the file and the cause.
+void spill(const std::string& path, const std::string& text) { write_file(path, text); }
 
 std::vector<std::string> split(const std::string& line, char sep) {
   std::vector<std::string> f;
