@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "umwelt/error.hpp"
+#include "umwelt/file.hpp"
 #include "umwelt/sim/labels.hpp"
 
 namespace umwelt::sim {
@@ -30,14 +32,19 @@ void paint(cv::Mat& img, cv::Mat& top, const io::PointCloud& c, double x0, doubl
   }
 }
 
+// Encoded in memory, then written all or nothing (umwelt/file.hpp): cv::imwrite
+// reports no failed write.
 void save(const std::string& path, const cv::Mat& img) {
+  std::vector<uchar> png;
   bool ok = false;
   try {
-    ok = cv::imwrite(path, img);
+    const std::string ext = std::filesystem::path(path).extension().string();  // the format, as imwrite chose it
+    ok = cv::imencode(ext.empty() ? ".png" : ext, img, png);
   } catch (const cv::Exception& e) {
-    throw Error(ErrorCode::io, path + ": cannot write the picture: " + e.what());
+    throw Error(ErrorCode::io, path + ": cannot encode the picture: " + e.what());
   }
-  if (!ok) throw Error(ErrorCode::io, path + ": cannot write the picture");
+  if (!ok) throw Error(ErrorCode::io, path + ": cannot encode the picture");
+  write_file(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 }  // namespace
 

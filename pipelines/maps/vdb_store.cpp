@@ -17,6 +17,7 @@
 #include <mutex>
 
 #include "umwelt/error.hpp"
+#include "umwelt/file.hpp"
 
 namespace umwelt::maps {
 namespace {
@@ -29,6 +30,13 @@ void init_openvdb() {
 }
 
 const char* dtype_name(DType d) { return d == DType::f32 ? "f32" : d == DType::i32 ? "i32" : "u32"; }
+
+// io::File's format from Archive's (protected) stream writer, onto any seekable stream.
+struct ArchiveWriter : openvdb::io::Archive {
+  void write_to(std::ostream& os, const openvdb::GridPtrVec& grids) const {
+    Archive::write(os, grids, /*seekable=*/true);
+  }
+};
 
 [[noreturn]] void fail(const std::string& why) { throw Error(ErrorCode::invalid_argument, "VdbStore: " + why); }
 
@@ -205,13 +213,16 @@ void VdbStore::write(const std::string& path) const {
   }
   openvdb::GridPtrVec grids;
   for (const auto& [name, c] : impl_->channels) grids.push_back(c.base());
+  // openvdb::io::File writes through an unchecked std::ofstream; the same bytes
+  // (Archive::write, seekable) go through OutputFile instead: all or nothing,
+  // every write checked (umwelt/file.hpp).
+  OutputFile file(path);
   try {
-    openvdb::io::File file(path);
-    file.write(grids);
-    file.close();
+    ArchiveWriter().write_to(file.stream(), grids);
   } catch (const openvdb::Exception& e) {
     throw Error(ErrorCode::io, "VdbStore: cannot write `" + path + "`: " + e.what());
   }
+  file.commit();
 }
 
 VdbStore VdbStore::read(const std::string& path) {

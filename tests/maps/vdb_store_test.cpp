@@ -12,6 +12,7 @@
 
 #include "support/backends.hpp"
 #include "support/compare.hpp"
+#include "support/write_faults.hpp"
 #include "umwelt/maps/vdb_store.hpp"
 
 namespace umwelt::test {
@@ -90,6 +91,27 @@ TEST(VdbStore, PatchAroundAWorldPosition) {
       for (std::int64_t x = p.box.lo[0]; x < p.box.hi(0); ++x) ASSERT_EQ(p.at(x, y, z), a.at(x, y, z));
   std::printf("VdbStore: %zu active voxels of 80^3 in %llu bytes (memUsage)\n", s.active_voxels("hits"),
               static_cast<unsigned long long>(s.bytes()));
+}
+
+// openvdb::io::File::close() reports no failed write: the store's own writer must.
+TEST(VdbStore, FailedWriteThrowsAndLeavesNoFile) {
+  std::mt19937 rng(5);
+  VdbStore s(0.25f);
+  s.store("hits", random_block({{0, 0, 0}, {64, 64, 32}}, DType::u32, rng));
+  const std::filesystem::path d = fresh_folder("vdb");
+  std::filesystem::create_symlink("/dev/full", d / "map.vdb");
+  const std::string full = (d / "map.vdb").string();
+  expect_write_error([&] { s.write(full); }, full, "No space left on device");
+  EXPECT_EQ(names_in(d), std::set<std::string>{"map.vdb"});
+  const std::string half = (d / "half.vdb").string();
+  {
+    FileSizeLimit limit(16 * 1024);
+    expect_write_error([&] { s.write(half); }, half, "File too large");
+  }
+  EXPECT_EQ(names_in(d), std::set<std::string>{"map.vdb"});  // no truncated half.vdb, no temporary file
+  s.write(half);
+  EXPECT_GT(std::filesystem::file_size(half), 16u * 1024);
+  EXPECT_EQ(VdbStore::read(half).active_voxels("hits"), s.active_voxels("hits"));
 }
 
 TEST(VdbStore, WritesFilesThatVdbPrintOpensAndReadsThemBack) {
