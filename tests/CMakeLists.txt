@@ -121,6 +121,17 @@ set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
 set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[2,3,5,5,5\\]")
 
+# Failed writes (umwelt/file.hpp): non-zero, naming the file and the cause; an output
+# that cannot be written is refused before the model runs (no `time` line).
+add_test(NAME cli.infer_output_full COMMAND /bin/sh -c
+  "$<TARGET_FILE:umwelt_cli> infer ${infer_model} --input ${infer_dir}/x.npy --output /dev/full --backend cpu 2>&1; echo rc=$?")
+set_tests_properties(cli.infer_output_full PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
+  PASS_REGULAR_EXPRESSION "/dev/full: cannot write: No space left on device.*rc=1" FAIL_REGULAR_EXPRESSION "wrote ")
+add_test(NAME cli.infer_output_unwritable COMMAND /bin/sh -c
+  "$<TARGET_FILE:umwelt_cli> infer ${infer_model} --input ${infer_dir}/x.npy --output /proc/y.npy --backend cpu 2>&1; echo rc=$?")
+set_tests_properties(cli.infer_output_unwritable PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
+  PASS_REGULAR_EXPRESSION "/proc/y.npy: cannot create: .*rc=1" FAIL_REGULAR_EXPRESSION "time ")
+
 # Without --backend the commands take UMWELT_BACKEND, and an unknown name is an error.
 add_test(NAME cli.infer_env_backend COMMAND umwelt_cli infer ${infer_model} --input ${infer_dir}/x.npy)
 set_tests_properties(cli.infer_env_backend PROPERTIES FIXTURES_REQUIRED infer_x
@@ -303,6 +314,9 @@ set_tests_properties(sim.cli_info_scout PROPERTIES FIXTURES_REQUIRED sim_scout
   PASS_REGULAR_EXPRESSION "scenario `scout`.*poses: 2.*images: 2")
 set_tests_properties(sim.cli_info_dem PROPERTIES FIXTURES_REQUIRED sim_scout
   PASS_REGULAR_EXPRESSION "DEM 481 x 481 samples, resolution 1 m.*UTM zone 17N")
+add_test(NAME sim.cli_unwritable_out COMMAND umwelt_cli simulate aerial --scans 2 --out /proc)  # refused before simulating
+set_tests_properties(sim.cli_unwritable_out PROPERTIES
+  PASS_REGULAR_EXPRESSION "/proc: cannot write into the folder" FAIL_REGULAR_EXPRESSION "aerial: [0-9]+ scans")
 add_test(NAME sim.cli_bad_scenario COMMAND umwelt_cli simulate forest)
 set_tests_properties(sim.cli_bad_scenario PROPERTIES WILL_FAIL TRUE)
 add_test(NAME sim.cli_bad_scenario_message COMMAND umwelt_cli simulate forest)
@@ -319,6 +333,22 @@ if(TARGET umwelt_maps)
   add_test(NAME map.cli_aerial COMMAND umwelt_cli map ${sim_dir}/aerial --out ${sim_dir}/aerial-map --size 160,160,96)
   set_tests_properties(map.cli_aerial PROPERTIES FIXTURES_REQUIRED sim_aerial ENVIRONMENT "${test_env}"
     PASS_REGULAR_EXPRESSION "map: 2 frames, [1-9][0-9]+ rays, [1-9][0-9]+ voxel visits on [a-z]+ .*; 0 rays dropped.*vdb: [^\n]*aerial-map/map.vdb.*picture: [^\n]*aerial-map/map.png")
+  # Outputs appear only when the run succeeds, each all or nothing; an output folder that
+  # cannot be written is refused before the computation (no `map: N frames` line).
+  set(map_fail ${sim_dir}/map-fail)
+  add_test(NAME map.cli_full_vdb COMMAND /bin/sh -c "rm -rf ${map_fail}/full && mkdir -p ${map_fail}/full && \
+    ln -s /dev/full ${map_fail}/full/map.vdb && $<TARGET_FILE:umwelt_cli> map ${sim_dir}/aerial --out ${map_fail}/full \
+    --size 160,160,96 2>&1; echo rc=$?; ls ${map_fail}/full")
+  set_tests_properties(map.cli_full_vdb PROPERTIES FIXTURES_REQUIRED sim_aerial ENVIRONMENT "${test_env}"
+    PASS_REGULAR_EXPRESSION "full/map.vdb: cannot write: No space left on device.*rc=1\nmap.vdb" FAIL_REGULAR_EXPRESSION "map\\.png")
+  add_test(NAME map.cli_no_hits_writes_nothing COMMAND /bin/sh -c "rm -rf ${map_fail}/none && \
+    $<TARGET_FILE:umwelt_cli> map ${sim_dir}/aerial --out ${map_fail}/none --size 160,160,96 --max-range 0.001 2>&1; \
+    echo rc=$?; ls -A ${map_fail}/none; echo listed")
+  set_tests_properties(map.cli_no_hits_writes_nothing PROPERTIES FIXTURES_REQUIRED sim_aerial ENVIRONMENT "${test_env}"
+    PASS_REGULAR_EXPRESSION "no ray hit anything.*rc=1\nlisted" FAIL_REGULAR_EXPRESSION "map\\.(vdb|png)\n")
+  add_test(NAME map.cli_unwritable_out COMMAND umwelt_cli map ${sim_dir}/aerial --out /proc --size 160,160,96)
+  set_tests_properties(map.cli_unwritable_out PROPERTIES FIXTURES_REQUIRED sim_aerial ENVIRONMENT "${test_env}"
+    PASS_REGULAR_EXPRESSION "/proc: cannot write into the folder" FAIL_REGULAR_EXPRESSION "map: [0-9]+ frames")
   add_test(NAME map.cli_not_a_recording COMMAND umwelt_cli map ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(map.cli_not_a_recording PROPERTIES PASS_REGULAR_EXPRESSION "is not a recording")
   add_test(NAME map.cli_bogus_backend COMMAND umwelt_cli map ${sim_dir}/aerial --out ${sim_dir}/bogus-map)

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "commands/commands.hpp"
+#include "umwelt/file.hpp"
 #include "umwelt/io/npy.hpp"
 #include "umwelt/onnx/import.hpp"
 #include "umwelt/umwelt.hpp"
@@ -54,6 +55,7 @@ int infer(const std::vector<std::string>& args) {
     std::fputs(kInferUsage, stderr);
     return 2;
   }
+  if (!output_path.empty()) check_writable_file(output_path);  // before the computation, not after it
   const io::NpyArray array = io::read_npy(input_path);
   nn::HostTensor x{array.shape, io::to_f32(array)};
   onnx::ImportOptions options;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "commands/commands.hpp"
+#include "umwelt/file.hpp"
 #include "umwelt/io/recording.hpp"
 #include "umwelt/maps/mapper.hpp"
 #include "umwelt/maps/vdb_store.hpp"
@@ -62,8 +63,14 @@ struct Column {
   std::uint32_t occupied = 0;
 };
 
-// The two panels of map.png from the store's hit voxels.
-void write_picture(const maps::VdbStore& store, float res, const std::string& path) {
+// The two panels of map.png from the store's hit voxels, encoded as PNG (and a
+// line that describes them): drawn before anything is written, so that a run
+// that cannot draw its map writes nothing.
+struct Picture {
+  std::vector<std::uint8_t> png;
+  std::string caption;
+};
+Picture draw_picture(const maps::VdbStore& store, float res) {
   std::map<std::pair<std::int32_t, std::int32_t>, Column> cols;
   std::int32_t lo[2] = {std::numeric_limits<std::int32_t>::max(), std::numeric_limits<std::int32_t>::max()};
   std::int32_t hi[2] = {std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::min()};
@@ -97,9 +104,14 @@ void write_picture(const maps::VdbStore& store, float res, const std::string& pa
   b.setTo(cv::Scalar(0, 0, 0), seen == 0);
   cv::hconcat(a, cv::Mat(h, 4, CV_8UC3, cv::Scalar(255, 255, 255)), out);
   cv::hconcat(out, b, out);
-  if (!cv::imwrite(path, out)) throw Error(ErrorCode::invalid_argument, "map: cannot write `" + path + "`");
-  std::printf("picture: %s (%d x %d columns of %.2f m; left: top height %.1f..%.1f m, right: occupied voxels per column)\n",
-              path.c_str(), w, h, double(res), zlo * double(res), (zhi + 1) * double(res));
+  Picture p;
+  if (!cv::imencode(".png", out, p.png)) throw Error(ErrorCode::io, "map: cannot encode the picture as PNG");
+  char caption[160];
+  std::snprintf(caption, sizeof caption,
+                "(%d x %d columns of %.2f m; left: top height %.1f..%.1f m, right: occupied voxels per column)", w, h,
+                double(res), zlo * double(res), (zhi + 1) * double(res));
+  p.caption = caption;
+  return p;
 }
 
 }  // namespace
@@ -127,7 +139,7 @@ int map(const std::vector<std::string>& args) {
   if (dir.empty()) bad("which recording?");
   if (!io::is_recording(dir)) bad("`" + dir + "` is not a recording (no recording.json; see docs/RECORDINGS.md)");
   if (out.empty()) out = dir;
-  std::filesystem::create_directories(out);
+  check_writable_folder(out);  // before the computation, not after it
   const io::Recording rec = io::read_recording(dir);
   if (rec.frames.empty()) bad("recording `" + dir + "` has no frames");
 
@@ -166,7 +178,17 @@ int map(const std::vector<std::string>& args) {
   const std::string vdb = (std::filesystem::path(out) / "map.vdb").string();
   const maps::VdbStore& store = mapper.store();
   const maps::MapperTotals& sum = mapper.totals();
+  const Picture picture = draw_picture(store, res);
+  const std::string png = (std::filesystem::path(out) / "map.png").string();
+  // Outputs only once the run has succeeded; each all or nothing (umwelt/file.hpp).
   store.write(vdb);
+  try {
+    write_file(png, std::string_view(reinterpret_cast<const char*>(picture.png.data()), picture.png.size()));
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(vdb, ec);  // no map without its picture: the run failed
+    throw;
+  }
   std::printf("map: %zu frames, %llu rays, %llu voxel visits on %s (%s); %llu rays dropped, %llu outside the ROI\n",
               rec.frames.size(), static_cast<unsigned long long>(sum.points), static_cast<unsigned long long>(sum.visits),
               std::string(to_string(ctx.backend())).c_str(), ctx.device().name.c_str(),
@@ -177,7 +199,7 @@ int map(const std::vector<std::string>& args) {
               size[1], size[2], double(res), double(mapper.grid().bytes()) / (1 << 20), store.active_voxels("hits"),
               double(store.bytes()) / (1 << 20));
   std::printf("vdb: %s\n", vdb.c_str());
-  write_picture(store, res, (std::filesystem::path(out) / "map.png").string());
+  std::printf("picture: %s %s\n", png.c_str(), picture.caption.c_str());
   return 0;
 }
 

@@ -8,6 +8,7 @@
 
 #include "commands/commands.hpp"
 #include "umwelt/error.hpp"
+#include "umwelt/file.hpp"
 #include "umwelt/io/dem.hpp"
 #include "umwelt/io/recording.hpp"
 #include "umwelt/sim/aerial.hpp"
@@ -77,6 +78,7 @@ int simulate(const std::vector<std::string>& args) {
       return 2;
     }
   }
+  check_writable_folder(out);  // before the computation, not after it
   const auto t0 = std::chrono::steady_clock::now();
   const std::string picture = (std::filesystem::path(out) / "picture.png").string();
   std::size_t points = 0;
