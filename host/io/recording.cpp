@@ -205,6 +205,7 @@ RecordingWriter::RecordingWriter(const std::string& dir, const std::string& scen
       fail(dir, "exists, is not empty and is not a recording: choose a new or empty folder");
     }
   }
+  check_writable_folder(dir);  // a folder that cannot be written fails here, not after the first frame
   fs::create_directories(fs::path(dir) / "frames", ec);
   if (ec) throw Error(ErrorCode::io, dir + ": cannot create the folder: " + ec.message());
 }
