@@ -63,7 +63,11 @@ T clamp_to(double v) {
 }  // namespace
 
 void RowSink::append() {
-  if (!std::isfinite(v[c_x]) || !std::isfinite(v[c_y]) || !std::isfinite(v[c_z])) {
+  // A point with any non-finite coordinate, its ray origin's included, is dropped
+  // and counted: one bad point costs that point, never its frame.
+  const bool bad_origin =
+      has_[c_ox] && (!std::isfinite(v[c_ox]) || !std::isfinite(v[c_oy]) || !std::isfinite(v[c_oz]));
+  if (!std::isfinite(v[c_x]) || !std::isfinite(v[c_y]) || !std::isfinite(v[c_z]) || bad_origin) {
     ++c_.dropped_nonfinite;
     return;
   }

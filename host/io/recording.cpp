@@ -1,6 +1,7 @@
 // Recordings: frames + poses + calibration in a folder (docs/RECORDINGS.md).
 #include "umwelt/io/recording.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -92,6 +93,15 @@ Pose pose_of(const std::vector<std::string>& f, const std::string& where) {
   return {v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]};
 }
 
+// Poses come at increasing times (interpolation between them needs it): the last
+// one read must be later than the one before.
+void check_time_order(const std::vector<Pose>& poses, const std::string& where) {
+  const std::size_t n = poses.size();
+  if (n >= 2 && !(poses[n - 1].t > poses[n - 2].t))
+    fail(where, "time " + fmt(poses[n - 1].t) + " is not after the previous pose's " + fmt(poses[n - 2].t) +
+                    " (poses must come at increasing times)");
+}
+
 std::vector<std::string> lines_of_text(const std::string& text) {
   std::vector<std::string> l = split(text, '\n');
   if (!l.empty() && l.back().empty()) l.pop_back();
@@ -120,8 +130,11 @@ std::vector<Pose> parse_poses_csv(const std::string& text, const std::string& wh
   if (lines.empty() || lines[0] != "t,x,y,z,qx,qy,qz,qw")
     fail(what, "line 1: expected the header `t,x,y,z,qx,qy,qz,qw`");
   std::vector<Pose> poses;
-  for (std::size_t i = 1; i < lines.size(); ++i)
-    poses.push_back(pose_of(split(lines[i], ','), what + ": line " + std::to_string(i + 1)));
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::string where = what + ": line " + std::to_string(i + 1);
+    poses.push_back(pose_of(split(lines[i], ','), where));
+    check_time_order(poses, where);
+  }
   return poses;
 }
 
@@ -141,7 +154,9 @@ std::vector<Pose> parse_tum(const std::string& text, const std::string& what) {
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const auto w = words(lines[i]);
     if (w.empty() || w[0][0] == '#') continue;
-    poses.push_back(pose_of(w, what + ": line " + std::to_string(i + 1)));
+    const std::string where = what + ": line " + std::to_string(i + 1);
+    poses.push_back(pose_of(w, where));
+    check_time_order(poses, where);
   }
   return poses;
 }
@@ -149,9 +164,22 @@ std::vector<Pose> parse_tum(const std::string& text, const std::string& what) {
 std::vector<Pose> read_tum(const std::string& path) { return parse_tum(slurp(path), path); }
 
 namespace {
+// Every path a recording names stays inside its folder: relative, without a `..`
+// component, and without control characters (a NUL would cut the path short).
 void check_inside(const std::string& file, const std::string& where) {
-  if (file.empty() || file.find("..") != std::string::npos || file[0] == '/')
-    fail(where, "file `" + file + "` is not a path inside the recording");
+  bool ok = !file.empty();
+  for (unsigned char c : file) ok = ok && c >= 0x20 && c != 0x7f;
+  const fs::path p(file);
+  ok = ok && !p.is_absolute() && !p.has_root_name() && !p.has_root_directory();
+  for (const fs::path& part : p) ok = ok && part != "..";
+  if (ok) return;
+  std::string shown;  // control characters escaped: the message must not carry them
+  for (unsigned char c : file) {
+    char esc[8];
+    std::snprintf(esc, sizeof esc, "\\x%02x", c);
+    shown += c >= 0x20 && c != 0x7f ? std::string(1, char(c)) : std::string(esc);
+  }
+  fail(where, "file `" + shown + "` is not a path inside the recording");
 }
 }  // namespace
 
@@ -181,8 +209,7 @@ std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::stri
     const auto f = split(lines[i], ',');
     if (f.size() != 6) fail(where, "expected 6 fields, found " + std::to_string(f.size()));
     if (count(f[0], where) != i - 1) fail(where, "index " + f[0] + " out of order");
-    if (f[1].empty() || f[1].find("..") != std::string::npos || f[1][0] == '/')
-      fail(where, "frame file `" + f[1] + "` is not a path inside the recording");
+    check_inside(f[1], where);
     frames.push_back({f[1], number(f[2], where), number(f[3], where), count(f[4], where), f[5]});
   }
   return frames;
@@ -275,6 +302,78 @@ bool is_recording(const std::string& dir) {
   return fs::is_directory(dir, ec) && fs::is_regular_file(fs::path(dir) / "recording.json", ec);
 }
 
+namespace {
+// Typed access to the index files' JSON: every error names the file, the key and
+// the type expected (and what was found), never a bare nlohmann message.
+std::string found(const json& v) {
+  if (v.is_array()) return "an array of " + std::to_string(v.size()) + " values";
+  if (v.is_object()) return "an object";
+  std::string d = v.dump();
+  if (d.size() > 40) d = d.substr(0, 37) + "...";
+  return "`" + d + "`";
+}
+
+[[noreturn]] void wrong(const std::string& file, const std::string& key, const std::string& expected,
+                        const json& v) {
+  fail(file, "`" + key + "`: expected " + expected + ", found " + found(v));
+}
+
+const json& member(const json& obj, const std::string& file, const std::string& key, const std::string& expected) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) fail(file, "`" + key + "` is missing (expected " + expected + ")");
+  return *it;
+}
+
+std::string string_at(const json& obj, const std::string& file, const std::string& key) {
+  const json& v = member(obj, file, key, "a string");
+  if (!v.is_string()) wrong(file, key, "a string", v);
+  return v.get<std::string>();
+}
+
+// A file the recording names: a string, a path inside the folder.
+std::string path_at(const json& obj, const std::string& file, const std::string& key) {
+  const std::string f = string_at(obj, file, key);
+  check_inside(f, file + ": `" + key + "`");
+  return f;
+}
+
+double number_of(const json& v, const std::string& file, const std::string& key) {
+  if (!v.is_number() || !std::isfinite(v.get<double>())) wrong(file, key, "a finite number", v);
+  return v.get<double>();
+}
+
+std::array<double, 16> matrix_of(const json& v, const std::string& file, const std::string& key) {
+  constexpr const char* kExpected = "an array of 16 numbers (a row-major 4x4 matrix)";
+  if (!v.is_array() || v.size() != 16) wrong(file, key, kExpected, v);
+  std::array<double, 16> m{};
+  for (std::size_t i = 0; i < 16; ++i) m[i] = number_of(v[i], file, key + "[" + std::to_string(i) + "]");
+  return m;
+}
+
+Calibration read_calibration(const std::string& file) {
+  const json c = parse_json(file);
+  if (!c.is_object()) fail(file, "expected a JSON object, found " + found(c));
+  Calibration cal;
+  cal.sensor = string_at(c, file, "sensor");
+  cal.sensor_to_body = matrix_of(member(c, file, "sensor_to_body", "16 numbers"), file, "sensor_to_body");
+  const json& params = member(c, file, "parameters", "an object of numbers");
+  if (!params.is_object()) wrong(file, "parameters", "an object of numbers", params);
+  for (const auto& [name, v] : params.items()) cal.parameters[name] = number_of(v, file, "parameters." + name);
+  const json& labels = member(c, file, "label_names", "an array of strings");
+  if (!labels.is_array()) wrong(file, "label_names", "an array of strings", labels);
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (!labels[i].is_string()) wrong(file, "label_names[" + std::to_string(i) + "]", "a string", labels[i]);
+    cal.label_names.push_back(labels[i].get<std::string>());
+  }
+  if (c.contains("transforms")) {
+    const json& t = c.at("transforms");
+    if (!t.is_object()) wrong(file, "transforms", "an object of 4x4 matrices", t);
+    for (const auto& [name, v] : t.items()) cal.transforms[name] = matrix_of(v, file, "transforms." + name);
+  }
+  return cal;
+}
+}  // namespace
+
 Recording read_recording(const std::string& dir) {
   const fs::path d(dir);
   const std::string rpath = (d / "recording.json").string();
@@ -282,33 +381,22 @@ Recording read_recording(const std::string& dir) {
   Recording rec;
   rec.dir = dir;
   const json r = parse_json(rpath);
-  try {
-    if (!r.is_object() || r.value("format", "") != "umwelt-recording")
-      fail(rpath, "`format` is not \"umwelt-recording\"");
-    if (r.at("version").get<int>() != 1) fail(rpath, "version " + r.at("version").dump() + " is not supported (1 is)");
-    rec.scenario = r.at("scenario").get<std::string>();
-    rec.seed = r.at("seed").get<std::uint64_t>();
-    const std::string cpath = (d / r.at("calibration").get<std::string>()).string();
-    const json c = parse_json(cpath);
-    try {
-      rec.calibration.sensor = c.at("sensor").get<std::string>();
-      rec.calibration.sensor_to_body = c.at("sensor_to_body").get<std::array<double, 16>>();
-      rec.calibration.parameters = c.at("parameters").get<std::map<std::string, double>>();
-      rec.calibration.label_names = c.at("label_names").get<std::vector<std::string>>();
-      if (c.contains("transforms"))
-        rec.calibration.transforms = c.at("transforms").get<std::map<std::string, std::array<double, 16>>>();
-    } catch (const json::exception& e) {
-      fail(cpath, e.what());
-    }
-    rec.poses = read_poses_csv((d / r.at("poses").get<std::string>()).string());
-    const std::string fpath = (d / r.at("frames").get<std::string>()).string();
-    rec.frames = parse_frames_csv(slurp(fpath), fpath);
-    if (r.contains("images")) {
-      const std::string ipath = (d / r.at("images").get<std::string>()).string();
-      rec.images = parse_images_csv(slurp(ipath), ipath);
-    }
-  } catch (const json::exception& e) {
-    fail(rpath, e.what());
+  if (!r.is_object()) fail(rpath, "expected a JSON object, found " + found(r));
+  if (string_at(r, rpath, "format") != "umwelt-recording") fail(rpath, "`format` is not \"umwelt-recording\"");
+  const json& version = member(r, rpath, "version", "the integer 1");
+  if (!version.is_number_integer()) wrong(rpath, "version", "the integer 1", version);
+  if (version.get<std::int64_t>() != 1) fail(rpath, "version " + version.dump() + " is not supported (1 is)");
+  rec.scenario = string_at(r, rpath, "scenario");
+  const json& seed = member(r, rpath, "seed", "a non-negative integer");
+  if (!seed.is_number_unsigned()) wrong(rpath, "seed", "a non-negative integer", seed);
+  rec.seed = seed.get<std::uint64_t>();
+  rec.calibration = read_calibration((d / path_at(r, rpath, "calibration")).string());
+  rec.poses = read_poses_csv((d / path_at(r, rpath, "poses")).string());
+  const std::string fpath = (d / path_at(r, rpath, "frames")).string();
+  rec.frames = parse_frames_csv(slurp(fpath), fpath);
+  if (r.contains("images")) {
+    const std::string ipath = (d / path_at(r, rpath, "images")).string();
+    rec.images = parse_images_csv(slurp(ipath), ipath);
   }
   return rec;
 }
@@ -316,11 +404,33 @@ Recording read_recording(const std::string& dir) {
 PointCloud read_frame(const Recording& rec, std::size_t i) {
   if (i >= rec.frames.size())
     fail(rec.dir, "frame " + std::to_string(i) + " out of range (" + std::to_string(rec.frames.size()) + " frames)");
-  PointCloud c = read_point_cloud((fs::path(rec.dir) / rec.frames[i].file).string());
-  if (c.size() != rec.frames[i].points)
-    fail(rec.dir + "/" + rec.frames[i].file, "holds " + std::to_string(c.size()) + " points, frames.csv says " +
-                                                 std::to_string(rec.frames[i].points));
+  const FrameInfo& info = rec.frames[i];
+  check_inside(info.file, rec.dir + ": frame " + std::to_string(i));
+  const std::string path = (fs::path(rec.dir) / info.file).string();
+  // Only a regular file: a directory or a device would be read as a stream of unknown size.
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) throw Error(ErrorCode::io, path + ": frame " + std::to_string(i) + " does not exist");
+  if (!fs::is_regular_file(st))
+    throw Error(ErrorCode::io, path + ": frame " + std::to_string(i) + " is not a regular file" +
+                                   (fs::is_directory(st) ? " (a directory)" : ""));
+  PointCloud c = read_point_cloud(path);
+  // Points dropped for non-finite coordinates are still the frame's: frames.csv counts them.
+  if (c.size() + c.dropped_nonfinite != info.points)
+    fail(path, "holds " + std::to_string(c.size() + c.dropped_nonfinite) + " points (" +
+                   std::to_string(c.dropped_nonfinite) + " of them dropped as non-finite), frames.csv says " +
+                   std::to_string(info.points));
   return c;
+}
+
+std::optional<std::array<double, 3>> position_at(const std::vector<Pose>& poses, double t) {
+  if (poses.empty() || !(t >= poses.front().t && t <= poses.back().t)) return std::nullopt;
+  const auto after = std::upper_bound(poses.begin(), poses.end(), t, [](double v, const Pose& p) { return v < p.t; });
+  if (after == poses.end()) return std::array<double, 3>{poses.back().x, poses.back().y, poses.back().z};
+  const Pose& b = *after;
+  const Pose& a = *(after - 1);
+  const double w = (t - a.t) / (b.t - a.t);
+  return std::array<double, 3>{a.x + w * (b.x - a.x), a.y + w * (b.y - a.y), a.z + w * (b.z - a.z)};
 }
 
 }  // namespace umwelt::io

@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "scratch.hpp"
@@ -207,4 +209,184 @@ TEST(SimConfig, DefaultsAndBadInput) {
   EXPECT_EQ(parse_trail_config(R"({"image_width": 320, "beams": 32})", "t.json").image_width, 320);
   EXPECT_NE(error_of([&] { parse_trail_config(R"({"beams": 0})", "t.json"); }).find("`beams` = 0 is outside [1, 256]"),
             std::string::npos);
+}
+
+// Issue 10 §3: a bad point costs that point, never its frame or the recording;
+// every path stays inside the folder; JSON errors name the file, key and type.
+namespace {
+// A 3-scan aerial recording whose frames `corrupt` edits before they are written.
+template <class F>
+Written write_corrupted(const fs::path& dir, F corrupt) {
+  AerialConfig c;
+  c.pulse_rate = 3000;
+  AerialSim s(c, 4, 3);
+  io::RecordingWriter w(dir.string(), "aerial", 4, aerial_calibration(c));
+  Written out;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<io::Pose> poses;
+    out.frames.push_back(s.scan(k, &poses));
+    corrupt(k, out.frames.back());
+    w.add_frame(out.frames.back());
+    w.add_poses(poses);
+  }
+  out.rec = w.finish();
+  return out;
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+}  // namespace
+
+TEST(RecordingBadPoints, NonFiniteCoordinatesCostOnePointEach) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const fs::path d = temp_dir("bad_points");
+  const Written w = write_corrupted(d, [&](int k, io::PointCloud& p) {
+    if (k == 0) p.origin_x[0] = nan;          // point 0 of frame 0: its origin
+    if (k == 1) p.origin_x[0] = inf;          // point 0 of frame 1
+    if (k == 2) p.x[3] = nan, p.z[5] = -inf;  // some points' x or z
+  });
+  const io::Recording r = io::read_recording(d.string());
+  const std::size_t dropped[3] = {1, 1, 2};
+  for (std::size_t k = 0; k < 3; ++k) {
+    SCOPED_TRACE(k);
+    io::PointCloud c;
+    ASSERT_NO_THROW(c = io::read_frame(r, k));
+    EXPECT_EQ(c.dropped_nonfinite, dropped[k]);
+    EXPECT_EQ(c.size() + dropped[k], w.frames[k].size());
+    EXPECT_EQ(c.size(), c.origin_x.size());
+    ASSERT_EQ(c.warnings.size(), 1u);
+    EXPECT_NE(c.warnings[0].find("dropped " + std::to_string(dropped[k]) + " points"), std::string::npos);
+  }
+  // The rows after a dropped one move up with their other columns.
+  const io::PointCloud f0 = io::read_frame(r, 0);
+  EXPECT_EQ(f0.x[0], w.frames[0].x[1]);
+  EXPECT_EQ(f0.origin_x[0], w.frames[0].origin_x[1]);
+  // frames.csv counts every point written: a count that disagrees still fails.
+  put(d / "frames.csv", replaced(bytes_of(d / "frames.csv"), "," + std::to_string(w.frames[2].size()) + ",",
+                                 "," + std::to_string(w.frames[2].size() - 2) + ","));
+  EXPECT_NE(error_of([&] { io::read_frame(io::read_recording(d.string()), 2); }).find("2 of them dropped as non-finite"),
+            std::string::npos);
+}
+
+TEST(RecordingBadPoints, AFramePathThatIsADirectoryIsAClearError) {
+  const fs::path d = temp_dir("frame_dir");
+  write_aerial(d, 1);
+  fs::remove(d / "frames/000001.ply");
+  fs::create_directory(d / "frames/000001.ply");
+  const io::Recording r = io::read_recording(d.string());
+  const std::string e = error_of([&] { io::read_frame(r, 1); });
+  EXPECT_NE(e.find("frames/000001.ply: frame 1 is not a regular file (a directory)"), std::string::npos) << e;
+  fs::remove(d / "frames/000001.ply");
+  EXPECT_NE(error_of([&] { io::read_frame(r, 1); }).find("frame 1 does not exist"), std::string::npos);
+  io::Recording outside = r;
+  outside.frames[0].file = "/etc/passwd";
+  EXPECT_NE(error_of([&] { io::read_frame(outside, 0); }).find("is not a path inside the recording"), std::string::npos);
+}
+
+TEST(RecordingBadPoints, EveryPathInRecordingJsonStaysInsideTheFolder) {
+  const fs::path d = temp_dir("confined");
+  write_aerial(d, 1);
+  const std::string json = bytes_of(d / "recording.json");
+  const std::pair<const char*, const char*> cases[] = {
+      {"\"frames.csv\"", "\"/etc/passwd\""},       {"\"poses.csv\"", "\"../poses.csv\""},
+      {"\"calibration.json\"", "\"a/../../c.json\""}, {"\"frames.csv\"", "\"\""},
+      {"\"frames.csv\"", "\"frames.csv\\u0000x\""},
+  };
+  for (const auto& [from, to] : cases) {
+    put(d / "recording.json", replaced(json, from, to));
+    const std::string e = error_of([&] { io::read_recording(d.string()); });
+    EXPECT_NE(e.find("recording.json: `"), std::string::npos) << to << ": " << e;
+    EXPECT_NE(e.find("is not a path inside the recording"), std::string::npos) << to << ": " << e;
+  }
+  put(d / "recording.json", json);
+  EXPECT_NO_THROW(io::read_recording(d.string()));
+}
+
+TEST(RecordingBadPoints, JsonErrorsNameTheFileTheKeyAndTheType) {
+  const fs::path d = temp_dir("json_types");
+  write_aerial(d, 1);
+  const std::string rec = bytes_of(d / "recording.json"), cal = bytes_of(d / "calibration.json");
+  const io::Calibration good = io::read_recording(d.string()).calibration;
+  nlohmann::json c = nlohmann::json::parse(cal);
+  auto with = [&](const char* key, nlohmann::json v) {
+    nlohmann::json e = c;
+    e[key] = std::move(v);
+    return e.dump();
+  };
+  const std::pair<std::string, const char*> bad_cal[] = {
+      {with("sensor_to_body", {1, 0, 0, 0, 1, 0, 0, 0, 1}),
+       "calibration.json: `sensor_to_body`: expected an array of 16 numbers (a row-major 4x4 matrix), found an array of 9 values"},
+      {with("sensor_to_body", std::vector<std::string>(16, "1")),
+       "calibration.json: `sensor_to_body[0]`: expected a finite number, found `\"1\"`"},
+      {with("sensor", 3), "calibration.json: `sensor`: expected a string, found `3`"},
+      {with("parameters", {{"fov_deg", "wide"}}), "calibration.json: `parameters.fov_deg`: expected a finite number"},
+      {with("label_names", {"ground", 7}), "calibration.json: `label_names[1]`: expected a string, found `7`"},
+      {with("transforms", {{"camera_from_lidar", {1, 2}}}), "calibration.json: `transforms.camera_from_lidar`: expected an array of 16"},
+      {"[1, 2]", "calibration.json: expected a JSON object, found an array of 2 values"},
+  };
+  for (const auto& [text, want] : bad_cal) {
+    put(d / "calibration.json", text);
+    const std::string e = error_of([&] { io::read_recording(d.string()); });
+    EXPECT_NE(e.find(want), std::string::npos) << e;
+  }
+  nlohmann::json missing = c;
+  missing.erase("sensor_to_body");
+  put(d / "calibration.json", missing.dump());
+  EXPECT_NE(error_of([&] { io::read_recording(d.string()); }).find("calibration.json: `sensor_to_body` is missing"),
+            std::string::npos);
+  put(d / "calibration.json", cal);
+  const std::pair<std::string, const char*> bad_rec[] = {
+      {replaced(rec, "\"seed\": 1", "\"seed\": -1"), "recording.json: `seed`: expected a non-negative integer, found `-1`"},
+      {replaced(rec, "\"version\": 1", "\"version\": \"1\""), "recording.json: `version`: expected the integer 1"},
+      {replaced(rec, "\"scenario\": \"aerial\"", "\"scenario\": null"), "recording.json: `scenario`: expected a string, found `null`"},
+      {replaced(rec, "\"frames\": \"frames.csv\"", "\"frames\": [1]"), "recording.json: `frames`: expected a string, found an array"},
+  };
+  for (const auto& [text, want] : bad_rec) {
+    put(d / "recording.json", text);
+    const std::string e = error_of([&] { io::read_recording(d.string()); });
+    EXPECT_NE(e.find(want), std::string::npos) << e;
+  }
+  put(d / "recording.json", rec);
+  EXPECT_TRUE(io::read_recording(d.string()).calibration == good);
+}
+
+TEST(RecordingBadPoints, PosesOutOfTimeOrderAreRefusedWithFileAndLine) {
+  const fs::path d = temp_dir("pose_order");
+  write_aerial(d, 1);
+  std::string poses = bytes_of(d / "poses.csv");
+  // Swap the times of lines 3 and 4 (poses 2 and 3).
+  std::vector<std::string> lines;
+  std::istringstream in(poses);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_GT(lines.size(), 4u);
+  auto time_of = [](const std::string& l) { return l.substr(0, l.find(',')); };
+  const std::string t2 = time_of(lines[2]), t3 = time_of(lines[3]);
+  lines[2] = t3 + lines[2].substr(t2.size());
+  lines[3] = t2 + lines[3].substr(t3.size());
+  std::string swapped;
+  for (const auto& l : lines) swapped += l + "\n";
+  put(d / "poses.csv", swapped);
+  const std::string e = error_of([&] { io::read_recording(d.string()); });
+  EXPECT_NE(e.find("poses.csv: line 4: time " + t2 + " is not after the previous pose's " + t3), std::string::npos) << e;
+  // A repeated time is not increasing either; TUM files the same.
+  EXPECT_NE(error_of([&] { io::parse_poses_csv("t,x,y,z,qx,qy,qz,qw\n1,0,0,0,0,0,0,1\n1,0,0,0,0,0,0,1\n", "p.csv"); })
+                .find("p.csv: line 3: time 1 is not after"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { io::parse_tum("# t\n2 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n", "p.tum"); }).find("p.tum: line 3: time 1"),
+            std::string::npos);
+}
+
+TEST(RecordingBadPoints, PositionAtInterpolatesBetweenPoses) {
+  const std::vector<io::Pose> poses = {{1, 0, 0, 10, 0, 0, 0, 1}, {3, 4, -2, 10, 0, 0, 0, 1}};
+  const auto mid = io::position_at(poses, 2);
+  ASSERT_TRUE(mid.has_value());
+  EXPECT_EQ(*mid, (std::array<double, 3>{2, -1, 10}));
+  EXPECT_EQ(*io::position_at(poses, 3), (std::array<double, 3>{4, -2, 10}));
+  EXPECT_FALSE(io::position_at(poses, 0.5).has_value());
+  EXPECT_FALSE(io::position_at(poses, std::numeric_limits<double>::quiet_NaN()).has_value());
+  EXPECT_FALSE(io::position_at({}, 1).has_value());
 }

@@ -7,7 +7,8 @@
 // Every reader parses a byte buffer whose size it checks before touching it:
 // a bad file is an Error(ErrorCode::invalid_argument) naming the file, the
 // element or byte offset and the cause, never a crash or an out-of-bounds
-// read. Points whose x, y or z is NaN or Inf are dropped and counted.
+// read. Points whose x, y, z or ray origin (origin_x/y/z) is NaN or Inf are
+// dropped and counted.
 #include <cstddef>
 #include <cstdint>
 #include <string>

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -101,10 +102,17 @@ UMWELT_API std::vector<FrameInfo> parse_frames_csv(const std::string& text, cons
 UMWELT_API std::vector<ImageInfo> parse_images_csv(const std::string& text, const std::string& what);
 
 // Reads the index files (not the frames); throws Error(invalid_argument) naming
-// the file, line and cause on anything malformed.
+// the file, the line or key (with the type expected) and the cause on anything
+// malformed: every file named must lie inside `dir`, poses must come at
+// increasing times.
 UMWELT_API Recording read_recording(const std::string& dir);
-// Reads frame i of a recording.
+// Reads frame i of a recording (a regular file inside its folder). Points with a
+// non-finite coordinate are dropped and counted (PointCloud::dropped_nonfinite);
+// the frame holds size() + dropped_nonfinite == frames.csv's count.
 UMWELT_API PointCloud read_frame(const Recording& recording, std::size_t i);
+// The sensor position at time t, linearly interpolated between the poses around
+// it (in increasing time, as read_recording checks); none outside their span.
+UMWELT_API std::optional<std::array<double, 3>> position_at(const std::vector<Pose>& poses, double t);
 // True when DIR holds a recording.json.
 UMWELT_API bool is_recording(const std::string& dir);
 
