@@ -3,6 +3,8 @@
 // spilling), counts what it did, and at UTM coordinates builds the same map
 // shifted by whole voxels.
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <map>
 
 #include "flight.hpp"
@@ -34,6 +36,21 @@ maps::MapperOptions small_roi(bool log_odds) {
   return o;
 }
 
+// Where the Mapper keeps the ROI for a frame without an explicit sensor: the
+// per-axis lower median of its finite ray origins.
+WorldPoint median_sensor(const std::vector<double>& origins) {
+  WorldPoint m{};
+  for (std::size_t a = 0; a < 3; ++a) {
+    std::vector<double> v;
+    for (std::size_t i = 0; i < origins.size(); i += 3)
+      if (std::isfinite(origins[i]) && std::isfinite(origins[i + 1]) && std::isfinite(origins[i + 2]))
+        v.push_back(origins[i + a]);
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>((v.size() - 1) / 2), v.end());
+    m[a] = v[(v.size() - 1) / 2];
+  }
+  return m;
+}
+
 maps::MapperFrame frame_of(const FlightFrame& f) {
   maps::MapperFrame m;
   m.points = f.points;
@@ -52,13 +69,14 @@ TEST_P(Mappers, FrameByFrameEqualsTheVoxelGridDrivenDirectly) {
     EXPECT_THROW(mapper.grid(), Error);
 
     // The same by hand: the ROI's centre 0.3 of its height above the first
-    // frame's lowest tenth of points, in x and y on the sensor.
+    // frame's lowest tenth of points, in x and y on the sensor (the median origin).
     std::vector<double> z;
     for (std::size_t i = 2; i < flight[0].points.size(); i += 3) z.push_back(flight[0].points[i]);
     std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 10), z.end());
     const double cz = z[z.size() / 10] + 0.3 * 48 * 0.25;
     maps::VdbStore store(0.25f);
-    maps::VoxelGrid direct(ctx(), WorldPoint{flight[0].sensor[0], flight[0].sensor[1], cz}, 0.25f, opt.dims,
+    const WorldPoint s0 = median_sensor(flight[0].origins);
+    maps::VoxelGrid direct(ctx(), WorldPoint{s0[0], s0[1], cz}, 0.25f, opt.dims,
                            maps::counter_channels(log_odds, log_odds));
     direct.set_store(&store);
 
@@ -73,7 +91,8 @@ TEST_P(Mappers, FrameByFrameEqualsTheVoxelGridDrivenDirectly) {
         EXPECT_EQ(st.rays, maps::VoxelGrid::ScanStats{}) << "an empty frame changes nothing";
         continue;
       }
-      EXPECT_EQ(st.scrolled, direct.scroll_to({flight[k].sensor[0], flight[k].sensor[1], cz}, 96 / 8)) << k;
+      const WorldPoint sk = median_sensor(flight[k].origins);
+      EXPECT_EQ(st.scrolled, direct.scroll_to({sk[0], sk[1], cz}, 96 / 8)) << k;
       scrolled = scrolled || st.scrolled;
       const auto want = direct.insert_scan(flight[k].points, flight[k].origins);
       EXPECT_EQ(st.rays, want) << "frame " << k;
@@ -157,6 +176,89 @@ TEST_P(Mappers, RefusesFramesThatAreNotTriples) {
   f.origins = one;  // one sensor position for every ray is fine
   EXPECT_NO_THROW(mapper.insert(f));
   EXPECT_TRUE(mapper.started());
+}
+
+// Issue 10 §3: a NaN, Inf or 3e38 coordinate in point 0 of frame 0 or frame 1
+// costs that one ray. With a NaN/Inf the map equals the map of the same flight
+// without that point (the same median, the same ground); with 3e38 (finite, so
+// it is among the origins the median is taken of) in frame 1 too; in frame 0 its
+// point is among the ground candidates, so only the placement in x, y is exact.
+TEST_P(Mappers, ABadCoordinateCostsThatRayNotTheFrame) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const auto flight = generated_flight(4, 1200);
+  std::uint64_t clean_visits = 0;
+  {
+    maps::Mapper clean(ctx(), small_roi(false));
+    for (const auto& f : flight) clean.insert(frame_of(f));
+    clean_visits = clean.totals().visits;
+  }
+  struct Case {
+    double value;
+    std::size_t coordinate;  // 0: origin x, 1: point x, 2: point z
+  };
+  for (const Case c : {Case{nan, 0}, Case{inf, 0}, Case{-inf, 0}, Case{3e38, 0}, Case{nan, 1}, Case{inf, 2}})
+    for (std::size_t k : {0u, 1u}) {
+      SCOPED_TRACE("value " + std::to_string(c.value) + " coordinate " + std::to_string(c.coordinate) + " frame " +
+                   std::to_string(k));
+      auto bad = flight, without = flight;
+      if (c.coordinate == 0) bad[k].origins[0] = c.value;
+      else bad[k].points[c.coordinate == 1 ? 0 : 2] = c.value;
+      without[k].points.erase(without[k].points.begin(), without[k].points.begin() + 3);
+      without[k].origins.erase(without[k].origins.begin(), without[k].origins.begin() + 3);
+      maps::Mapper mb(ctx(), small_roi(false)), mw(ctx(), small_roi(false));
+      for (std::size_t f = 0; f < flight.size(); ++f) {
+        maps::MapperFrameStats sb, sw;
+        ASSERT_NO_THROW(sb = mb.insert(frame_of(bad[f])));
+        sw = mw.insert(frame_of(without[f]));
+        EXPECT_EQ(sb.rays[ops::kRaysIn], flight[f].points.size() / 3);
+        const std::uint32_t dropped = sb.rays[ops::kDroppedNonFinite] + sb.rays[ops::kDroppedFar];
+        EXPECT_EQ(dropped, f == k ? 1u : 0u) << "frame " << f;
+        const bool exact = std::isnan(c.value) || std::isinf(c.value) || k == 1;
+        if (!exact) continue;
+        sb.rays[ops::kRaysIn] -= f == k;
+        sb.rays[ops::kDroppedNonFinite] = sb.rays[ops::kDroppedFar] = 0;
+        EXPECT_EQ(sb.rays, sw.rays) << "frame " << f;
+        EXPECT_EQ(sb.scrolled, sw.scrolled) << "frame " << f;
+      }
+      EXPECT_EQ(mb.totals().dropped, 1u);
+      EXPECT_EQ(mb.grid().origin()[0], mw.grid().origin()[0]);
+      EXPECT_EQ(mb.grid().origin()[1], mw.grid().origin()[1]);
+      EXPECT_LE(std::abs(mb.grid().origin()[2] - mw.grid().origin()[2]), 1);
+      EXPECT_GT(mb.totals().visits, clean_visits * 9 / 10);
+      if (std::isnan(c.value) || std::isinf(c.value) || k == 1) {
+        EXPECT_EQ(mb.totals().visits, mw.totals().visits);
+        mb.spill();
+        mw.spill();
+        EXPECT_EQ(active(mb.store(), "hits"), active(mw.store(), "hits"));
+      }
+    }
+}
+
+TEST_P(Mappers, AFrameWithoutAFiniteRayChangesNothingAndCountsItsRays) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto flight = generated_flight(2, 300);
+  for (std::size_t i = 0; i < flight[0].origins.size(); i += 3) flight[0].origins[i + 1] = nan;
+  maps::Mapper mapper(ctx(), small_roi(false));
+  const auto st = mapper.insert(frame_of(flight[0]));
+  EXPECT_FALSE(mapper.started()) << "nothing to place the ROI by";
+  EXPECT_EQ(st.rays[ops::kRaysIn], 300u);
+  EXPECT_EQ(st.rays[ops::kDroppedNonFinite], 300u);
+  EXPECT_EQ(st.rays[ops::kPassVisits] + st.rays[ops::kHitVisits], 0u);
+  const auto next = mapper.insert(frame_of(flight[1]));  // the next frame places it
+  EXPECT_TRUE(mapper.started());
+  EXPECT_GT(next.rays[ops::kHitVisits], 0u);
+  EXPECT_EQ(mapper.totals().dropped, 300u);
+  // One sensor position for every ray, not finite: every ray counted, the map unchanged.
+  const std::vector<double> one{0, nan, 20};
+  maps::MapperFrame f = frame_of(flight[1]);
+  f.origins = one;
+  const auto all = mapper.insert(f);
+  EXPECT_EQ(all.rays[ops::kDroppedNonFinite], 300u);
+  EXPECT_FALSE(all.scrolled);
+  // A sensor position given explicitly must be finite.
+  f = frame_of(flight[1]);
+  f.sensor = WorldPoint{0, nan, 20};
+  EXPECT_THROW(mapper.insert(f), Error);
 }
 
 UMWELT_INSTANTIATE_BACKENDS(Mappers);

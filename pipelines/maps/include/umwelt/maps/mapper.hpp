@@ -39,8 +39,11 @@ struct UMWELT_API MapperFrame {
   std::span<const double> points;
   // One origin per point, or a single sensor position for every ray.
   std::span<const double> origins;
-  // Where the ROI is kept centred (x, y; z is fixed on the first frame);
-  // unset: the first ray origin.
+  // Where the ROI is kept centred (x, y; z is fixed on the first frame): the
+  // sensor's position, e.g. from its pose at the frame's time (must be finite).
+  // Unset: the per-axis (lower) median of the finite origins, so that one bad
+  // origin cannot move the ROI. Rays with a NaN/Inf or absurdly far coordinate
+  // are dropped and counted (MapperFrameStats::rays); the frame goes on.
   std::optional<WorldPoint> sensor;
   double time = std::numeric_limits<double>::quiet_NaN();  // seconds, if known (reported back)
 };
@@ -66,12 +69,14 @@ class UMWELT_API Mapper {
  public:
   explicit Mapper(Context& ctx, const MapperOptions& options = {});
 
-  // Folds one frame into the map. The first frame with points places the ROI:
+  // Folds one frame into the map. The first frame with finite rays places the ROI:
   // centred on the sensor in x and y, with its centre 0.3 of its height above
-  // the frame's lowest tenth of points (so its lowest fifth lies below the
+  // the frame's lowest tenth of finite points (so its lowest fifth lies below the
   // ground); the world origin is that centre voxel's corner. Every frame then
   // scrolls the ROI to keep the sensor (x, y; z as placed) within the slack of
-  // its centre, and casts the rays. A frame without points changes nothing.
+  // its centre, and casts the rays. A frame without points changes nothing; one
+  // without a single finite ray changes nothing either and counts every ray as
+  // dropped (rays[kRaysIn] = rays[kDroppedNonFinite] = its points).
   // Returns the frame's counters (also last_frame()).
   MapperFrameStats insert(const MapperFrame& frame);
   // Brings the store up to date with the whole ROI (before writing a .vdb or
