@@ -323,6 +323,30 @@ if(TARGET umwelt_maps)
     ENVIRONMENT "${test_env};UMWELT_BACKEND=bogus" PASS_REGULAR_EXPRESSION "backend `bogus` is not one of")
   add_test(NAME map.cli_bad_size COMMAND umwelt_cli map ${sim_dir}/aerial --size 10,x,3)
   set_tests_properties(map.cli_bad_size PROPERTIES FIXTURES_REQUIRED sim_aerial PASS_REGULAR_EXPRESSION "--size `x`")
+  # Issue 10 §3: a bad point costs that point (counted and printed), never its frame or the run.
+  add_executable(umwelt_bad_recordings sim/bad_recordings.cpp)
+  target_link_libraries(umwelt_bad_recordings PRIVATE umwelt_sim umwelt_io umwelt_warnings)
+  set(bad_dir ${CMAKE_CURRENT_BINARY_DIR}/bad-recordings)
+  add_test(NAME map.bad_recordings COMMAND umwelt_bad_recordings ${bad_dir})
+  set_tests_properties(map.bad_recordings PROPERTIES FIXTURES_SETUP bad_recordings)
+  set(map_ok "map: 3 frames, [1-9][0-9]+ rays, [1-9][0-9]+ voxel visits on [a-z]+ .*; ")
+  foreach(case_want IN ITEMS
+      "nan_origin0|0 rays dropped, [0-9]+ outside the ROI; 1 points dropped when read"
+      "inf_origin1|0 rays dropped, [0-9]+ outside the ROI; 1 points dropped when read"
+      "huge_origin0|1 rays dropped, [0-9]+ outside the ROI; 0 points dropped when read"
+      "huge_origin1|1 rays dropped, [0-9]+ outside the ROI; 0 points dropped when read"
+      "nan_xz|0 rays dropped, [0-9]+ outside the ROI; 2 points dropped when read"
+      "empty_frame|0 rays dropped, [0-9]+ outside the ROI; 0 points dropped when read")
+    string(REPLACE "|" ";" cw "${case_want}")
+    list(GET cw 0 case)
+    list(GET cw 1 want)
+    add_test(NAME map.cli_${case} COMMAND umwelt_cli map ${bad_dir}/${case} --out ${bad_dir}/${case}-map --size 160,160,96)
+    set_tests_properties(map.cli_${case} PROPERTIES FIXTURES_REQUIRED bad_recordings ENVIRONMENT "${test_env}"
+      PASS_REGULAR_EXPRESSION "${map_ok}${want}.*picture: ")
+  endforeach()
+  add_test(NAME map.cli_frame_dir COMMAND umwelt_cli map ${bad_dir}/frame_dir --out ${bad_dir}/frame_dir-map)
+  set_tests_properties(map.cli_frame_dir PROPERTIES FIXTURES_REQUIRED bad_recordings ENVIRONMENT "${test_env}"
+    PASS_REGULAR_EXPRESSION "frame_dir/frames/000001.ply: frame 1 is not a regular file \\(a directory\\)")
 endif()
 # `umwelt info` on a label image of the trail recording (size and label ids) and on a broken image.
 add_test(NAME sim.cli_info_label_image COMMAND umwelt_cli info ${sim_dir}/trail/images/000000_labels.png)

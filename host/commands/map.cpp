@@ -140,9 +140,12 @@ int map(const std::vector<std::string>& args) {
   mopt.rays.max_range = max_range;
   maps::Mapper mapper(ctx, mopt);
   const auto t0 = std::chrono::steady_clock::now();
+  std::uint64_t unread = 0;  // points the reader dropped for a NaN or Inf coordinate
   for (std::size_t f = 0; f < rec.frames.size(); ++f) {
     const io::PointCloud cloud = io::read_frame(rec, f);
-    if (!cloud.has_origin())
+    unread += cloud.dropped_nonfinite;
+    // An empty frame (or one whose every point was dropped) needs no origins.
+    if (cloud.size() > 0 && !cloud.has_origin())
       bad("frame " + std::to_string(f) + " (" + rec.frames[f].file + ") has no ray origins (origin_x/y/z)");
     // Double world coordinates: the mapper takes its world origin off in double.
     std::vector<double> pts(3 * cloud.size()), org(3 * cloud.size());
@@ -158,6 +161,10 @@ int map(const std::vector<std::string>& args) {
     frame.points = pts;
     frame.origins = org;
     frame.time = rec.frames[f].t_start;
+    // The ROI follows the sensor's pose at the middle of the frame; without poses
+    // there, the mapper takes the median of the frame's origins (never one point's).
+    if (const auto p = io::position_at(rec.poses, 0.5 * (rec.frames[f].t_start + rec.frames[f].t_end)))
+      frame.sensor = maps::WorldPoint{(*p)[0], (*p)[1], (*p)[2]};
     mapper.insert(frame);
   }
   if (!mapper.started()) bad("recording `" + dir + "` has no points");
@@ -167,10 +174,12 @@ int map(const std::vector<std::string>& args) {
   const maps::VdbStore& store = mapper.store();
   const maps::MapperTotals& sum = mapper.totals();
   store.write(vdb);
-  std::printf("map: %zu frames, %llu rays, %llu voxel visits on %s (%s); %llu rays dropped, %llu outside the ROI\n",
+  std::printf("map: %zu frames, %llu rays, %llu voxel visits on %s (%s); %llu rays dropped, %llu outside the ROI; "
+              "%llu points dropped when read (NaN or Inf coordinates)\n",
               rec.frames.size(), static_cast<unsigned long long>(sum.points), static_cast<unsigned long long>(sum.visits),
               std::string(to_string(ctx.backend())).c_str(), ctx.device().name.c_str(),
-              static_cast<unsigned long long>(sum.dropped), static_cast<unsigned long long>(sum.missed));
+              static_cast<unsigned long long>(sum.dropped), static_cast<unsigned long long>(sum.missed),
+              static_cast<unsigned long long>(unread));
   std::printf("time: %.1f ms per frame casting rays, %.2f s in all (reading, scrolling, spilling to VDB)\n",
               1e3 * sum.cast_seconds / double(rec.frames.size()), total_s);
   std::printf("ROI %ux%ux%u voxels of %.2f m, %.1f MiB on the device; store %zu occupied voxels, %.1f MiB\n", size[0],
