@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "commands/commands.hpp"
+#include "commands/options.hpp"
 #include "umwelt/onnx/import.hpp"
 #include "umwelt/umwelt.hpp"
 
@@ -28,19 +29,6 @@ double percentile(const std::vector<double>& sorted, double p) {
   return sorted[std::min(sorted.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
 
-std::size_t parse_count(const std::string& flag, const std::string& value) {
-  std::size_t used = 0;
-  unsigned long n = 0;
-  try {
-    n = std::stoul(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != value.size() || n == 0 || n > 1000000)
-    throw Error(ErrorCode::invalid_argument, flag + " `" + value + "` is not a count between 1 and 1000000");
-  return n;
-}
-
 }  // namespace
 
 int bench(const std::vector<std::string>& args) {
@@ -49,9 +37,9 @@ int bench(const std::vector<std::string>& args) {
   for (std::size_t i = 0; i < args.size(); ++i) {
     const bool has_value = i + 1 < args.size();
     if (args[i] == "--batch" && has_value) {
-      batch = parse_count("--batch", args[++i]);
+      batch = parse_count("--batch", args[++i], 1, 1000000);
     } else if (args[i] == "--runs" && has_value) {
-      runs = parse_count("--runs", args[++i]);
+      runs = parse_count("--runs", args[++i], 1, 1000000);
     } else if (args[i] == "--backend" && has_value) {
       backend = args[++i];
     } else if (args[i].rfind("--", 0) != 0 && model_path.empty()) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "commands/commands.hpp"
+#include "commands/options.hpp"
 #include "umwelt/umwelt.hpp"
 
 namespace umwelt::cli {
@@ -89,11 +90,7 @@ int demo(const std::vector<std::string>& args) {
   std::size_t rows = 1000, cols = 1000;
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--size" && i + 1 < args.size()) {
-      rows = cols = static_cast<std::size_t>(std::strtoull(args[++i].c_str(), nullptr, 10));
-      if (rows == 0 || rows > 8192) {
-        std::fprintf(stderr, "umwelt demo: --size must be 1..8192\n");
-        return 2;
-      }
+      rows = cols = parse_count("--size", args[++i], 1, 8192);
     } else {
       std::fprintf(stderr, "umwelt demo: unknown argument `%s`\n", args[i].c_str());
       return 2;

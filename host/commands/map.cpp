@@ -10,7 +10,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +20,7 @@
 #include <vector>
 
 #include "commands/commands.hpp"
+#include "commands/options.hpp"
 #include "umwelt/io/recording.hpp"
 #include "umwelt/maps/mapper.hpp"
 #include "umwelt/maps/vdb_store.hpp"
@@ -36,26 +36,6 @@ constexpr const char* kMapUsage =
     "  DIR/map.png (default DIR: the recording's folder)\n";
 
 [[noreturn]] void bad(const std::string& why) { throw Error(ErrorCode::invalid_argument, why + "\n" + kMapUsage); }
-
-double parse_double(const std::string& flag, const std::string& v, double lo, double hi) {
-  double x = 0;
-  const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
-  if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !(x >= lo && x <= hi))
-    bad(flag + " `" + v + "`: expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return x;
-}
-
-std::array<std::uint32_t, 3> parse_size(const std::string& v) {
-  std::array<std::uint32_t, 3> s{};
-  std::size_t at = 0;
-  for (std::size_t a = 0; a < 3; ++a) {
-    const std::size_t end = a < 2 ? v.find(',', at) : v.size();
-    if (end == std::string::npos) bad("--size `" + v + "`: expected X,Y,Z");
-    s[a] = static_cast<std::uint32_t>(parse_double("--size", v.substr(at, end - at), 8, 2048));
-    at = end + 1;
-  }
-  return s;
-}
 
 struct Column {
   std::int32_t top = std::numeric_limits<std::int32_t>::min();
@@ -116,9 +96,12 @@ int map(const std::vector<std::string>& args) {
     };
     if (a == "--out") out = value();
     else if (a == "--backend") backend = value();
-    else if (a == "--resolution") res = static_cast<float>(parse_double(a, value(), 0.01, 10));
-    else if (a == "--size") size = parse_size(value());
-    else if (a == "--max-range") max_range = static_cast<float>(parse_double(a, value(), 0, 1e4));
+    else if (a == "--resolution") res = static_cast<float>(parse_real(a, value(), 0.01, 10));
+    else if (a == "--size") {
+      const auto s = parse_counts(a, value(), {"X", "Y", "Z"}, 8, 2048);
+      for (std::size_t k = 0; k < 3; ++k) size[k] = static_cast<std::uint32_t>(s[k]);
+    }
+    else if (a == "--max-range") max_range = static_cast<float>(parse_real(a, value(), 0, 1e4));
     else if (a == "--help") { std::fputs(kMapUsage, stdout); return 0; }
     else if (!a.empty() && a[0] == '-') bad("unknown option `" + a + "`");
     else if (dir.empty()) dir = a;

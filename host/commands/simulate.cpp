@@ -1,12 +1,12 @@
 // `umwelt simulate aerial|lz`: writes a simulated recording (docs/RECORDINGS.md)
 // and a PNG picture of it coloured by label (DIR/picture.png).
 #include <array>
-#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 
 #include "commands/commands.hpp"
+#include "commands/options.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/io/dem.hpp"
 #include "umwelt/io/recording.hpp"
@@ -28,15 +28,6 @@ constexpr const char* kSimUsage =
     "  trail:  --frames N lidar revolutions with a camera image each (default 10)\n"
     "  scout:  --frames N camera images from the MAV, GPS-INS poses, DIR/dem.tif (default 10)\n"
     "  writes the recording into DIR (default sim-<scenario>) and DIR/picture.png\n";
-
-std::uint64_t parse_u64(const std::string& flag, const std::string& v, std::uint64_t lo, std::uint64_t hi) {
-  std::uint64_t x = 0;
-  const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
-  if (r.ec != std::errc() || r.ptr != v.data() + v.size() || x < lo || x > hi)
-    throw Error(ErrorCode::invalid_argument, flag + " `" + v + "`: expected an integer in [" + std::to_string(lo) +
-                                                 ", " + std::to_string(hi) + "]");
-  return x;
-}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -65,12 +56,12 @@ int simulate(const std::vector<std::string>& args) {
       return 2;
     }
     const std::string& v = args[++i];
-    if (a == "--seed") seed = parse_u64(a, v, 0, ~0ull);
+    if (a == "--seed") seed = parse_count(a, v, 0, ~0ull);
     else if (a == "--config") config = v;
     else if (a == "--out") out = v;
     else if ((a == "--scans" && scenario == "aerial") || (a == "--patches" && scenario == "lz") ||
              (a == "--frames" && (scenario == "trail" || scenario == "scout"))) {
-      count = parse_u64(a, v, 1, 100000);
+      count = parse_count(a, v, 1, 100000);
       have_count = true;
     } else {
       std::fprintf(stderr, "umwelt simulate: unknown option `%s` for %s\n%s", a.c_str(), scenario.c_str(), kSimUsage);
