@@ -118,7 +118,7 @@ set_tests_properties(cli.infer_not_onnx PROPERTIES FIXTURES_REQUIRED infer_x
 set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
   PASS_REGULAR_EXPRESSION "\\(Sigmoid\\): op `Sigmoid` is not supported")
 set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
-  PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[2,3,5,5,5\\]")
+  PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[N,3,5,5,5\\]")
 
 # Without --backend the commands take UMWELT_BACKEND, and an unknown name is an error.
 add_test(NAME cli.infer_env_backend COMMAND umwelt_cli infer ${infer_model} --input ${infer_dir}/x.npy)
@@ -139,7 +139,7 @@ add_test(NAME cli.bench_bad_batch COMMAND umwelt_cli bench
   /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --batch 0)
 set_tests_properties(cli.bench PROPERTIES ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "input \\[3,3,5,5,5\\], 4 runs.*\ncpu_0 [^\n]* [0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+\n")
-set_tests_properties(cli.bench_bad_batch PROPERTIES PASS_REGULAR_EXPRESSION "--batch `0` is not a count")
+set_tests_properties(cli.bench_bad_batch PROPERTIES PASS_REGULAR_EXPRESSION "--batch `0`: expected an integer in \\[1, 1000000\\] \\(out of range\\)")
 
 # conv3d against libtorch (a peer, so its own process: the other suites do not
 # load libtorch). Without libtorch it builds and skips, or fails under
@@ -331,6 +331,9 @@ set_tests_properties(sim.cli_info_label_image PROPERTIES FIXTURES_REQUIRED sim_t
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png "PNG? no: text")
 add_test(NAME sim.cli_info_bad_image COMMAND umwelt_cli info ${CMAKE_CURRENT_BINARY_DIR}/not-an-image.png)
 set_tests_properties(sim.cli_info_bad_image PROPERTIES PASS_REGULAR_EXPRESSION "not an image OpenCV can read")
+
+# Messages for bad input (issue 10, section 6).
+include(${CMAKE_CURRENT_SOURCE_DIR}/cli_messages.cmake)
 
 # What each shared library exports (nm -D): the API its headers mark UMWELT_API, no
 # internals; libumwelt also the few internals tests/runtime calls (umwelt/export.hpp).

@@ -8,6 +8,7 @@
 #include <onnx/onnx_pb.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <limits>
 
 #include "importer.hpp"
@@ -171,9 +172,15 @@ const std::vector<OpSupport>& support_table() {
 
 Model parse_model(const void* data, std::size_t bytes, const std::string& what, const ImportOptions& options) {
   ::onnx::ModelProto proto;
+  // Zero bytes are a valid (empty) protobuf message: say what it really is.
+  if (bytes == 0) throw Error(ErrorCode::invalid_argument, what + ": is empty (0 bytes), not an ONNX model");
   if (bytes > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
       !proto.ParseFromArray(data, static_cast<int>(bytes)))
     throw Error(ErrorCode::invalid_argument, what + ": not a valid ONNX model (protobuf parse failed)");
+  // Protobuf parses many other messages (a serialized tensor, say) as a model
+  // with some fields set; every model has a graph.
+  if (!proto.has_graph())
+    throw Error(ErrorCode::invalid_argument, what + ": not an ONNX model (it has no graph)");
   if (options.batch < 1) throw Error(ErrorCode::invalid_argument, what + ": batch must be >= 1");
   Importer im(what, options);
   try {
@@ -193,6 +200,9 @@ Model parse_model(const void* data, std::size_t bytes, const std::string& what, 
 }
 
 Model load_model(const std::string& path, const ImportOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(ErrorCode::invalid_argument, path + ": is a directory, not an ONNX model file");
   const std::string bytes = read_file(path);
   return parse_model(bytes.data(), bytes.size(), path, options);
 }

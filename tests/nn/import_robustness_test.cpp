@@ -74,6 +74,32 @@ TEST(OnnxImport, ValidModelImports) {
 
 TEST(OnnxImport, GarbageAndTruncatedFilesAreErrors) {
   EXPECT_NE(import_error(::onnx::ModelProto{}), "");  // no opset
+  // What a file that is no model is, not "imports no opset" (which zero bytes and
+  // other messages, e.g. a tensor, would parse to).
+  EXPECT_EQ(import_error(::onnx::ModelProto{}), "m.onnx: is empty (0 bytes), not an ONNX model");
+  ::onnx::TensorProto tensor;
+  tensor.add_dims(3);
+  tensor.set_data_type(::onnx::TensorProto_DataType_FLOAT);
+  tensor.add_float_data(1.f);
+  const std::string tensor_bytes = tensor.SerializeAsString();
+  try {
+    onnx::parse_model(tensor_bytes.data(), tensor_bytes.size(), "x.pb");
+    ADD_FAILURE() << "a tensor imported as a model";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "x.pb: not an ONNX model (it has no graph)");
+  }
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "umwelt-model-dir.onnx";
+  std::filesystem::create_directories(dir);
+  try {
+    onnx::load_model(dir.string());
+    ADD_FAILURE() << "a directory imported as a model";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir.string() + ": is a directory, not an ONNX model file");
+  }
+  std::filesystem::remove(dir);
+  auto no_opset = conv_model();
+  no_opset.clear_opset_import();
+  EXPECT_NE(import_error(no_opset).find("imports no opset of the default ONNX domain"), std::string::npos);
   const std::string bytes = conv_model().SerializeAsString();
   // Every prefix: either a protobuf parse error or an import error, never a crash.
   for (std::size_t n = 0; n < bytes.size(); ++n) {

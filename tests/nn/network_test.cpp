@@ -234,6 +234,40 @@ TEST_P(NetworkTest, BadInputsAreErrors) {
   EXPECT_THROW(g.add(l), Error);
 }
 
+// A shape mismatch shows the model's shape as it may be fed: a batch the model takes
+// at any size as N, not the declared value (which a caller, like `umwelt infer`,
+// may have taken from the very input that is wrong), else the fixed batch.
+TEST_P(NetworkTest, ShapeMismatchShowsTheModelsBatch) {
+  auto message = [](nn::Network& net, const HostTensor& x) -> std::string {
+    try {
+      net.run({x});
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  nn::Network any(ctx(), chain(32));
+  ASSERT_TRUE(any.graph().batch_separable());
+  EXPECT_NE(message(any, {{32, 8, 8}, std::vector<float>(2048)})
+                .find("shape [32,8,8] does not match the model's [N,2,8,8] (any batch N >= 1)"),
+            std::string::npos)
+      << message(any, {{32, 8, 8}, std::vector<float>(2048)});
+
+  Graph g;  // flattening the batch into one vector: only the declared batch fits
+  const auto x = g.input("x", {2, 6});
+  Layer relu;
+  relu.op = "unary";
+  relu.name = "relu";
+  relu.unary = ops::UnaryOp::relu;
+  relu.inputs = {g.reshape(x, {12})};
+  g.output(g.add(relu), "y");
+  ASSERT_FALSE(g.batch_separable());
+  nn::Network fixed(ctx(), std::move(g));
+  const std::string m = message(fixed, {{3, 6}, std::vector<float>(18)});
+  EXPECT_NE(m.find("shape [3,6] does not match the model's [2,6] (this model's batch is fixed at 2)"), std::string::npos)
+      << m;
+}
+
 // Two inputs and two outputs, so names cannot be matched by position by accident:
 // sum = x + k, scaled = 3 * x - 1.
 Graph two_in_two_out(std::size_t batch) {

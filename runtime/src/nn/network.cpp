@@ -154,9 +154,16 @@ std::size_t Network::check_input_shape(std::size_t i, const Shape& got, const st
     batch = got[0];
     ok = batch >= 1 && (graph_.batch_separable() || batch == graph_.declared_batch());
   }
-  if (!ok)
-    fail(what, "shape " + to_string(got) + " does not match the model's " + to_string(want) +
-                   (i == 0 ? (graph_.batch_separable() ? " (any batch >= 1)" : " (this model's batch is fixed)") : ""));
+  if (!ok) {
+    // The model's shape as the caller may feed it: a batch it accepts at any size
+    // is N (not the declared value, which may have been taken from this very input).
+    std::string model = to_string(want);
+    if (skip && graph_.batch_separable()) model = "[N" + model.substr(model.find_first_of(",]"));
+    fail(what, "shape " + to_string(got) + " does not match the model's " + model +
+                   (skip ? (graph_.batch_separable() ? " (any batch N >= 1)"
+                                                     : " (this model's batch is fixed at " + std::to_string(want[0]) + ")")
+                         : ""));
+  }
   return batch;
 }
 
