@@ -43,7 +43,11 @@ os.makedirs(d + '/model-dir.onnx', exist_ok=True)
 open(d + '/empty.onnx', 'wb').close()
 open(d + '/not-a-model.onnx', 'wb').write(bytes([8, 3, 16, 1]))  # a TensorProto's dims 3, FLOAT: parses, no graph
 np.save(d + '/x32.npy', np.zeros((32, 32, 32), np.float32))
-np.save(d + '/x1.npy', np.zeros((1, 3, 5, 5, 5), np.float32))")
+np.save(d + '/x1.npy', np.zeros((1, 3, 5, 5, 5), np.float32))
+head = 'ply\\nformat ascii 1.0\\nelement vertex 3\\nproperty float x\\nproperty float y\\nproperty float z\\n'
+faces = 'element face 2\\nproperty list uchar int vertex_indices\\nend_header\\n0 0 0\\n1 0 0\\n0 1 0\\n3 0 1 2\\n-1 2 1 0\\n'
+open(d + '/bad-face.ply', 'w').write(head + faces)
+open(d + '/binary-junk.ply', 'wb').write(head.encode() + b'end_header\\n1 \\x1b[2Jcleared\\x07\\x9b 3\\n0 0 0\\n0 0 0\\n')")
 set_tests_properties(messages.setup PROPERTIES FIXTURES_SETUP messages_files)
 function(umwelt_infer_message name regex model)
   umwelt_cli_message(${name} "${regex}" infer ${model} --input ${messages_dir}/x1.npy --backend cpu)
@@ -59,3 +63,13 @@ umwelt_cli_message(messages.infer_wrong_rank
   "shape \\[32,32,32\\] does not match the model's \\[N,3,5,5,5\\] \\(any batch N >= 1\\)"
   infer ${maxpool_model} --input ${messages_dir}/x32.npy --backend cpu)
 set_tests_properties(messages.infer_wrong_rank PROPERTIES FIXTURES_REQUIRED messages_files)
+
+# A PLY whose vertices are valid but whose face after them is not: an error, not
+# a silent success (every element is checked to the end of the file).
+umwelt_cli_message(messages.info_ply_bad_face "bad-face.ply: line 14 \\(face 1\\): list 'vertex_indices' has a negative count \\(-1\\)"
+  info ${messages_dir}/bad-face.ply)
+set_tests_properties(messages.info_ply_bad_face PROPERTIES FIXTURES_REQUIRED messages_files)
+# Bytes of a file in a message are escaped, not sent to the terminal.
+umwelt_cli_message(messages.info_binary_escaped "'\\\\x1b\\[2Jcleared\\\\x07\\\\x9b' is not a number"
+  info ${messages_dir}/binary-junk.ply)
+set_tests_properties(messages.info_binary_escaped PROPERTIES FIXTURES_REQUIRED messages_files)

@@ -22,6 +22,18 @@ def ply(fmt):
         struct.pack(e + "ffdfIBBB", x, y, z, i, l, c >> 16, c >> 8 & 255, c & 255) for x, y, z, i, l, c in POINTS)
 
 
+def ply_faces(fmt, bad):
+    """Vertices, then a face element after them (checked to the end of the file); `bad`: a negative list count."""
+    head = (f"ply\nformat {fmt} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 2\nproperty list char int vertex_indices\nend_header\n")
+    counts = (3, -1 if bad else 3)
+    if fmt == "ascii":
+        body = "0 0 0\n1 0 0\n0 1 0\n" + "".join(f"{n} 0 1 2\n" for n in counts)
+        return (head + body).encode()
+    verts = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    return head.encode() + verts + b"".join(struct.pack("<b3i", n, 0, 1, 2) for n in counts)
+
+
 def pcd(kind):
     head = (f"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity label rgb\nSIZE 4 4 4 4 4 4\nTYPE F F F F U U\n"
             f"COUNT 1 1 1 1 1 1\nWIDTH {len(POINTS)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(POINTS)}\n"
@@ -69,7 +81,9 @@ def las(fmt, minor):
 
 def main(out):
     seeds = {
-        "ply": {f"{f}.ply": ply(f) for f in ("ascii", "binary_little_endian", "binary_big_endian")},
+        "ply": {**{f"{f}.ply": ply(f) for f in ("ascii", "binary_little_endian", "binary_big_endian")},
+                **{f"{f}_faces{'_bad' if bad else ''}.ply": ply_faces(f, bad)
+                   for f in ("ascii", "binary_little_endian") for bad in (False, True)}},
         "pcd": {f"{k}.pcd": pcd(k) for k in ("ascii", "binary", "binary_compressed")},
         "las": {f"fmt{f}_1{m}.las": las(f, m) for f, m in ((0, 2), (1, 2), (3, 3), (6, 4), (7, 4))},
     }

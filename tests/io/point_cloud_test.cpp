@@ -278,6 +278,57 @@ TEST(PointCloudIo, PlyElementsBeforeTheVerticesAreSkipped) {
   EXPECT_NE(parse_error(io::parse_ply, bad).find("runs past the end"), std::string::npos);
 }
 
+// Every element is checked to the end of the file, also those after the vertices:
+// valid vertices followed by a malformed face are an error, not a silent success.
+TEST(PointCloudIo, PlyElementsAfterTheVerticesAreChecked) {
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                           "0 0 0\n1 0 0\n0 1 0\n";
+  const std::string good = head + "3 0 1 2\n3 2 1 0\n";
+  EXPECT_EQ(io::parse_ply(good.data(), good.size(), "good.ply").size(), 3u);
+  const std::string negative = head + "3 0 1 2\n-1 2 1 0\n";
+  EXPECT_NE(parse_error(io::parse_ply, negative).find("bad.file: line 14 (face 1): list 'vertex_indices' has a negative count (-1)"),
+            std::string::npos)
+      << parse_error(io::parse_ply, negative);
+  EXPECT_NE(parse_error(io::parse_ply, head + "3 0 1 2\n").find("truncated: element face 1 missing"), std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, head + "3 0 1 2\n4 0 1 2\n").find("has count 4, the line has 3 values"),
+            std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, head + "3 0 1 2\n3 0 1 2 9\n").find("has 5 values, the header declares 4"),
+            std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, head + "3 0 1 2\n3 0 one 2\n").find("'one' is not a number"), std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, head + "3 0 1 2\n2.5 0 1\n").find("not a whole number"), std::string::npos);
+  // Lines past the last element are a warning, as bytes past it are in binary files.
+  const std::string extra = good + "7 7 7\n";
+  const PointCloud c = io::parse_ply(extra.data(), extra.size(), "extra.ply");
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_NE(c.warnings[0].find("1 lines after the last element ignored"), std::string::npos) << c.warnings[0];
+
+  // Binary: a signed list count below zero, and a list past the end, after the vertices.
+  std::string b = "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                  "property float z\nelement face 1\nproperty list char int vertex_indices\nend_header\n";
+  b += std::string(12, '\0');
+  EXPECT_NE(parse_error(io::parse_ply, b + "\xff").find("list 'vertex_indices' in element face 0 at byte"), std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, b + "\xff").find("has a negative count (-1)"), std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, b + "\x02" + std::string(4, '\0')).find("runs past the end"), std::string::npos);
+  EXPECT_NE(parse_error(io::parse_ply, b).find("truncated in element face 0"), std::string::npos);
+  const std::string ok = b + "\x01" + std::string(4, '\0');
+  EXPECT_EQ(io::parse_ply(ok.data(), ok.size(), "ok.ply").warnings.size(), 0u);
+}
+
+// Bytes of the file that reach a message are escaped (\xNN) and long runs cut, so
+// a binary file cannot garble or drive the terminal.
+TEST(PointCloudIo, FileBytesInMessagesArePrintable) {
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  const std::string e = parse_error(io::parse_ply, ply + "1 \x1b[2J\x07 3\n");
+  EXPECT_NE(e.find("'\\x1b[2J\\x07' is not a number"), std::string::npos) << e;
+  const std::string keyword = parse_error(io::parse_ply, "ply\nformat ascii 1.0\n" + std::string(500, '\x9b') + "\n");
+  EXPECT_NE(keyword.find("unknown header keyword '\\x9b\\x9b"), std::string::npos) << keyword;
+  EXPECT_NE(keyword.find("... (500 bytes)'"), std::string::npos) << keyword;
+  EXPECT_LT(keyword.size(), 400u);
+  for (const std::string& m : {e, keyword})
+    for (char ch : m) EXPECT_TRUE(ch >= 0x20 && ch < 0x7f) << int(ch) << " in " << m;
+}
+
 TEST(Lzf, RoundTripAndCorruptStreams) {
   std::mt19937 rng(3);
   for (std::size_t n : {0, 1, 2, 3, 31, 32, 33, 1000, 100000}) {
