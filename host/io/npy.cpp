@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "umwelt/error.hpp"
+#include "printable.hpp"
 
 namespace umwelt::io {
 namespace {
@@ -78,7 +79,7 @@ NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) 
 
   NpyArray a;
   std::string descr = dict_value(header, "descr", what);
-  if (descr.size() < 2 || (descr.front() != '\'' && descr.front() != '"')) fail(what, "bad 'descr' " + descr);
+  if (descr.size() < 2 || (descr.front() != '\'' && descr.front() != '"')) fail(what, "bad 'descr' " + detail::printable(descr));
   descr = descr.substr(1, descr.size() - 2);
   if (descr == "<f4") a.type = NpyType::f32;
   else if (descr == "<i4") a.type = NpyType::i32;
@@ -86,11 +87,11 @@ NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) 
   else if (descr == "<i8") a.type = NpyType::i64;
   else if (descr == "<f8") a.type = NpyType::f64;
   else if (descr == "|b1") a.type = NpyType::boolean;
-  else fail(what, "dtype '" + descr + "' is not supported (little-endian f4, i4, u4, i8, f8 or b1)");
+  else fail(what, "dtype '" + detail::printable(descr) + "' is not supported (little-endian f4, i4, u4, i8, f8 or b1)");
   if (dict_value(header, "fortran_order", what).find("False") == std::string::npos)
     fail(what, "Fortran-order arrays are not supported");
   const std::string shape = dict_value(header, "shape", what);
-  if (shape.size() < 2 || shape.front() != '(') fail(what, "bad 'shape' " + shape);
+  if (shape.size() < 2 || shape.front() != '(') fail(what, "bad 'shape' " + detail::printable(shape));
   std::stringstream ss(shape.substr(1, shape.size() - 2));
   std::string item;
   while (std::getline(ss, item, ',')) {
@@ -101,10 +102,10 @@ NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) 
     try {
       d = std::stoull(item.substr(b), &used);
     } catch (const std::exception&) {
-      fail(what, "bad dimension `" + item + "` in shape " + shape);
+      fail(what, "bad dimension `" + detail::printable(item) + "` in shape " + detail::printable(shape));
     }
     if (item.find_first_not_of(' ', b + used) != std::string::npos || item[b] == '-')
-      fail(what, "bad dimension `" + item + "` in shape " + shape);
+      fail(what, "bad dimension `" + detail::printable(item) + "` in shape " + detail::printable(shape));
     a.shape.push_back(static_cast<std::size_t>(d));
   }
   std::size_t n = 0;

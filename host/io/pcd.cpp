@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "point_cloud_detail.hpp"
+#include "printable.hpp"
 
 namespace umwelt::io {
 namespace {
@@ -78,12 +79,12 @@ PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what
         const std::string_view t = tok[k + 1];
         if (key == "TYPE") {
           if (t.size() != 1 || (t[0] != 'F' && t[0] != 'I' && t[0] != 'U'))
-            fail(what, where + ": unknown field type '" + std::string(t) + "' of " + fields[k].name);
+            fail(what, where + ": unknown field type '" + printable(t) + "' of " + printable(fields[k].name));
           fields[k].type = t[0];
         } else {
           std::size_t v = 0;
           if (!to_size(t, v) || v == 0 || v > 1u << 20)
-            fail(what, where + ": bad " + std::string(key) + " '" + std::string(t) + "' of " + fields[k].name);
+            fail(what, where + ": bad " + std::string(key) + " '" + printable(t) + "' of " + printable(fields[k].name));
           (key == "SIZE" ? fields[k].size : fields[k].count) = v;
         }
       }
@@ -101,9 +102,9 @@ PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what
       if (nv != 1) fail(what, where + ": bad DATA line");
       data_kind = std::string(tok[1]);
       if (data_kind != "ascii" && data_kind != "binary" && data_kind != "binary_compressed")
-        fail(what, where + ": unknown DATA kind '" + data_kind + "'");
+        fail(what, where + ": unknown DATA kind '" + printable(data_kind) + "'");
     } else {
-      fail(what, where + ": unknown header keyword '" + std::string(key) + "'");
+      fail(what, where + ": unknown header keyword '" + printable(key) + "'");
     }
   }
   if (fields.empty()) fail(what, "header has no FIELDS");
@@ -119,9 +120,9 @@ PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what
   std::vector<Column> cols;
   for (Field& f : fields) {
     if (!scalar_of(f.type, f.size, f.scalar))
-      fail(what, "field " + f.name + " has unknown type " + std::string(1, f.type) + std::to_string(f.size));
+      fail(what, "field " + printable(f.name) + " has unknown type " + std::string(1, f.type) + std::to_string(f.size));
     f.offset = stride;
-    if (f.size * f.count > (SIZE_MAX - stride) / 2) fail(what, "field " + f.name + " is absurdly large");
+    if (f.size * f.count > (SIZE_MAX - stride) / 2) fail(what, "field " + printable(f.name) + " is absurdly large");
     stride += f.size * f.count;
     f.col = f.count == 1 ? column_of(f.name) : c_none;  // arrays (normals, histograms) are skipped
     if ((f.name == "x" || f.name == "y" || f.name == "z") && f.count != 1)
@@ -163,7 +164,7 @@ PointCloud parse_pcd(const void* data, std::size_t size, const std::string& what
           if (f.rgb_bits && to_size(s, u)) {
             v = double(u & 0xffffffffu);
           } else if (!parse_number(s, v)) {
-            fail(what, "line " + std::to_string(line_no) + " (point " + std::to_string(i) + "): '" + std::string(s) +
+            fail(what, "line " + std::to_string(line_no) + " (point " + std::to_string(i) + "): '" + printable(s) +
                            "' is not a number");
           } else if (f.rgb_bits) {
             const float fv = static_cast<float>(v);

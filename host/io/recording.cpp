@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "printable.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt::io {
@@ -73,15 +74,15 @@ double number(const std::string& s, const std::string& where) {
   const char* e = b + s.size();
   if (b != e && *b == '+') ++b;
   const auto r = std::from_chars(b, e, v);
-  if (r.ec != std::errc() || r.ptr != e) fail(where, "`" + s + "` is not a number");
-  if (!std::isfinite(v)) fail(where, "`" + s + "` is not finite");
+  if (r.ec != std::errc() || r.ptr != e) fail(where, "`" + detail::printable(s) + "` is not a number");
+  if (!std::isfinite(v)) fail(where, "`" + detail::printable(s) + "` is not finite");
   return v;
 }
 
 std::uint64_t count(const std::string& s, const std::string& where) {
   std::uint64_t v = 0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (r.ec != std::errc() || r.ptr != s.data() + s.size()) fail(where, "`" + s + "` is not a count");
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size()) fail(where, "`" + detail::printable(s) + "` is not a count");
   return v;
 }
 
@@ -102,7 +103,7 @@ json parse_json(const std::string& path) {
   try {
     return json::parse(slurp(path));
   } catch (const json::exception& e) {
-    fail(path, std::string("not valid JSON: ") + e.what());
+    fail(path, "not valid JSON: " + detail::printable(e.what(), 300));  // its message quotes the bytes read
   }
 }
 }  // namespace
@@ -151,7 +152,7 @@ std::vector<Pose> read_tum(const std::string& path) { return parse_tum(slurp(pat
 namespace {
 void check_inside(const std::string& file, const std::string& where) {
   if (file.empty() || file.find("..") != std::string::npos || file[0] == '/')
-    fail(where, "file `" + file + "` is not a path inside the recording");
+    fail(where, "file `" + detail::printable(file) + "` is not a path inside the recording");
 }
 }  // namespace
 
@@ -180,9 +181,9 @@ std::vector<FrameInfo> parse_frames_csv(const std::string& text, const std::stri
     const std::string where = what + ": line " + std::to_string(i + 1);
     const auto f = split(lines[i], ',');
     if (f.size() != 6) fail(where, "expected 6 fields, found " + std::to_string(f.size()));
-    if (count(f[0], where) != i - 1) fail(where, "index " + f[0] + " out of order");
+    if (count(f[0], where) != i - 1) fail(where, "index " + detail::printable(f[0]) + " out of order");
     if (f[1].empty() || f[1].find("..") != std::string::npos || f[1][0] == '/')
-      fail(where, "frame file `" + f[1] + "` is not a path inside the recording");
+      fail(where, "frame file `" + detail::printable(f[1]) + "` is not a path inside the recording");
     frames.push_back({f[1], number(f[2], where), number(f[3], where), count(f[4], where), f[5]});
   }
   return frames;

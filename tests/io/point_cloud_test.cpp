@@ -325,7 +325,9 @@ TEST(PointCloudIo, FileBytesInMessagesArePrintable) {
   EXPECT_NE(keyword.find("unknown header keyword '\\x9b\\x9b"), std::string::npos) << keyword;
   EXPECT_NE(keyword.find("... (500 bytes)'"), std::string::npos) << keyword;
   EXPECT_LT(keyword.size(), 400u);
-  for (const std::string& m : {e, keyword})
+  const std::string pcd = parse_error(io::parse_pcd, "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F \x1b[0m\n");
+  EXPECT_NE(pcd.find("unknown field type '\\x1b[0m' of z"), std::string::npos) << pcd;
+  for (const std::string& m : {e, keyword, pcd})
     for (char ch : m) EXPECT_TRUE(ch >= 0x20 && ch < 0x7f) << int(ch) << " in " << m;
 }
 

@@ -218,6 +218,10 @@ TEST(Npy, BadFilesAreErrors) {
   EXPECT_NE(error(npy_bytes("<f4", "(99999999999, 99999999999)", 8)).find("too large"), std::string::npos);
   EXPECT_NE(error(npy_bytes("<f4", "(-2,)", 8)).find("bad dimension"), std::string::npos);
   EXPECT_NE(error(npy_bytes("<f4", "(2, x)", 8)).find("bad dimension"), std::string::npos);
+  // Header bytes in a message are escaped, not sent to the terminal.
+  const std::string junk = error(npy_bytes("\x1b[2J\x9b", "(2,)", 8));
+  EXPECT_NE(junk.find("dtype '\\x1b[2J\\x9b' is not supported"), std::string::npos) << junk;
+  EXPECT_EQ(junk.find('\x1b'), std::string::npos) << junk;
   std::string cut = npy_bytes("<f4", "(2,)", 8);
   for (std::size_t n = 0; n < cut.size(); ++n) EXPECT_NE(error(cut.substr(0, n)), "") << n;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -161,6 +162,27 @@ TEST(Recording, BadRecordingsNameFileAndCause) {
   const io::Recording r = io::read_recording(e.string());
   EXPECT_NE(error_of([&] { io::read_frame(r, 1); }).find("frames.csv says"), std::string::npos);
   EXPECT_NE(error_of([&] { io::read_frame(r, 7); }).find("frame 7 out of range"), std::string::npos);
+}
+
+// Bytes of a recording's files that reach a message are escaped (\xNN), so a
+// binary file in the wrong place cannot garble or drive the terminal.
+TEST(Recording, FileBytesInMessagesArePrintable) {
+  const fs::path d = temp_dir("bytes");
+  write_aerial(d, 1);
+  auto printable = [](const std::string& m) {
+    return std::all_of(m.begin(), m.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+  };
+  const std::string frames = bytes_of(d / "frames.csv");
+  put(d / "frames.csv", frames + "3,frames/000003.ply,\x1b[2J\x9b,2,5,\n");
+  std::string e = error_of([&] { io::read_recording(d.string()); });
+  EXPECT_NE(e.find("`\\x1b[2J\\x9b` is not a number"), std::string::npos) << e;
+  EXPECT_TRUE(printable(e)) << e;
+  put(d / "frames.csv", frames);
+  put(d / "recording.json", "{\"format\": \x9b[2J}");  // JSON's own message escapes only bytes < 0x20
+  e = error_of([&] { io::read_recording(d.string()); });
+  EXPECT_NE(e.find("recording.json: not valid JSON"), std::string::npos) << e;
+  EXPECT_NE(e.find("\\x9b"), std::string::npos) << e;
+  EXPECT_TRUE(printable(e)) << e;
 }
 
 TEST(Recording, ImagesAndTransformsRoundTrip) {
