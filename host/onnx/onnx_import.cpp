@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "../io/printable.hpp"  // the one escaping helper of the host readers (header-only)
 #include "importer.hpp"
 #include "tensor_proto.hpp"
 #include "umwelt/error.hpp"
@@ -187,9 +188,11 @@ Model parse_model(const void* data, std::size_t bytes, const std::string& what, 
     im.run(proto);
     nn::optimize(im.graph);
   } catch (const Error& e) {
-    const std::string msg = e.what();
-    if (msg.rfind(what, 0) == 0) throw;
-    throw Error(e.code(), what + ": " + msg);  // graph-level checks get the file's name too
+    // Graph-level checks get the file's name too; names and op types from the
+    // file are escaped (the file may hold any bytes).
+    std::string msg = e.what();
+    if (msg.rfind(what, 0) == 0) msg.erase(0, what.size() + (msg.compare(what.size(), 2, ": ") == 0 ? 2 : 0));
+    throw Error(e.code(), what + ": " + io::detail::printable(msg, 4096));
   }
   Model m;
   m.opset = im.opset;

@@ -97,6 +97,14 @@ TEST(OnnxImport, GarbageAndTruncatedFilesAreErrors) {
     EXPECT_EQ(std::string(e.what()), dir.string() + ": is a directory, not an ONNX model file");
   }
   std::filesystem::remove(dir);
+  // Names and op types from the file are escaped in messages, not sent to the terminal.
+  auto junk_op = conv_model();
+  junk_op.mutable_graph()->mutable_node(0)->set_op_type("Conv\x1b[2J\x9b");
+  const std::string escaped = import_error(junk_op);
+  EXPECT_NE(escaped.find("m.onnx: node `conv0` (Conv\\x1b[2J\\x9b): op `Conv\\x1b[2J\\x9b` is not supported"),
+            std::string::npos)
+      << escaped;
+  EXPECT_EQ(escaped.find('\x1b'), std::string::npos) << escaped;
   auto no_opset = conv_model();
   no_opset.clear_opset_import();
   EXPECT_NE(import_error(no_opset).find("imports no opset of the default ONNX domain"), std::string::npos);
