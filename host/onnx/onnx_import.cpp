@@ -8,8 +8,10 @@
 #include <onnx/onnx_pb.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <limits>
 
+#include "../io/printable.hpp"  // the one escaping helper of the host readers (header-only)
 #include "importer.hpp"
 #include "tensor_proto.hpp"
 #include "umwelt/error.hpp"
@@ -171,18 +173,26 @@ const std::vector<OpSupport>& support_table() {
 
 Model parse_model(const void* data, std::size_t bytes, const std::string& what, const ImportOptions& options) {
   ::onnx::ModelProto proto;
+  // Zero bytes are a valid (empty) protobuf message: say what it really is.
+  if (bytes == 0) throw Error(ErrorCode::invalid_argument, what + ": is empty (0 bytes), not an ONNX model");
   if (bytes > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
       !proto.ParseFromArray(data, static_cast<int>(bytes)))
     throw Error(ErrorCode::invalid_argument, what + ": not a valid ONNX model (protobuf parse failed)");
+  // Protobuf parses many other messages (a serialized tensor, say) as a model
+  // with some fields set; every model has a graph.
+  if (!proto.has_graph())
+    throw Error(ErrorCode::invalid_argument, what + ": not an ONNX model (it has no graph)");
   if (options.batch < 1) throw Error(ErrorCode::invalid_argument, what + ": batch must be >= 1");
   Importer im(what, options);
   try {
     im.run(proto);
     nn::optimize(im.graph);
   } catch (const Error& e) {
-    const std::string msg = e.what();
-    if (msg.rfind(what, 0) == 0) throw;
-    throw Error(e.code(), what + ": " + msg);  // graph-level checks get the file's name too
+    // Graph-level checks get the file's name too; names and op types from the
+    // file are escaped (the file may hold any bytes).
+    std::string msg = e.what();
+    if (msg.rfind(what, 0) == 0) msg.erase(0, what.size() + (msg.compare(what.size(), 2, ": ") == 0 ? 2 : 0));
+    throw Error(e.code(), what + ": " + io::detail::printable(msg, 4096));
   }
   Model m;
   m.opset = im.opset;
@@ -193,6 +203,9 @@ Model parse_model(const void* data, std::size_t bytes, const std::string& what, 
 }
 
 Model load_model(const std::string& path, const ImportOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(ErrorCode::invalid_argument, path + ": is a directory, not an ONNX model file");
   const std::string bytes = read_file(path);
   return parse_model(bytes.data(), bytes.size(), path, options);
 }

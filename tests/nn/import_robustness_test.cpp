@@ -74,6 +74,40 @@ TEST(OnnxImport, ValidModelImports) {
 
 TEST(OnnxImport, GarbageAndTruncatedFilesAreErrors) {
   EXPECT_NE(import_error(::onnx::ModelProto{}), "");  // no opset
+  // What a file that is no model is, not "imports no opset" (which zero bytes and
+  // other messages, e.g. a tensor, would parse to).
+  EXPECT_EQ(import_error(::onnx::ModelProto{}), "m.onnx: is empty (0 bytes), not an ONNX model");
+  ::onnx::TensorProto tensor;
+  tensor.add_dims(3);
+  tensor.set_data_type(::onnx::TensorProto_DataType_FLOAT);
+  tensor.add_float_data(1.f);
+  const std::string tensor_bytes = tensor.SerializeAsString();
+  try {
+    onnx::parse_model(tensor_bytes.data(), tensor_bytes.size(), "x.pb");
+    ADD_FAILURE() << "a tensor imported as a model";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "x.pb: not an ONNX model (it has no graph)");
+  }
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "umwelt-model-dir.onnx";
+  std::filesystem::create_directories(dir);
+  try {
+    onnx::load_model(dir.string());
+    ADD_FAILURE() << "a directory imported as a model";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir.string() + ": is a directory, not an ONNX model file");
+  }
+  std::filesystem::remove(dir);
+  // Names and op types from the file are escaped in messages, not sent to the terminal.
+  auto junk_op = conv_model();
+  junk_op.mutable_graph()->mutable_node(0)->set_op_type("Conv\x1b[2J\x9b");
+  const std::string escaped = import_error(junk_op);
+  EXPECT_NE(escaped.find("m.onnx: node `conv0` (Conv\\x1b[2J\\x9b): op `Conv\\x1b[2J\\x9b` is not supported"),
+            std::string::npos)
+      << escaped;
+  EXPECT_EQ(escaped.find('\x1b'), std::string::npos) << escaped;
+  auto no_opset = conv_model();
+  no_opset.clear_opset_import();
+  EXPECT_NE(import_error(no_opset).find("imports no opset of the default ONNX domain"), std::string::npos);
   const std::string bytes = conv_model().SerializeAsString();
   // Every prefix: either a protobuf parse error or an import error, never a crash.
   for (std::size_t n = 0; n < bytes.size(); ++n) {
@@ -192,6 +226,10 @@ TEST(Npy, BadFilesAreErrors) {
   EXPECT_NE(error(npy_bytes("<f4", "(99999999999, 99999999999)", 8)).find("too large"), std::string::npos);
   EXPECT_NE(error(npy_bytes("<f4", "(-2,)", 8)).find("bad dimension"), std::string::npos);
   EXPECT_NE(error(npy_bytes("<f4", "(2, x)", 8)).find("bad dimension"), std::string::npos);
+  // Header bytes in a message are escaped, not sent to the terminal.
+  const std::string junk = error(npy_bytes("\x1b[2J\x9b", "(2,)", 8));
+  EXPECT_NE(junk.find("dtype '\\x1b[2J\\x9b' is not supported"), std::string::npos) << junk;
+  EXPECT_EQ(junk.find('\x1b'), std::string::npos) << junk;
   std::string cut = npy_bytes("<f4", "(2,)", 8);
   for (std::size_t n = 0; n < cut.size(); ++n) EXPECT_NE(error(cut.substr(0, n)), "") << n;
 }
