@@ -6,6 +6,7 @@ configure_file(include/umwelt/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include
 add_library(umwelt SHARED
   src/backend_common.cpp
   src/cache.cpp
+  src/cgroup.cpp
   src/context.cpp
   src/device.cpp
   src/grid.cpp

@@ -24,6 +24,7 @@ int devices(const std::vector<std::string>& args) {
                   std::string(to_string(d.type)).c_str(), d.software ? " (software)" : "",
                   d.compute_units ? std::to_string(d.compute_units).c_str() : "n/a", mib(d.global_memory).c_str(),
                   mib(d.max_allocation).c_str());
+      if (!d.memory_source.empty()) std::printf("      memory from %s\n", d.memory_source.c_str());
       std::printf("      max work-group %u, max groups %u, subgroup %s, fp16 %s\n", d.max_work_group,
                   d.max_group_count[0], d.subgroup_size ? std::to_string(d.subgroup_size).c_str() : "n/a",
                   d.fp16 ? "yes" : "no");

@@ -29,6 +29,7 @@ struct DeviceInfo {
   DeviceType type = DeviceType::cpu;
   std::uint32_t compute_units = 0;
   std::uint64_t global_memory = 0;  // bytes
+  std::string memory_source;        // where global_memory comes from (cpu: physical memory or a cgroup limit)
   std::uint64_t max_allocation = 0; // largest single buffer, bytes
   std::uint32_t max_work_group = 0; // invocations per work-group
   std::array<std::uint32_t, 3> max_group_count{};  // work-groups per dimension per dispatch
@@ -50,5 +51,15 @@ struct BackendReport {
 // Finds every backend and device on this machine. Never throws: a backend
 // that cannot start is reported with its reason.
 UMWELT_API std::vector<BackendReport> discover_devices();
+
+// The host memory this process may use: physical memory, or its cgroup's memory
+// limit (v1 or v2, the smallest from its cgroup up) when that is smaller. The cpu
+// device reports `total` as its memory.
+struct HostMemory {
+  std::uint64_t total = 0;      // bytes
+  std::uint64_t available = 0;  // what can be allocated now: MemAvailable, within the cgroup's limit less its usage
+  std::string source;           // "physical memory" or "cgroup v2 /sys/fs/cgroup/.../memory.max"
+};
+UMWELT_API HostMemory host_memory();
 
 }  // namespace umwelt

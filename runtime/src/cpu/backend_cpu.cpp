@@ -8,7 +8,9 @@
 #include <tbb/task_arena.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <optional>
 #include <condition_variable>
 #include <cstdlib>
 #include <cstring>
@@ -19,6 +21,7 @@
 #include <thread>
 
 #include "../backend.hpp"
+#include "../cgroup.hpp"
 #include "umwelt/error.hpp"
 
 namespace umwelt::detail {
@@ -80,7 +83,9 @@ DeviceInfo cpu_info() {
              ", kernels " + cpu::conv3d_tiled_isa();
   d.type = DeviceType::cpu;
   d.compute_units = static_cast<std::uint32_t>(tbb::info::default_concurrency());
-  d.global_memory = std::uint64_t(::sysconf(_SC_PHYS_PAGES)) * std::uint64_t(::sysconf(_SC_PAGESIZE));
+  const HostMemory host = host_memory();
+  d.global_memory = host.total;
+  d.memory_source = host.source;
   d.max_allocation = d.global_memory;
   d.max_work_group = 1024;
   d.max_group_count = {0x7fffffffu, 0x7fffffffu, 0x7fffffffu};
@@ -216,6 +221,49 @@ class CpuBackend final : public BackendImpl {
 }  // namespace
 
 std::vector<DeviceInfo> cpu_devices() { return {cpu_info()}; }
+
+}  // namespace umwelt::detail
+
+namespace umwelt {
+namespace {
+// MemAvailable from /proc/meminfo (kB), or nullopt.
+std::optional<std::uint64_t> mem_available() {
+  std::ifstream f("/proc/meminfo");
+  std::string key;
+  std::uint64_t kb = 0;
+  while (f >> key >> kb) {
+    if (key == "MemAvailable:") return kb * 1024;
+    f.ignore(64, '\n');
+  }
+  return std::nullopt;
+}
+}  // namespace
+
+HostMemory host_memory() {
+  std::string root;
+#if UMWELT_TEST_HOOKS
+  // Tests point the cgroup files at a fake tree (tests/CMakeLists.txt, cli.devices_cgroup).
+  if (const char* r = std::getenv("UMWELT_TEST_CGROUP_ROOT")) root = r;
+#endif
+  const detail::CgroupMemory cg = detail::read_cgroup_memory(root);
+  HostMemory m;
+  m.total = std::uint64_t(::sysconf(_SC_PHYS_PAGES)) * std::uint64_t(::sysconf(_SC_PAGESIZE));
+  m.source = "physical memory";
+  if (cg.limit && *cg.limit < m.total) {
+    m.total = *cg.limit;
+    m.source = cg.source;
+  }
+  m.available = std::min(m.total, mem_available().value_or(m.total));
+  if (cg.limit) {
+    const std::uint64_t used = cg.usage.value_or(0);
+    m.available = std::min(m.available, *cg.limit > used ? *cg.limit - used : 0);
+  }
+  return m;
+}
+
+}  // namespace umwelt
+
+namespace umwelt::detail {
 
 std::shared_ptr<BackendImpl> make_cpu_backend(const BackendConfig& config) {
   if (config.device_index != 0)
