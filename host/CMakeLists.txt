@@ -3,7 +3,7 @@ add_subdirectory(io)
 add_subdirectory(sim)
 
 # The `umwelt` command line.
-add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp commands/infer.cpp commands/bench.cpp)
+add_executable(umwelt_cli umwelt_main.cpp commands/devices.cpp commands/demo.cpp commands/infer.cpp commands/bench.cpp commands/batch_memory.cpp)
 set_target_properties(umwelt_cli PROPERTIES OUTPUT_NAME umwelt)
 target_include_directories(umwelt_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(umwelt_cli PRIVATE umwelt::umwelt umwelt_onnx umwelt_io umwelt_warnings)

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "commands/batch_memory.hpp"
 #include "commands/commands.hpp"
 #include "umwelt/onnx/import.hpp"
 #include "umwelt/umwelt.hpp"
@@ -71,13 +72,12 @@ int bench(const std::vector<std::string>& args) {
   if (model.graph.inputs().size() != 1)
     throw Error(ErrorCode::invalid_argument, model_path + ": `umwelt bench` feeds models with one input, this one has " +
                                                  std::to_string(model.graph.inputs().size()));
+  // Sized before anything is allocated: a batch that cannot fit is refused here.
+  const std::uint64_t host_bytes = input_bytes(model.graph) + output_bytes(model.graph);
+  check_host_room(model_path, host_bytes);
   nn::HostTensor x;
   x.shape = model.graph.shape(model.graph.inputs()[0]);
   if (!x.shape.empty()) x.shape[0] = batch;
-  x.data.resize(checked_numel(x.shape));
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> uniform(-1.f, 1.f);
-  for (float& v : x.data) v = uniform(rng);
 
   std::vector<ContextOptions> targets;
   // No --backend: the one UMWELT_BACKEND names, else every device.
@@ -102,6 +102,14 @@ int bench(const std::vector<std::string>& args) {
   for (const ContextOptions& o : targets) {
     Context ctx(o);
     nn::Network net(ctx, model.graph);
+    const std::uint64_t device_on_host = check_device_room(model_path, net, batch, host_bytes);
+    check_host_room(model_path, device_on_host + (x.data.empty() ? host_bytes : 0));
+    if (x.data.empty()) {  // the input, once checked, for every target
+      x.data.resize(checked_numel(x.shape));
+      std::mt19937 rng(1);
+      std::uniform_real_distribution<float> uniform(-1.f, 1.f);
+      for (float& v : x.data) v = uniform(rng);
+    }
     net.run({x});
     std::vector<double> ms;
     for (std::size_t r = 0; r < runs; ++r) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "commands/batch_memory.hpp"
 #include "commands/commands.hpp"
 #include "umwelt/io/npy.hpp"
 #include "umwelt/onnx/import.hpp"
@@ -54,24 +55,34 @@ int infer(const std::vector<std::string>& args) {
     std::fputs(kInferUsage, stderr);
     return 2;
   }
-  const io::NpyArray array = io::read_npy(input_path);
-  nn::HostTensor x{array.shape, io::to_f32(array)};
+  // The input's header first: the model is sized from it and the memory is
+  // checked before the data is read.
+  const io::NpyHeader header = io::read_npy_header(input_path);
   onnx::ImportOptions options;
-  if (!x.shape.empty()) options.batch = x.shape[0];
+  if (!header.shape.empty()) options.batch = header.shape[0];
   onnx::Model model = onnx::load_model(model_path, options);
   if (model.graph.inputs().size() != 1)
     throw Error(ErrorCode::invalid_argument, model_path + ": the model has " +
                                                  std::to_string(model.graph.inputs().size()) +
                                                  " inputs; `umwelt infer` feeds exactly one");
+  // The input as the file holds it (as f32), whatever the model expects: a
+  // mismatch is reported by the run, after a read that was checked to fit.
+  const std::uint64_t host_bytes =
+      std::uint64_t(checked_numel(header.shape)) * sizeof(float) + output_bytes(model.graph);
+  check_host_room(input_path, host_bytes);
   ContextOptions co;
   co.backend = backend;
   Context ctx(co);
   nn::Network net(ctx, std::move(model.graph));
+  const std::size_t batch = header.shape.empty() ? 1 : header.shape[0];
+  check_host_room(input_path, host_bytes + check_device_room(input_path, net, batch, host_bytes));
+  io::NpyF32 input = io::read_npy_f32(input_path);
+  nn::HostTensor x{std::move(input.shape), std::move(input.values)};
   std::printf("model %s (opset %d): %zu layers, %llu bytes of weights on %s `%s`\n", model_path.c_str(), model.opset,
               net.graph().layers().size(), static_cast<unsigned long long>(net.constant_bytes()),
               std::string(to_string(ctx.backend())).c_str(), ctx.device().name.c_str());
   std::printf("input %s %s (%s), batch of %zu in sub-batches of %zu, planned activations %llu bytes\n",
-              model.input_names[0].c_str(), to_string(x.shape).c_str(), io::to_string(array.type).c_str(),
+              model.input_names[0].c_str(), to_string(x.shape).c_str(), io::to_string(header.type).c_str(),
               x.shape.empty() ? 1 : x.shape[0], net.sub_batch(x.shape.empty() ? 1 : x.shape[0]),
               static_cast<unsigned long long>(net.plan(net.sub_batch(x.shape.empty() ? 1 : x.shape[0])).peak_bytes));
   const auto start = std::chrono::steady_clock::now();

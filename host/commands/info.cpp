@@ -110,6 +110,11 @@ int info(const std::vector<std::string>& args) {
   }
   if (io::is_recording(args[0])) return recording_info(args[0]);
   std::error_code ec;
+  // A device or FIFO has no size and no end (/dev/zero): refused before any read.
+  if (const auto st = std::filesystem::status(args[0], ec);
+      !ec && !std::filesystem::is_regular_file(st) && !std::filesystem::is_directory(st))
+    throw Error(ErrorCode::invalid_argument, args[0] + ": not a regular file (a device, FIFO or socket); umwelt info "
+                                                       "reads files and recording folders");
   const std::string ext = std::filesystem::path(args[0]).extension().string();
   if (ext == ".tif" || ext == ".tiff" || ext == ".TIF" || ext == ".dem" || ext == ".img") return dem_info(args[0]);
   if (ext == ".png" || ext == ".PNG" || ext == ".jpg" || ext == ".jpeg" || ext == ".JPG") return image_info(args[0]);

@@ -1,6 +1,13 @@
 // .npy reading and writing (see npy.hpp).
 #include "umwelt/io/npy.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -58,8 +65,10 @@ std::string to_string(NpyType t) {
   return "?";
 }
 
-NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) {
-  const auto* p = static_cast<const unsigned char*>(data);
+namespace {
+
+// The header of a .npy held in `p[0, size)`: at least its preamble and dict.
+NpyHeader parse_header(const unsigned char* p, std::size_t size, const std::string& what) {
   if (size < 10 || std::memcmp(p, "\x93NUMPY", 6) != 0) fail(what, "not a .npy file (bad magic)");
   const unsigned major = p[6];
   std::size_t header_len = 0, start = 0;
@@ -76,16 +85,16 @@ NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) 
   if (header_len > size - start) fail(what, "truncated header");
   const std::string header(reinterpret_cast<const char*>(p + start), header_len);
 
-  NpyArray a;
+  NpyHeader h;
   std::string descr = dict_value(header, "descr", what);
   if (descr.size() < 2 || (descr.front() != '\'' && descr.front() != '"')) fail(what, "bad 'descr' " + descr);
   descr = descr.substr(1, descr.size() - 2);
-  if (descr == "<f4") a.type = NpyType::f32;
-  else if (descr == "<i4") a.type = NpyType::i32;
-  else if (descr == "<u4") a.type = NpyType::u32;
-  else if (descr == "<i8") a.type = NpyType::i64;
-  else if (descr == "<f8") a.type = NpyType::f64;
-  else if (descr == "|b1") a.type = NpyType::boolean;
+  if (descr == "<f4") h.type = NpyType::f32;
+  else if (descr == "<i4") h.type = NpyType::i32;
+  else if (descr == "<u4") h.type = NpyType::u32;
+  else if (descr == "<i8") h.type = NpyType::i64;
+  else if (descr == "<f8") h.type = NpyType::f64;
+  else if (descr == "|b1") h.type = NpyType::boolean;
   else fail(what, "dtype '" + descr + "' is not supported (little-endian f4, i4, u4, i8, f8 or b1)");
   if (dict_value(header, "fortran_order", what).find("False") == std::string::npos)
     fail(what, "Fortran-order arrays are not supported");
@@ -105,37 +114,95 @@ NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) 
     }
     if (item.find_first_not_of(' ', b + used) != std::string::npos || item[b] == '-')
       fail(what, "bad dimension `" + item + "` in shape " + shape);
-    a.shape.push_back(static_cast<std::size_t>(d));
+    h.shape.push_back(static_cast<std::size_t>(d));
   }
   std::size_t n = 0;
   try {
-    n = checked_numel(a.shape);
+    n = checked_numel(h.shape);
   } catch (const Error&) {
     fail(what, "shape " + shape + " is too large");
   }
-  const std::size_t body = size - start - header_len, item_bytes = item_size(a.type);
-  if (n > body / item_bytes || n * item_bytes != body)
-    fail(what, "holds " + std::to_string(body) + " data bytes, shape " + umwelt::to_string(a.shape) + " of " +
-                   to_string(a.type) + " needs " + std::to_string(n) + " x " + std::to_string(item_bytes));
-  a.bytes.assign(p + start + header_len, p + size);
-  return a;
+  if (n > SIZE_MAX / item_size(h.type)) fail(what, "shape " + shape + " is too large");
+  h.data_offset = start + header_len;
+  h.data_bytes = n * item_size(h.type);
+  return h;
 }
 
-NpyArray read_npy(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(ErrorCode::io, path + ": cannot open");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  const std::string bytes = ss.str();
-  return parse_npy(bytes.data(), bytes.size(), path);
+void check_body(const NpyHeader& h, std::size_t body, const std::string& what) {
+  if (body != h.data_bytes)
+    fail(what, "holds " + std::to_string(body) + " data bytes, shape " + umwelt::to_string(h.shape) + " of " +
+                   to_string(h.type) + " needs " + std::to_string(h.data_bytes / item_size(h.type)) + " x " +
+                   std::to_string(item_size(h.type)));
 }
 
-std::vector<float> to_f32(const NpyArray& a) {
-  const std::size_t n = a.bytes.size() / item_size(a.type);
-  std::vector<float> out(n);
-  const unsigned char* p = a.bytes.data();
+// An open .npy file: only a regular file (its size is needed before anything is
+// read, so /dev/zero or a FIFO is refused instead of read without end).
+class NpyFile {
+ public:
+  explicit NpyFile(const std::string& path) : path_(path) {
+    fd_.v = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd_.v < 0) throw Error(ErrorCode::io, path + ": cannot open (" + std::strerror(errno) + ")");
+    struct stat st {};
+    if (::fstat(fd_.v, &st) != 0) throw Error(ErrorCode::io, path + ": cannot stat (" + std::strerror(errno) + ")");
+    if (!S_ISREG(st.st_mode)) fail(path, "not a regular file (a .npy must be a file whose size is known)");
+    size_ = static_cast<std::size_t>(st.st_size);
+    // The header: the preamble, then the dict its length names (at most 4 GiB, read as needed).
+    unsigned char pre[12] = {};
+    const std::size_t got = read_some(pre, std::min<std::size_t>(12, size_));
+    std::size_t len = got;
+    if (got >= 10 && std::memcmp(pre, "\x93NUMPY", 6) == 0) {
+      len = pre[6] == 1 ? 10 + (std::size_t(pre[8]) | std::size_t(pre[9]) << 8)
+            : got >= 12 ? 12 + (std::size_t(pre[8]) | std::size_t(pre[9]) << 8 | std::size_t(pre[10]) << 16 |
+                                std::size_t(pre[11]) << 24)
+                        : got;
+    }
+    std::vector<unsigned char> head(pre, pre + got);
+    if (len > got && len <= size_) {
+      head.resize(len);
+      head.resize(got + read_some(head.data() + got, len - got));
+    }
+    header_ = parse_header(head.data(), head.size(), path);
+    check_body(header_, size_ - header_.data_offset, path);
+  }
+
+  const NpyHeader& header() const { return header_; }
+  // Reads exactly `n` more bytes into `out`.
+  void read_exactly(void* out, std::size_t n) {
+    if (read_some(out, n) != n) throw Error(ErrorCode::io, path_ + ": shorter than its header says (it changed?)");
+  }
+
+ private:
+  std::size_t read_some(void* out, std::size_t n) {
+    auto* p = static_cast<unsigned char*>(out);
+    std::size_t have = 0;
+    while (have < n) {
+      const ssize_t r = ::read(fd_.v, p + have, std::min<std::size_t>(n - have, std::size_t(1) << 30));
+      if (r < 0 && errno == EINTR) continue;
+      if (r < 0) throw Error(ErrorCode::io, path_ + ": read failed (" + std::strerror(errno) + ")");
+      if (r == 0) break;
+      have += static_cast<std::size_t>(r);
+    }
+    return have;
+  }
+  struct Fd {  // closed however the constructor ends
+    int v = -1;
+    Fd() = default;
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+    ~Fd() {
+      if (v >= 0) ::close(v);
+    }
+  };
+  std::string path_;
+  Fd fd_;
+  std::size_t size_ = 0;
+  NpyHeader header_;
+};
+
+// Items [0, n) of type `t` at `p` as floats into `out`.
+void convert(NpyType t, const unsigned char* p, std::size_t n, float* out) {
   for (std::size_t i = 0; i < n; ++i) {
-    switch (a.type) {
+    switch (t) {
       case NpyType::f32: std::memcpy(&out[i], p + 4 * i, 4); break;
       case NpyType::i32: { std::int32_t v; std::memcpy(&v, p + 4 * i, 4); out[i] = float(v); break; }
       case NpyType::u32: { std::uint32_t v; std::memcpy(&v, p + 4 * i, 4); out[i] = float(v); break; }
@@ -144,6 +211,55 @@ std::vector<float> to_f32(const NpyArray& a) {
       case NpyType::boolean: out[i] = p[i] ? 1.f : 0.f; break;
     }
   }
+}
+
+}  // namespace
+
+NpyArray parse_npy(const void* data, std::size_t size, const std::string& what) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  const NpyHeader h = parse_header(p, size, what);
+  check_body(h, size - h.data_offset, what);
+  NpyArray a;
+  a.type = h.type;
+  a.shape = h.shape;
+  a.bytes.assign(p + h.data_offset, p + size);
+  return a;
+}
+
+NpyHeader read_npy_header(const std::string& path) { return NpyFile(path).header(); }
+
+NpyArray read_npy(const std::string& path) {
+  NpyFile f(path);
+  NpyArray a;
+  a.type = f.header().type;
+  a.shape = f.header().shape;
+  a.bytes.resize(f.header().data_bytes);
+  f.read_exactly(a.bytes.data(), a.bytes.size());
+  return a;
+}
+
+NpyF32 read_npy_f32(const std::string& path) {
+  NpyFile f(path);
+  const NpyHeader& h = f.header();
+  NpyF32 out{h.type, h.shape, std::vector<float>(h.data_bytes / item_size(h.type))};
+  if (h.type == NpyType::f32) {
+    f.read_exactly(out.values.data(), h.data_bytes);  // straight into the result: one copy of the data
+    return out;
+  }
+  // Other types through a small chunk, so the file's bytes are never held whole.
+  const std::size_t item = item_size(h.type), per_chunk = (std::size_t(1) << 20) / item;
+  std::vector<unsigned char> chunk(per_chunk * item);
+  for (std::size_t i = 0; i < out.values.size(); i += per_chunk) {
+    const std::size_t n = std::min(per_chunk, out.values.size() - i);
+    f.read_exactly(chunk.data(), n * item);
+    convert(h.type, chunk.data(), n, out.values.data() + i);
+  }
+  return out;
+}
+
+std::vector<float> to_f32(const NpyArray& a) {
+  std::vector<float> out(a.bytes.size() / item_size(a.type));
+  convert(a.type, a.bytes.data(), out.size(), out.data());
   return out;
 }
 

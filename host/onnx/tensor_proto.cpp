@@ -3,6 +3,7 @@
 #include "tensor_proto.hpp"
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -103,11 +104,22 @@ DecodedTensor decode(const ::onnx::TensorProto& t, const std::string& what) {
 }
 
 std::string read_file(const std::string& path) {
+  // Only a regular file, sized before it is read: /dev/zero or a FIFO is refused
+  // instead of read without end, and a file protobuf cannot parse is not read.
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec) throw Error(ErrorCode::io, path + ": cannot open (" + ec.message() + ")");
+  if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(ErrorCode::io, path + ": cannot read its size (" + ec.message() + ")");
+  if (size > static_cast<std::uintmax_t>(std::numeric_limits<int>::max()))
+    fail(path, "is " + std::to_string(size) + " bytes, more than the 2 GiB a protobuf message may have");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw Error(ErrorCode::io, path + ": cannot open");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  f.read(bytes.data(), static_cast<std::streamsize>(size));
+  if (static_cast<std::uintmax_t>(f.gcount()) != size) throw Error(ErrorCode::io, path + ": read failed");
+  return bytes;
 }
 
 nn::HostTensor parse_tensor(const void* data, std::size_t bytes, const std::string& what) {

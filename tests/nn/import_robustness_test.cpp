@@ -5,7 +5,11 @@
 #include <onnx/onnx_pb.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstdio>
+#include <cstring>
+#include <tuple>
 #include <filesystem>
 #include <fstream>
 
@@ -194,6 +198,95 @@ TEST(Npy, BadFilesAreErrors) {
   EXPECT_NE(error(npy_bytes("<f4", "(2, x)", 8)).find("bad dimension"), std::string::npos);
   std::string cut = npy_bytes("<f4", "(2,)", 8);
   for (std::size_t n = 0; n < cut.size(); ++n) EXPECT_NE(error(cut.substr(0, n)), "") << n;
+}
+
+// The file readers: the header first, then exactly the data it announces, read
+// straight into the result; devices and FIFOs are refused before any read.
+std::string read_error(const std::string& path, bool f32) {
+  try {
+    if (f32) io::read_npy_f32(path);
+    else io::read_npy(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string write_temp(const std::string& name, const std::string& bytes) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+TEST(Npy, FileReadersMatchTheParser) {
+  for (const auto& [descr, shape, bytes] : {std::tuple{"<f4", "(3, 2)", 24}, std::tuple{"<i8", "(2,)", 16},
+                                            std::tuple{"|b1", "(3, 1)", 3}, std::tuple{"<f8", "()", 8},
+                                            std::tuple{"<i4", "(0, 4)", 0}}) {
+    std::string b = npy_bytes(descr, shape, std::size_t(bytes));
+    for (std::size_t i = b.size() - std::size_t(bytes); i < b.size(); ++i) b[i] = char(i * 37);
+    const std::string path = write_temp("umwelt_npy_reader_test.npy", b);
+    const io::NpyArray parsed = io::parse_npy(b.data(), b.size(), "mem");
+    const io::NpyArray read = io::read_npy(path);
+    EXPECT_EQ(read.type, parsed.type) << descr;
+    EXPECT_EQ(read.shape, parsed.shape) << descr;
+    EXPECT_EQ(read.bytes, parsed.bytes) << descr;
+    const io::NpyF32 f = io::read_npy_f32(path);
+    EXPECT_EQ(f.type, parsed.type) << descr;
+    EXPECT_EQ(f.shape, parsed.shape) << descr;
+    const std::vector<float> want = io::to_f32(parsed);
+    ASSERT_EQ(f.values.size(), want.size()) << descr;
+    for (std::size_t i = 0; i < want.size(); ++i)  // bit patterns: NaNs compare too
+      EXPECT_EQ(std::memcmp(&f.values[i], &want[i], 4), 0) << descr << " item " << i;
+    const io::NpyHeader h = io::read_npy_header(path);
+    EXPECT_EQ(h.shape, parsed.shape) << descr;
+    EXPECT_EQ(h.data_bytes, std::size_t(bytes)) << descr;
+    EXPECT_EQ(h.data_offset, b.size() - std::size_t(bytes)) << descr;
+    std::remove(path.c_str());
+  }
+  // Larger than the conversion chunk (1 MiB): i32 values, converted in several pieces.
+  const std::size_t n = 700000;
+  std::string b = npy_bytes("<i4", "(700000,)", 4 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t v = std::int32_t(i) - 5;
+    std::memcpy(&b[b.size() - 4 * n + 4 * i], &v, 4);
+  }
+  const std::string path = write_temp("umwelt_npy_chunks_test.npy", b);
+  const io::NpyF32 f = io::read_npy_f32(path);
+  ASSERT_EQ(f.values.size(), n);
+  EXPECT_EQ(f.values[0], -5.f);
+  EXPECT_EQ(f.values[n - 1], float(n - 6));
+  std::remove(path.c_str());
+}
+
+TEST(Npy, FileReadersRefuseWhatIsNotAFileOfTheRightSize) {
+  for (bool f32 : {false, true}) {
+    // A device: refused by its type before a byte is read (it used to be read without end).
+    EXPECT_NE(read_error("/dev/zero", f32).find("/dev/zero: not a regular file"), std::string::npos);
+    // A FIFO with no writer: refused, not waited on.
+    const std::string fifo = (std::filesystem::temp_directory_path() / "umwelt_npy_fifo_test").string();
+    std::remove(fifo.c_str());
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    EXPECT_NE(read_error(fifo, f32).find("not a regular file"), std::string::npos);
+    std::remove(fifo.c_str());
+    EXPECT_NE(read_error("/nonexistent/x.npy", f32).find("/nonexistent/x.npy: cannot open"), std::string::npos);
+    // A directory.
+    EXPECT_NE(read_error(std::filesystem::temp_directory_path().string(), f32).find("not a regular file"),
+              std::string::npos);
+    // Sizes from the header against the file's size, with the file named.
+    std::string path = write_temp("umwelt_npy_short_test.npy", npy_bytes("<f4", "(1000, 1000)", 12));
+    EXPECT_NE(read_error(path, f32).find(path + ": holds 12 data bytes, shape [1000,1000] of float32 needs"),
+              std::string::npos);
+    path = write_temp("umwelt_npy_short_test.npy", npy_bytes("<f4", "(2,)", 9));
+    EXPECT_NE(read_error(path, f32).find("holds 9 data bytes"), std::string::npos);
+    path = write_temp("umwelt_npy_short_test.npy", "hello, not an array");
+    EXPECT_NE(read_error(path, f32).find(path + ": not a .npy file (bad magic)"), std::string::npos);
+    const std::string cut = npy_bytes("<f4", "(2,)", 8);
+    for (std::size_t n = 0; n < cut.size(); ++n) {
+      path = write_temp("umwelt_npy_short_test.npy", cut.substr(0, n));
+      EXPECT_NE(read_error(path, f32), "") << n;
+    }
+    std::remove(path.c_str());
+  }
 }
 
 }  // namespace

@@ -22,9 +22,30 @@ struct NpyArray {
   std::vector<unsigned char> bytes;  // numel * item size, as stored
 };
 
+// What a .npy header says: enough to size and check the data before reading it.
+struct NpyHeader {
+  NpyType type = NpyType::f32;
+  Shape shape;
+  std::size_t data_offset = 0;  // where the data starts
+  std::size_t data_bytes = 0;   // numel * item size
+};
+
+// The values as f32, with the stored type and shape.
+struct NpyF32 {
+  NpyType type = NpyType::f32;
+  Shape shape;
+  std::vector<float> values;
+};
+
 // `what` names the source in errors.
 UMWELT_API NpyArray parse_npy(const void* data, std::size_t size, const std::string& what);
+// The file readers read the header first and check it against the file's size
+// before any data; only regular files are read (a device or FIFO is refused).
+UMWELT_API NpyHeader read_npy_header(const std::string& path);
 UMWELT_API NpyArray read_npy(const std::string& path);
+// Reads straight into the f32 result (one copy of the data in memory; other
+// types are converted through a small chunk).
+UMWELT_API NpyF32 read_npy_f32(const std::string& path);
 // The values as f32 (integers and f64 rounded to nearest float; bool as 0/1).
 UMWELT_API std::vector<float> to_f32(const NpyArray& a);
 // Writes an f32 array (format version 1).
