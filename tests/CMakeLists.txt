@@ -23,12 +23,15 @@ add_executable(umwelt_runtime_tests
   runtime/tensor_test.cpp
   runtime/fallback_test.cpp
   runtime/cache_test.cpp
+  runtime/cgroup_test.cpp
   runtime/required_backends_test.cpp
   runtime/sgemm_test.cpp)
 target_link_libraries(umwelt_runtime_tests PRIVATE umwelt_test_support GTest::gtest_main)
 # The cache tests read the on-disk format directly.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_sources(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/cache.cpp)
+# The cgroup tests call the reader on fake trees.
+target_sources(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/cgroup.cpp)
 target_link_libraries(umwelt_runtime_tests PRIVATE PkgConfig::SODIUM)
 # The sgemm test calls the CPU GEMM (exported by the library) and reads the ABI header.
 target_include_directories(umwelt_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/kernels/shared)
@@ -70,6 +73,17 @@ else()
 endif()
 set_tests_properties(cli.devices_fault_injection PROPERTIES ENVIRONMENT "UMWELT_FAIL=alloc:1000000;UMWELT_LOG=quiet"
                      PASS_REGULAR_EXPRESSION "${_fault_line}")
+# The cpu device's memory says where it came from (physical memory or a cgroup limit);
+# in a test build a fake cgroup tree with a 2 GiB limit shows through.
+add_test(NAME cli.devices_memory_source COMMAND umwelt_cli devices)
+set_tests_properties(cli.devices_memory_source PROPERTIES ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION
+  "cpu:\n  \\[0\\][^\n]*\n[^\n]*memory [0-9]+ MiB[^\n]*\n      memory from (physical memory|cgroup v[12] /)")
+if(UMWELT_TEST_HOOKS)
+  add_test(NAME cli.devices_cgroup COMMAND umwelt_cli devices)
+  set_tests_properties(cli.devices_cgroup PROPERTIES
+    ENVIRONMENT "${test_env};UMWELT_TEST_CGROUP_ROOT=${CMAKE_CURRENT_SOURCE_DIR}/runtime/fake_cgroup"
+    PASS_REGULAR_EXPRESSION "memory 2048 MiB, max buffer 2048 MiB\n      memory from cgroup v2 /sys/fs/cgroup/app/memory.max")
+endif()
 add_test(NAME cli.bad_backend COMMAND umwelt_cli devices extra)
 set_tests_properties(cli.bad_backend PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.devices cli.demo PROPERTIES ENVIRONMENT "${test_env}")
@@ -119,6 +133,15 @@ set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
   PASS_REGULAR_EXPRESSION "\\(Sigmoid\\): op `Sigmoid` is not supported")
 set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[2,3,5,5,5\\]")
+
+# A device as the input, the model or the file to describe is refused by its type,
+# before anything is read (it used to be read without end).
+add_test(NAME cli.infer_dev_zero_input COMMAND umwelt_cli infer ${infer_model} --input /dev/zero --backend cpu)
+add_test(NAME cli.infer_dev_zero_model COMMAND umwelt_cli infer /dev/zero --input ${infer_dir}/x.npy --backend cpu)
+add_test(NAME cli.info_dev_zero COMMAND umwelt_cli info /dev/zero)
+set_tests_properties(cli.infer_dev_zero_input cli.infer_dev_zero_model cli.info_dev_zero PROPERTIES
+  ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "/dev/zero: not a regular file" TIMEOUT 30)
+set_tests_properties(cli.infer_dev_zero_model PROPERTIES FIXTURES_REQUIRED infer_x)
 
 # Without --backend the commands take UMWELT_BACKEND, and an unknown name is an error.
 add_test(NAME cli.infer_env_backend COMMAND umwelt_cli infer ${infer_model} --input ${infer_dir}/x.npy)
@@ -175,6 +198,23 @@ if(_py_torch_rc EQUAL 0)
                                                     GTest::gtest_main)
   target_compile_definitions(umwelt_voxnet_tests PRIVATE UMWELT_VOXNET_DIR="${UMWELT_VOXNET_DIR}")
   add_dependencies(umwelt_voxnet_tests umwelt_voxnet_models)
+  # A batch that cannot fit is refused, naming the sizes, before it is allocated:
+  # 1000000 VoxNet inputs (131 GB) against the host's memory; 20000 (2.6 GB) against
+  # a cpu memory budget of 50 MB; 7 (917784 bytes) against a budget that holds the weights and
+  # the activations, not the input too.
+  add_test(NAME cli.bench_batch_over_host COMMAND umwelt_cli bench ${UMWELT_VOXNET_DIR}/voxnet.opset13.onnx
+           --batch 1000000 --runs 1 --backend cpu)
+  set_tests_properties(cli.bench_batch_over_host PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED voxnet_models
+    PASS_REGULAR_EXPRESSION "voxnet.opset13.onnx: the batch's input and output tensors need 131112000000 bytes \\(125039 MiB\\) on the host, but only [0-9]+ bytes")
+  add_test(NAME cli.bench_batch_over_budget COMMAND umwelt_cli bench ${UMWELT_VOXNET_DIR}/voxnet.opset13.onnx
+           --batch 20000 --runs 1 --backend cpu)
+  set_tests_properties(cli.bench_batch_over_budget PROPERTIES ENVIRONMENT "${test_env};UMWELT_MEMORY_BUDGET=50000000"
+    FIXTURES_REQUIRED voxnet_models
+    PASS_REGULAR_EXPRESSION "on the cpu device the batch needs 2622240000 bytes .* of input and output tensors \\+ [0-9]+ bytes .* of activations per sub-batch of [0-9]+, with [0-9]+ bytes .* in use, but the memory budget is 50000000 bytes")
+  add_test(NAME cli.infer_over_budget COMMAND umwelt_cli infer ${UMWELT_VOXNET_DIR}/voxnet.opset13.onnx
+           --input ${UMWELT_VOXNET_DIR}/voxnet.input.b7.npy --backend cpu)
+  set_tests_properties(cli.infer_over_budget PROPERTIES ENVIRONMENT "${test_env};UMWELT_MEMORY_BUDGET=8178376"
+    FIXTURES_REQUIRED voxnet_models PASS_REGULAR_EXPRESSION "voxnet.input.b7.npy: on the cpu device the batch needs 917784 bytes")
   foreach(backend IN LISTS compiled_backends)
     add_test(NAME voxnet.${backend} COMMAND umwelt_voxnet_tests --gtest_filter=*/${backend}_*:*/${backend})
     set_tests_properties(voxnet.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 900

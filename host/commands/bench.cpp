@@ -75,7 +75,8 @@ int bench(const std::vector<std::string>& args) {
   // Sized before anything is allocated: a batch that cannot fit is refused here.
   const std::uint64_t host_bytes = input_bytes(model.graph) + output_bytes(model.graph);
   check_host_room(model_path, host_bytes);
-  nn::HostTensor x;
+  std::vector<nn::HostTensor> inputs(1);  // passed as is to every run: the batch is held once
+  nn::HostTensor& x = inputs[0];
   x.shape = model.graph.shape(model.graph.inputs()[0]);
   if (!x.shape.empty()) x.shape[0] = batch;
 
@@ -110,11 +111,11 @@ int bench(const std::vector<std::string>& args) {
       std::uniform_real_distribution<float> uniform(-1.f, 1.f);
       for (float& v : x.data) v = uniform(rng);
     }
-    net.run({x});
+    net.run(inputs);
     std::vector<double> ms;
     for (std::size_t r = 0; r < runs; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
-      net.run({x});
+      net.run(inputs);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
     std::sort(ms.begin(), ms.end());

@@ -77,7 +77,9 @@ int infer(const std::vector<std::string>& args) {
   const std::size_t batch = header.shape.empty() ? 1 : header.shape[0];
   check_host_room(input_path, host_bytes + check_device_room(input_path, net, batch, host_bytes));
   io::NpyF32 input = io::read_npy_f32(input_path);
-  nn::HostTensor x{std::move(input.shape), std::move(input.values)};
+  std::vector<nn::HostTensor> inputs(1);  // moved, never copied: the input is held once
+  inputs[0] = {std::move(input.shape), std::move(input.values)};
+  const nn::HostTensor& x = inputs[0];
   std::printf("model %s (opset %d): %zu layers, %llu bytes of weights on %s `%s`\n", model_path.c_str(), model.opset,
               net.graph().layers().size(), static_cast<unsigned long long>(net.constant_bytes()),
               std::string(to_string(ctx.backend())).c_str(), ctx.device().name.c_str());
@@ -86,7 +88,7 @@ int infer(const std::vector<std::string>& args) {
               x.shape.empty() ? 1 : x.shape[0], net.sub_batch(x.shape.empty() ? 1 : x.shape[0]),
               static_cast<unsigned long long>(net.plan(net.sub_batch(x.shape.empty() ? 1 : x.shape[0])).peak_bytes));
   const auto start = std::chrono::steady_clock::now();
-  const auto outputs = net.run({x});
+  const auto outputs = net.run(inputs);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   for (std::size_t i = 0; i < outputs.size(); ++i) summarize(model.output_names[i], outputs[i]);
   std::printf("time %.3f ms (one run, upload and download included)\n", ms);
