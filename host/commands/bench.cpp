@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "commands/batch_memory.hpp"
 #include "commands/commands.hpp"
 #include "commands/options.hpp"
 #include "umwelt/onnx/import.hpp"
@@ -59,13 +60,13 @@ int bench(const std::vector<std::string>& args) {
   if (model.graph.inputs().size() != 1)
     throw Error(ErrorCode::invalid_argument, model_path + ": `umwelt bench` feeds models with one input, this one has " +
                                                  std::to_string(model.graph.inputs().size()));
-  nn::HostTensor x;
+  // Sized before anything is allocated: a batch that cannot fit is refused here.
+  const std::uint64_t host_bytes = input_bytes(model.graph) + output_bytes(model.graph);
+  check_host_room(model_path, host_bytes);
+  std::vector<nn::HostTensor> inputs(1);  // passed as is to every run: the batch is held once
+  nn::HostTensor& x = inputs[0];
   x.shape = model.graph.shape(model.graph.inputs()[0]);
   if (!x.shape.empty()) x.shape[0] = batch;
-  x.data.resize(checked_numel(x.shape));
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> uniform(-1.f, 1.f);
-  for (float& v : x.data) v = uniform(rng);
 
   std::vector<ContextOptions> targets;
   // No --backend: the one UMWELT_BACKEND names, else every device.
@@ -90,11 +91,19 @@ int bench(const std::vector<std::string>& args) {
   for (const ContextOptions& o : targets) {
     Context ctx(o);
     nn::Network net(ctx, model.graph);
-    net.run({x});
+    const std::uint64_t device_on_host = check_device_room(model_path, net, batch, host_bytes);
+    check_host_room(model_path, device_on_host + (x.data.empty() ? host_bytes : 0));
+    if (x.data.empty()) {  // the input, once checked, for every target
+      x.data.resize(checked_numel(x.shape));
+      std::mt19937 rng(1);
+      std::uniform_real_distribution<float> uniform(-1.f, 1.f);
+      for (float& v : x.data) v = uniform(rng);
+    }
+    net.run(inputs);
     std::vector<double> ms;
     for (std::size_t r = 0; r < runs; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
-      net.run({x});
+      net.run(inputs);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
     std::sort(ms.begin(), ms.end());
