@@ -26,6 +26,9 @@ option(UMWELT_WERROR "Treat warnings as errors" OFF)
 # asked for: scripts/run-tests and CI turn it on; a production build ignores UMWELT_FAIL.
 option(UMWELT_TEST_HOOKS "Compile in test-only fault injection" OFF)
 set(UMWELT_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+# libFuzzer targets for the parsers (tests/fuzz). Needs clang; the parsers' libraries get
+# coverage instrumentation so the one sanitizer build of CI serves the tests and the fuzzers.
+option(UMWELT_BUILD_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 if(UMWELT_WITH_OPENCL AND NOT OpenCL_FOUND)
   message(FATAL_ERROR "UMWELT_WITH_OPENCL=ON but no OpenCL (install ocl-icd-opencl-dev opencl-headers)")
@@ -50,6 +53,11 @@ if(UMWELT_SANITIZE)
   add_compile_options(-fsanitize=${UMWELT_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${UMWELT_SANITIZE})
 endif()
+if(UMWELT_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UMWELT_BUILD_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+endif()
 
 include(GNUInstallDirs)
 include(${PROJECT_SOURCE_DIR}/cmake/components.cmake)
@@ -64,6 +72,9 @@ if(UMWELT_BUILD_TESTS)
 endif()
 if(UMWELT_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(UMWELT_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Package config so another project can find_package(umwelt [COMPONENTS onnx io maps voxnet sim])

@@ -41,7 +41,10 @@ DemoResult run(Context& ctx, const std::vector<float>& x, std::size_t rows, std:
   for (std::size_t c = 0; c < cols; ++c) rowv[c] = 0.01f * static_cast<float>(c);
   row.buffer().upload(rowv);
   std::vector<std::uint32_t> binv(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) binv[i] = static_cast<std::uint32_t>(std::floor((x[i] + 4.0f) * 8.0f));
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const float b = std::floor((x[i] + 4.0f) * 8.0f);
+    binv[i] = b < 0.f ? UINT32_MAX : static_cast<std::uint32_t>(b);  // below the range: a dropped bin
+  }
   bins.buffer().upload(binv);
 
   Event ev;

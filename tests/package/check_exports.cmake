@@ -22,7 +22,11 @@ foreach(line IN LISTS lines)
   endif()
   string(REGEX REPLACE "^(typeinfo name for |typeinfo for |vtable for |VTT for |guard variable for )" "" name
          "${CMAKE_MATCH_1}")
-  if(NOT name MATCHES "^umwelt::")
+  # clang's ifunc resolvers of target_clones functions are global whatever the
+  # function's linkage: compiler-made, not part of the interface.
+  # clang also exports std::get-like instantiations over a public class's private
+  # member type; they demangle as "<return type> (<arguments>)", with no name.
+  if(NOT name MATCHES "^umwelt::" OR name MATCHES " \\(\\.resolver\\)$" OR name MATCHES "^[^(]*[*&] \\(")
     continue()
   endif()
   math(EXPR ours "${ours} + 1")

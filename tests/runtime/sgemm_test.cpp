@@ -80,7 +80,8 @@ TEST(Sgemm, EveryMicroKernelMatchesTheReference) {
 TEST(Sgemm, CallerPackedBAndRowChunksMatchTheStridedForm) {
   // B given only through a packing callback (the implicit-GEMM form), and M * K
   // large enough that A is packed in two row chunks (M = 700, K = 6000).
-  for (const auto [M, N, K] : {std::array<std::size_t, 3>{45, 77, 300}, std::array<std::size_t, 3>{700, 20, 6000}}) {
+  for (const auto& mnk : {std::array<std::size_t, 3>{45, 77, 300}, std::array<std::size_t, 3>{700, 20, 6000}}) {
+    const std::size_t M = mnk[0], N = mnk[1], K = mnk[2];  // named, not bound: clang 14 cannot capture bindings
     auto a = random_floats(M * K, 5, -1.f, 1.f), b = random_floats(K * N, 6, -1.f, 1.f);
     auto bias = random_floats(M, 7, -1.f, 1.f);
     std::vector<float> out(M * N, std::numeric_limits<float>::quiet_NaN());

@@ -222,8 +222,10 @@ TEST(SimConfig, DefaultsAndBadInput) {
       {R"({"max_returns": 2.5})", "`max_returns` must be an integer"},
       {R"({"nod_min_deg": 20, "nod_max_deg": 10})", "`nod_min_deg` is above `nod_max_deg`"},
   };
-  for (const auto& [text, want] : bad)
-    EXPECT_NE(error_of([&] { parse_aerial_config(text, "c.json"); }).find(want), std::string::npos) << text;
+  for (const auto& [text, want] : bad) {
+    const char* json = text;  // clang 14 cannot capture a structured binding
+    EXPECT_NE(error_of([&] { parse_aerial_config(json, "c.json"); }).find(want), std::string::npos) << text;
+  }
   EXPECT_NE(error_of([&] { load_aerial_config("/nonexistent/c.json"); }).find("/nonexistent/c.json: cannot open"),
             std::string::npos);
   EXPECT_NE(error_of([&] { parse_lz_config(R"({"rock_min": 0.3, "rock_max": 0.2})", "l.json"); }).find("rock_min"),

@@ -27,7 +27,9 @@ void dem(const std::string& p) {
 
 TEST(SimWrites, FullDeviceAndHalfWay) {
   const fs::path d = fresh_folder("sim");
-  for (auto [name, write] : {std::pair{"p.png", &picture}, std::pair{"d.tif", &dem}}) {
+  for (const auto& entry : {std::pair{"p.png", &picture}, std::pair{"d.tif", &dem}}) {
+    const char* name = entry.first;  // not structured bindings: clang 14 cannot capture those
+    const auto write = entry.second;
     SCOPED_TRACE(name);
     const std::string full = (d / ("full-" + std::string(name))).string();
     fs::create_symlink("/dev/full", full);

@@ -263,11 +263,13 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
     if (t.dtype() != DType::f32) fail(what, t.describe() + " must be f32");
     if (!t.is_contiguous()) fail(what, t.describe() + " must be contiguous");
   };
-  for (const auto& [name, t] : inputs) {
+  for (const auto& entry : inputs) {
+    const std::string& name = entry.first;  // not a structured binding: clang 14 cannot capture those
     const bool known = std::any_of(ids.begin(), ids.end(), [&](ValueId v) { return graph_.values()[v].name == name; });
     if (!known) fail("network input `" + name + "`", "the model has no such input (its inputs: " + input_names() + ")");
   }
-  for (const auto& [name, t] : outputs) {
+  for (const auto& entry : outputs) {
+    const std::string& name = entry.first;
     const bool known = std::any_of(outs.begin(), outs.end(), [&](const auto& o) { return o.second == name; });
     if (!known)
       fail("network output `" + name + "`", "the model has no such output (its outputs: " + output_names() + ")");
