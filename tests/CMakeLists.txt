@@ -84,6 +84,13 @@ if(UMWELT_TEST_HOOKS)
   set_tests_properties(cli.devices_cgroup PROPERTIES
     ENVIRONMENT "${test_env};UMWELT_TEST_CGROUP_ROOT=${CMAKE_CURRENT_SOURCE_DIR}/runtime/fake_cgroup"
     PASS_REGULAR_EXPRESSION "memory 2048 MiB, max buffer 2048 MiB\n      memory from cgroup v2 /sys/fs/cgroup/app/memory.max")
+  if(UMWELT_WITH_OPENCL)
+    # PoCL's device is host memory: the same limit holds for it, whatever PoCL reports.
+    add_test(NAME cli.devices_cgroup_opencl COMMAND umwelt_cli devices)
+    set_tests_properties(cli.devices_cgroup_opencl PROPERTIES
+      ENVIRONMENT "${test_env};UMWELT_TEST_CGROUP_ROOT=${CMAKE_CURRENT_SOURCE_DIR}/runtime/fake_cgroup"
+      PASS_REGULAR_EXPRESSION "opencl:\n  \\[0\\][^\n]*\n[^\n]*memory 2048 MiB[^\n]*\n      memory from host memory: cgroup v2 /sys/fs/cgroup/app/memory.max")
+  endif()
 endif()
 add_test(NAME cli.bad_backend COMMAND umwelt_cli devices extra)
 set_tests_properties(cli.bad_backend PROPERTIES WILL_FAIL TRUE)

@@ -95,6 +95,15 @@ class BackendImpl : public std::enable_shared_from_this<BackendImpl> {
   void set_budget(std::uint64_t bytes) { budget_ = bytes; }
   void set_faults(const FaultPlan& f) { faults_ = f; }
   void release_bytes(std::size_t bytes) { in_use_ -= bytes; }
+  // Counts memory a backend holds for itself (the Vulkan staging ring) as in
+  // use; false, counting nothing, where that would pass the budget.
+  bool try_charge(std::size_t bytes);
+  // Bytes the budget still allows (the largest value where it is unlimited).
+  std::uint64_t budget_room() const;
+  // Called once the budget is set: takes what queued transfers need at the
+  // least (the Vulkan staging ring), so that later allocations cannot starve
+  // them; throws Error(out_of_memory) where the budget cannot hold it.
+  virtual void reserve_transfer_memory() {}
 
  protected:
   virtual std::shared_ptr<BufferImpl> allocate_device(std::size_t bytes) = 0;
@@ -107,6 +116,10 @@ class BackendImpl : public std::enable_shared_from_this<BackendImpl> {
   std::uint64_t budget_ = 0;
   FaultPlan faults_;
 };
+
+// A device whose memory is the host's (a CPU device, an integrated GPU) has no
+// more than the host's, cgroup limit included, whatever its driver reports.
+void cap_to_host_memory(DeviceInfo& info);
 
 // Picks the work-group size: the override if any (checked), else min(256, device max).
 std::uint32_t choose_work_group_size(const DeviceInfo& info, std::uint32_t requested);

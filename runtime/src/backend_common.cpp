@@ -1,5 +1,7 @@
 // Parts of every backend that do not depend on the driver: limits, budgets,
 // fault injection, blocking transfers, work-group choice, logging.
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -37,13 +39,10 @@ std::shared_ptr<BufferImpl> BackendImpl::allocate(std::size_t bytes) {
   if (bytes > info_.max_allocation)
     throw Error(ErrorCode::out_of_memory, "cannot allocate " + what + ": larger than the device's maximum buffer of " +
                                               std::to_string(info_.max_allocation) + " bytes");
-  const std::uint64_t used = in_use_.fetch_add(bytes) + bytes;
-  if (budget_ != 0 && used > budget_) {
-    in_use_ -= bytes;
-    throw Error(ErrorCode::out_of_memory, "cannot allocate " + what + ": " + std::to_string(used - bytes) +
+  if (!try_charge(bytes))
+    throw Error(ErrorCode::out_of_memory, "cannot allocate " + what + ": " + std::to_string(in_use_.load()) +
                                               " bytes already in use and the memory budget is " +
                                               std::to_string(budget_) + " bytes (UMWELT_MEMORY_BUDGET)");
-  }
   std::shared_ptr<BufferImpl> b;
   try {
     b = allocate_device(bytes);
@@ -56,12 +55,39 @@ std::shared_ptr<BufferImpl> BackendImpl::allocate(std::size_t bytes) {
   return b;
 }
 
+bool BackendImpl::try_charge(std::size_t bytes) {
+  const std::uint64_t used = in_use_.fetch_add(bytes) + bytes;
+  if (budget_ != 0 && used > budget_) {
+    in_use_ -= bytes;
+    return false;
+  }
+  return true;
+}
+
+std::uint64_t BackendImpl::budget_room() const {
+  const std::uint64_t used = in_use_.load();
+  if (budget_ == 0) return UINT64_MAX;
+  return budget_ > used ? budget_ - used : 0;
+}
+
 void BackendImpl::upload(const std::shared_ptr<BufferImpl>& b, std::size_t offset, const void* src, std::size_t bytes) {
   for (const auto& r : upload_async(b, offset, src, bytes)) r->wait();
 }
 
 void BackendImpl::download(const std::shared_ptr<BufferImpl>& b, std::size_t offset, void* dst, std::size_t bytes) {
   for (const auto& r : download_async(b, offset, dst, bytes)) r->wait();
+}
+
+void cap_to_host_memory(DeviceInfo& info) {
+  if (info.type != DeviceType::cpu && info.type != DeviceType::integrated_gpu) return;
+  const HostMemory host = host_memory();
+  if (host.total < info.global_memory) {
+    info.global_memory = host.total;
+    info.max_allocation = std::min(info.max_allocation, host.total);
+    info.memory_source = "host memory: " + host.source;
+  } else {
+    info.memory_source = "driver, within host memory (" + host.source + ")";
+  }
 }
 
 std::uint32_t choose_work_group_size(const DeviceInfo& info, std::uint32_t requested) {

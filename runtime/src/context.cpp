@@ -178,6 +178,7 @@ Context::Context(const ContextOptions& options) {
   if (budget == 0 && !budget_env.empty()) budget = parse_u64(budget_env, "UMWELT_MEMORY_BUDGET", 1);
   if (budget == 0) budget = impl_->info().global_memory;
   impl_->set_budget(budget);
+  impl_->reserve_transfer_memory();
   impl_->set_faults(config.faults);
 }
 

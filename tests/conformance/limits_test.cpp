@@ -1,7 +1,10 @@
 // Device limits on every backend: buffers past lavapipe's 128 MiB descriptor
 // range, dispatches past 65535 work-groups, allocations past the device
 // maximum or the budget, and injected allocation failures.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <functional>
 
 #include "reference/naive.hpp"
@@ -121,18 +124,75 @@ TEST_P(Limits, MemoryBudgetIsEnforcedAndReleased) {
   EXPECT_EQ(c.memory_budget(), 1u << 20);
   Buffer kept = c.alloc(600 << 10);
   kept.upload(std::vector<std::uint32_t>((600 << 10) / 4, 42u));
+  // What the backend holds for the transfers (the Vulkan staging ring) counts too.
+  const std::uint64_t staging = c.bytes_in_use() - (600u << 10);
+  EXPECT_LE(c.bytes_in_use(), c.memory_budget());
   expect_oom([&] { c.alloc(600 << 10); }, "budget");
   // Nothing already held is lost.
   EXPECT_EQ(kept.download_as<std::uint32_t>().back(), 42u);
   {
-    Buffer more = c.alloc(400 << 10);
-    EXPECT_EQ(c.bytes_in_use(), (600u << 10) + (400u << 10));
+    Buffer more = c.alloc((1 << 20) - (600 << 10) - staging);  // exactly what is left
+    EXPECT_EQ(c.bytes_in_use(), c.memory_budget());
+    expect_oom([&] { c.alloc(1); }, "budget");
   }
-  EXPECT_EQ(c.bytes_in_use(), 600u << 10);
+  EXPECT_EQ(c.bytes_in_use(), (600u << 10) + staging);
   kept = Buffer();
-  EXPECT_EQ(c.bytes_in_use(), 0u);
-  Buffer again = c.alloc(900 << 10);
-  EXPECT_EQ(again.bytes(), 900u << 10);
+  EXPECT_EQ(c.bytes_in_use(), staging);
+  Buffer again = c.alloc((1 << 20) - staging);
+  EXPECT_EQ(again.bytes(), (1u << 20) - staging);
+}
+
+// The Vulkan staging ring of queued transfers is host memory the context holds:
+// it counts in bytes_in_use, grows only into a quarter of what the budget still
+// allows (the copies then go in smaller parts), and a budget that cannot hold
+// even its smallest size is refused when the context is made.
+TEST_P(Limits, StagingForQueuedTransfersStaysInTheBudget) {
+  const bool vulkan = GetParam().backend == Backend::vulkan;
+  const std::size_t n = std::size_t{3} << 20;
+  std::vector<std::uint8_t> src(n), back(n, 0);
+  std::uint64_t x = 7;
+  for (auto& byte : src) byte = static_cast<std::uint8_t>((x = x * 6364136223846793005ull + 1442695040888963407ull) >> 56);
+  auto round_trip = [&](Context& c, std::size_t bytes) {
+    Buffer buf = c.alloc(bytes);
+    std::fill(back.begin(), back.end(), std::uint8_t{0});
+    Event up = buf.upload_async(src.data(), bytes, 0);
+    Event down = buf.download_async(back.data(), bytes, 0);
+    down.wait();
+    EXPECT_TRUE(up.done());
+    EXPECT_EQ(std::memcmp(src.data(), back.data(), bytes), 0);
+    EXPECT_LE(c.bytes_in_use(), c.memory_budget());
+  };
+
+  ContextOptions o = options_for(GetParam());
+  o.memory_budget = n + (100 << 10);
+  Context c(o);
+  const std::uint64_t reserved = c.bytes_in_use();  // the smallest ring, taken up front
+  EXPECT_EQ(reserved > 0, vulkan);
+  round_trip(c, n);
+  round_trip(c, n);
+  if (vulkan) {
+    EXPECT_GT(c.bytes_in_use(), reserved) << "the ring did not grow";
+    EXPECT_LE(c.bytes_in_use(), reserved + (100 << 10) / 4) << "the ring took more than a quarter of the room";
+  } else {
+    EXPECT_EQ(c.bytes_in_use(), 0u);  // no staging of its own
+  }
+
+  // A buffer that leaves the ring no room to grow: the copy goes in small parts.
+  ContextOptions tight = options_for(GetParam());
+  tight.memory_budget = (1 << 20) + 4096 + 1024;
+  Context t(tight);
+  const std::uint64_t before = t.bytes_in_use();
+  round_trip(t, 1 << 20);
+  EXPECT_EQ(t.bytes_in_use(), before);
+
+  ContextOptions tiny = options_for(GetParam());
+  tiny.memory_budget = 1000;
+  if (vulkan) {
+    expect_oom([&] { Context z(tiny); }, "staging ring");
+  } else {
+    Context z(tiny);
+    EXPECT_EQ(z.bytes_in_use(), 0u);
+  }
 }
 
 // Fail the i-th allocation for every i a reduction makes: each run either

@@ -200,8 +200,9 @@ TEST_P(NetworkTest, SubBatchesUnderASmallBudgetGiveTheSameOutputs) {
   ContextOptions o;
   o.backend = std::string(to_string(GetParam().backend));
   o.device_index = GetParam().index;
-  // (plus 4 KiB for the small temporaries some layers allocate).
-  o.memory_budget = whole.constant_bytes() + 3 * whole.plan(1).peak_bytes + 4096;
+  // (plus 4 KiB for the small temporaries some layers allocate, and what a
+  // context holds for itself: the Vulkan staging ring).
+  o.memory_budget = whole.constant_bytes() + 3 * whole.plan(1).peak_bytes + 4096 + Context(o).bytes_in_use();
   Context small(o);
   nn::Network split(small, chain(1));
   const std::size_t step = split.sub_batch(n);
@@ -347,8 +348,10 @@ TEST_P(NetworkTest, DeviceRunSubBatchesUnderASmallBudget) {
   ContextOptions o;
   o.backend = std::string(to_string(GetParam().backend));
   o.device_index = GetParam().index;
-  // The constants, about 3 samples of activations, the input and output tensors, slack.
-  o.memory_budget = whole.constant_bytes() + 3 * whole.plan(1).peak_bytes + n * 128 * 4 + 8192;
+  // The constants, about 3 samples of activations, the input and output tensors, slack,
+  // and what a context holds for itself (the Vulkan staging ring).
+  o.memory_budget =
+      whole.constant_bytes() + 3 * whole.plan(1).peak_bytes + n * 128 * 4 + 8192 + Context(o).bytes_in_use();
   Context small(o);
   nn::Network split(small, chain(1));
   const Tensor dx = on_device(small, x);

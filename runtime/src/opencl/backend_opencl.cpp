@@ -114,6 +114,7 @@ std::vector<ClDevice> enumerate() {
       i.max_group_count = {0x7fffffffu, 0x7fffffffu, 0x7fffffffu};  // OpenCL 1.2 has no per-dispatch group limit
       i.subgroup_size = 0;                                           // not queryable in OpenCL 1.2
       i.fp16 = device_string(d, CL_DEVICE_EXTENSIONS).find("cl_khr_fp16") != std::string::npos;
+      cap_to_host_memory(i);  // PoCL reports a share of physical memory, blind to cgroups
       out.push_back({p, d, i});
     }
   }

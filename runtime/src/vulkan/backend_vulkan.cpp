@@ -123,6 +123,7 @@ std::vector<VkDeviceCandidate> enumerate() {
                          p.limits.maxComputeWorkGroupCount[2]};
     i.subgroup_size = subgroup.subgroupSize;
     i.fp16 = f12.shaderFloat16 == VK_TRUE;
+    cap_to_host_memory(i);
 
     VkDeviceCandidate c{pd, i, "", p};
     if (p.apiVersion < VK_API_VERSION_1_2)
@@ -142,17 +143,22 @@ struct VkBuf : BufferImpl {
   VkDeviceAddress address = 0;
   void* mapped = nullptr;          // persistent mapping of host-visible memory
   std::vector<unsigned char> shadow;  // map() copy for device-local memory
+  BackendImpl* charged = nullptr;     // a staging ring: its bytes count against this backend's budget
   ~VkBuf() override {
     if (buffer) vkDestroyBuffer(device, buffer, nullptr);
     if (memory) vkFreeMemory(device, memory, nullptr);
+    if (charged) charged->release_bytes(bytes);
   }
 };
 
 constexpr std::uint32_t kBatchDispatches = 256;  // operations (dispatches, copies) per batch
-// The staging ring starts small and doubles while in-flight data fills it, up
-// to its maximum; past that a transfer waits for the oldest batch using it.
-// Larger transfers go through it in parts.
-constexpr std::size_t kRingInitial = std::size_t{1} << 20;
+// The staging ring is host memory counted in bytes_in_use. The context takes
+// its smallest size when it is made; it grows (at least doubling) while
+// in-flight data fills it, up to its maximum and to a quarter of what the
+// memory budget still allows, so buffers allocated later still fit; past that
+// a transfer waits for the oldest batch using it. Larger transfers go through
+// it in parts (of at most half the ring where it cannot grow).
+constexpr std::size_t kRingSmallest = std::size_t{4} << 10;
 constexpr std::size_t kRingMax = std::size_t{64} << 20;
 constexpr std::size_t kTransferPart = kRingMax / 4;
 constexpr std::size_t kRingAlign = 64;
@@ -411,8 +417,8 @@ class VulkanBackend final : public BackendImpl {
     auto& b = static_cast<VkBuf&>(*bi);
     Records out;
     for (std::size_t done = 0; done < bytes;) {
-      const std::size_t n = std::min(bytes - done, kTransferPart);
-      const Staged st = stage(n);
+      const Staged st = stage(std::min(bytes - done, kTransferPart));
+      const std::size_t n = st.bytes;
       std::memcpy(static_cast<unsigned char*>(st.ring->mapped) + st.offset, static_cast<const unsigned char*>(src) + done,
                   n);
       out.push_back(record_copy(st, st.ring->buffer, st.offset, b.buffer, offset + done, n, bi));
@@ -426,8 +432,8 @@ class VulkanBackend final : public BackendImpl {
     auto& b = static_cast<VkBuf&>(*bi);
     Records out;
     for (std::size_t done = 0; done < bytes;) {
-      const std::size_t n = std::min(bytes - done, kTransferPart);
-      const Staged st = stage(n);
+      const Staged st = stage(std::min(bytes - done, kTransferPart));
+      const std::size_t n = st.bytes;
       out.push_back(record_copy(st, b.buffer, offset + done, st.ring->buffer, st.offset, n, bi));
       open_->downloads.push_back(
           {static_cast<unsigned char*>(st.ring->mapped) + st.offset, static_cast<unsigned char*>(dst) + done, n});
@@ -630,21 +636,24 @@ class VulkanBackend final : public BackendImpl {
   struct Staged {
     std::shared_ptr<VkBuf> ring;
     std::size_t offset = 0;    // where the copy's bytes go
+    std::size_t bytes = 0;     // the copy's bytes (at most what was asked for)
     std::size_t reserved = 0;  // ring bytes taken (alignment and wrap-around waste included)
     std::size_t end = 0;       // ring position after it
   };
 
-  // Reserves n (<= kTransferPart) bytes of the ring for the copy about to be
-  // recorded: reaps finished batches, grows the ring while under its maximum,
-  // else waits for the oldest batch holding ring bytes.
+  static std::size_t ring_aligned(std::size_t n) { return (n + kRingAlign - 1) / kRingAlign * kRingAlign; }
+
+  // Reserves ring space for the next at most n (<= kTransferPart) bytes of a
+  // copy about to be recorded: reaps finished batches, grows the ring while
+  // under its maximum and the budget, else waits for the oldest batch holding
+  // ring bytes. A ring the budget keeps small takes the copy in smaller parts.
   Staged stage(std::size_t n) {
-    const std::size_t need = (n + kRingAlign - 1) / kRingAlign * kRingAlign;
     for (;;) {
       reap_finished();
-      if (ring_)
-        if (auto st = ring_take(need)) return *st;
-      if (!ring_ || ring_->bytes < kRingMax) {
-        grow_ring(need);
+      if (auto st = ring_take(n)) return *st;
+      if (grow_ring(ring_aligned(n))) continue;
+      if (ring_aligned(n) > ring_->bytes / 2) {
+        n = ring_->bytes / 2;  // the ring cannot grow: a part it can hold beside another
       } else if (!in_flight_.empty()) {
         complete(in_flight_.front());
       } else if (open_) {
@@ -656,7 +665,8 @@ class VulkanBackend final : public BackendImpl {
   }
 
   // Bytes in [tail, head) (wrapping) are in use by unfinished batches.
-  std::optional<Staged> ring_take(std::size_t need) {
+  std::optional<Staged> ring_take(std::size_t n) {
+    const std::size_t need = ring_aligned(n);
     const std::size_t cap = ring_->bytes;
     if (ring_used_ == 0) ring_head_ = ring_tail_ = 0;
     std::size_t at = 0, waste = 0;
@@ -676,20 +686,49 @@ class VulkanBackend final : public BackendImpl {
     }
     ring_head_ = at + need;
     ring_used_ += waste + need;
-    return Staged{ring_, at, waste + need, ring_head_};
+    return Staged{ring_, at, n, waste + need, ring_head_};
   }
 
-  void grow_ring(std::size_t need) {
-    std::size_t cap = ring_ ? 2 * ring_->bytes : kRingInitial;
-    while (cap < need) cap *= 2;
-    cap = std::min(cap, kRingMax);
-    // The old ring lives on in the batches that still use it (Batch::keep).
-    ring_ = allocate_buffer(cap, Memory::staging);
+  // A new, larger ring for a copy of `need` bytes: the largest power of two
+  // from twice the current ring up to what the copy needs that fits in a
+  // quarter of the budget's room; false where none does.
+  bool grow_ring(std::size_t need) {
+    std::size_t cap = 2 * ring_->bytes, want = cap;
+    while (want < need) want *= 2;
+    want = std::min(want, kRingMax);
+    const std::uint64_t room = budget_room() / 4;
+    if (cap > room || cap > kRingMax) return false;
+    while (cap * 2 <= want && cap * 2 <= room) cap *= 2;
+    if (!try_charge(cap)) return false;
+    replace_ring(cap);
+    return true;
+  }
+
+  // The ring as `cap` bytes already charged to the budget. The old ring lives
+  // on in the batches that still use it (Batch::keep).
+  void replace_ring(std::size_t cap) {
+    try {
+      ring_ = allocate_buffer(cap, Memory::staging);
+    } catch (...) {
+      release_bytes(cap);
+      throw;
+    }
     ring_->bytes = cap;
+    ring_->charged = this;
     ++ring_generation_;
     ring_head_ = ring_tail_ = ring_used_ = 0;
   }
 
+ public:
+  void reserve_transfer_memory() override {
+    if (!try_charge(kRingSmallest))
+      throw Error(ErrorCode::out_of_memory,
+                  "the memory budget of " + std::to_string(budget()) + " bytes (UMWELT_MEMORY_BUDGET) cannot hold the " +
+                      std::to_string(kRingSmallest) + "-byte vulkan staging ring that queued transfers need");
+    replace_ring(kRingSmallest);
+  }
+
+ private:
   // Records one copy into the open batch, between barriers that order it with
   // the dispatches and copies around it, with timestamps for its device time.
   std::shared_ptr<DispatchRecord> record_copy(const Staged& st, VkBuffer from, std::size_t from_offset, VkBuffer to,
