@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "umwelt/error.hpp"
 #include "umwelt/grid_ops.hpp"
@@ -25,6 +26,36 @@ ops::GridCoord to_roi(const VoxelCoord& global, const VoxelCoord& origin) {
     c[a] = static_cast<std::int32_t>(v);
   }
   return c;
+}
+
+// Traffic between the grid and the store goes in slabs of at most this many
+// voxels (16 MiB of a 32-bit channel): the host and device copies it needs stay
+// bounded however large the ROI, so a 1 GiB grid spills with 1 GiB, not 3.
+constexpr std::size_t kSlabVoxels = std::size_t{4} << 20;
+
+// `box` cut along z, then y, into slabs of at most kSlabVoxels voxels.
+std::vector<VoxelBox> slabs(const VoxelBox& box) {
+  std::vector<VoxelBox> out;
+  if (box.empty()) return out;
+  const std::size_t row = box.size[0], plane = row * box.size[1];
+  const std::uint32_t rows = static_cast<std::uint32_t>(std::max<std::size_t>(1, kSlabVoxels / row));
+  const std::uint32_t planes = static_cast<std::uint32_t>(std::max<std::size_t>(1, kSlabVoxels / plane));
+  for (std::uint32_t z = 0; z < box.size[2]; z += planes) {
+    VoxelBox s = box;
+    s.lo[2] = box.lo[2] + static_cast<std::int32_t>(z);
+    s.size[2] = std::min(planes, box.size[2] - z);
+    if (plane <= kSlabVoxels) {
+      out.push_back(s);
+      continue;
+    }
+    for (std::uint32_t y = 0; y < box.size[1]; y += rows) {  // one plane is too large: runs of rows
+      VoxelBox r = s;
+      r.lo[1] = box.lo[1] + static_cast<std::int32_t>(y);
+      r.size[1] = std::min(rows, box.size[1] - y);
+      out.push_back(r);
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -139,7 +170,8 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
   // 1. What leaves goes to the store (read in the old geometry).
   if (store_)
     for (const VoxelBox& b : box_minus(old_roi, new_roi))
-      for (const ChannelSpec& s : specs_) store_->store(s.name, read(s.name, b));
+      for (const VoxelBox& slab : slabs(b))
+        for (const ChannelSpec& s : specs_) store_->store(s.name, read(s.name, slab));
   // 2. Re-index: ROI voxel v of the new ROI is old ROI voxel v + d, so it
   // lives at physical (v + d + ring) mod dims.
   for (std::size_t a = 0; a < 3; ++a) {
@@ -164,13 +196,14 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
   }
   if (store_)
     for (const VoxelBox& b : entered)
-      for (const ChannelSpec& s : specs_)
-        if (store_->has_channel(s.name) && store_->active_voxels(s.name) > 0) {
-          DenseBlock blk = store_->load(s.name, b);
-          bool any = false;
-          for (std::uint32_t v : blk.bits) any = any || v != 0u;
-          if (any) write(s.name, blk);
-        }
+      for (const VoxelBox& slab : slabs(b))
+        for (const ChannelSpec& s : specs_)
+          if (store_->has_channel(s.name) && store_->active_voxels(s.name) > 0) {
+            DenseBlock blk = store_->load(s.name, slab);
+            bool any = false;
+            for (std::uint32_t v : blk.bits) any = any || v != 0u;
+            if (any) write(s.name, blk);
+          }
 }
 
 bool VoxelGrid::scroll_to(const WorldPoint& position, std::uint32_t slack) {
@@ -240,16 +273,18 @@ std::uint64_t VoxelGrid::bytes_for(const GridGeometry& geometry, const std::vect
 
 void VoxelGrid::spill() {
   if (!store_) fail("spill() needs a store (set_store)");
-  for (const ChannelSpec& s : specs_) store_->store(s.name, read(s.name, roi()));
+  for (const VoxelBox& slab : slabs(roi()))
+    for (const ChannelSpec& s : specs_) store_->store(s.name, read(s.name, slab));
 }
 
 void VoxelGrid::load_from_store() {
   if (!store_) fail("load_from_store() needs a store (set_store)");
-  for (const ChannelSpec& s : specs_) {
-    DenseBlock b = store_->load(s.name, roi());
-    b.dtype = s.dtype;
-    write(s.name, b);
-  }
+  for (const VoxelBox& slab : slabs(roi()))
+    for (const ChannelSpec& s : specs_) {
+      DenseBlock b = store_->load(s.name, slab);
+      b.dtype = s.dtype;
+      write(s.name, b);
+    }
 }
 
 DenseBlock extract_patch(const VoxelGrid& grid, const VdbStore* store, const std::string& channel,

@@ -163,6 +163,31 @@ TEST_P(Mappers, ASensorPositionGivenExplicitlyPlacesTheRoi) {
   EXPECT_GT(st.rays[ops::kMissedRoi], 0u) << "the rays lie 100 m away, outside the ROI";
 }
 
+// An ROI whose channels do not fit the budget is refused when the mapper is
+// made, naming the ROI, what it needs and the budget, before any frame.
+TEST_P(Mappers, AnRoiLargerThanTheBudgetIsRefusedUpFront) {
+  ContextOptions o;
+  o.backend = std::string(to_string(GetParam().backend));
+  o.device_index = GetParam().index;
+  o.memory_budget = std::uint64_t{20} << 20;
+  Context c(o);
+  maps::MapperOptions big;
+  big.dims = {128, 128, 128};  // 2 counters of 4 bytes: 16 MiB, and a 16 MiB slab
+  try {
+    maps::Mapper m(c, big);
+    ADD_FAILURE() << "a 16 MiB ROI was accepted under a 20 MiB budget";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::out_of_memory);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("128x128x128 voxels needs 16 MiB"), std::string::npos) << what;
+    EXPECT_NE(what.find("budget of 20 MiB"), std::string::npos) << what;
+  }
+  maps::MapperOptions fits;
+  fits.dims = {64, 64, 64};  // 2 MiB and the slab
+  maps::Mapper m(c, fits);
+  EXPECT_FALSE(m.started());
+}
+
 TEST_P(Mappers, RefusesFramesThatAreNotTriples) {
   maps::Mapper mapper(ctx(), small_roi(false));
   const std::vector<double> pts{1, 2, 3, 4, 5, 6}, one{0, 0, 20}, bad{1, 2};

@@ -194,6 +194,58 @@ TEST_P(Maps, ScrollWithAStoreLosesNothing) {
   EXPECT_TRUE(all_equal(g.read("passes", r0).bits, std::vector<std::uint32_t>(r0.count(), 0u)));
 }
 
+// Spilling, and scrolls that move the whole ROI through the store, go in slabs
+// of at most 16 MiB per channel: they fit a budget of the grid plus one slab,
+// where one copy of a whole channel (34 MiB here) would not.
+TEST_P(Maps, StoreTrafficFitsABudgetOfTheGridAndOneSlab) {
+  GridGeometry geom;
+  geom.resolution = 0.25f;
+  geom.dims = {256, 256, 130};
+  ContextOptions o;
+  o.backend = std::string(to_string(GetParam().backend));
+  o.device_index = GetParam().index;
+  o.memory_budget = VoxelGrid::bytes_for(geom, maps::counter_channels()) + (std::size_t{17} << 20);
+  Context c(o);
+  maps::VdbStore store(0.25f);
+  VoxelGrid g(c, geom, maps::counter_channels(), maps::WorldPoint{0, 0, 0});
+  g.set_store(&store);
+  std::mt19937 rng(5);
+  const VoxelBox r0 = g.roi();
+  std::vector<DenseBlock> written;
+  for (const VoxelBox& b : {VoxelBox{r0.lo, {9, 7, 5}},
+                            VoxelBox{{r0.lo[0] + 200, r0.lo[1] + 250, r0.lo[2] + 120}, {56, 6, 10}},
+                            VoxelBox{{r0.lo[0] + 17, r0.lo[1] + 100, r0.lo[2] + 64}, {30, 40, 3}}}) {
+    written.push_back(block(b, DType::u32, random_bits(b.count(), rng, true)));
+    g.write("hits", written.back());
+  }
+  std::size_t nonzero = 0;
+  for (const DenseBlock& b : written)
+    for (std::uint32_t v : b.bits) nonzero += v != 0u;
+  g.spill();
+  EXPECT_EQ(store.active_voxels("hits"), nonzero);
+  for (const DenseBlock& b : written) EXPECT_TRUE(all_equal(store.load("hits", b.box).bits, b.bits));
+  for (const DenseBlock& b : written) g.write("hits", block(b.box, DType::u32, std::vector<std::uint32_t>(b.box.count(), 0u)));
+  g.scroll(1000, 0, 0);  // everything leaves: the zeros replace what was spilled
+  EXPECT_EQ(store.active_voxels("hits"), 0u);
+  for (const DenseBlock& b : written) g.write("hits", b);  // outside the ROI now: ignored
+  g.spill();
+  EXPECT_EQ(store.active_voxels("hits"), 0u);
+  for (const DenseBlock& b : written) {
+    VoxelBox moved = b.box;
+    moved.lo[0] += 1000;
+    g.write("hits", block(moved, DType::u32, b.bits));
+  }
+  g.scroll(-1000, 0, 0);  // the moved blocks go to the store, the old ROI comes back (empty)
+  for (const DenseBlock& b : written) {
+    VoxelBox moved = b.box;
+    moved.lo[0] += 1000;
+    EXPECT_TRUE(all_equal(store.load("hits", moved).bits, b.bits));
+    EXPECT_TRUE(all_equal(g.read("hits", b.box).bits, std::vector<std::uint32_t>(b.box.count(), 0u)));
+  }
+  EXPECT_EQ(store.active_voxels("hits"), nonzero);
+  EXPECT_LE(c.bytes_in_use(), c.memory_budget());
+}
+
 TEST_P(Maps, PatchAcrossTheDenseAndVdbBoundary) {
   std::mt19937 rng(4);
   maps::VdbStore store(0.25f);

@@ -6,6 +6,7 @@
 #include <tbb/info.h>
 #include <tbb/version.h>
 #include <tbb/task_arena.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,13 +28,30 @@
 namespace umwelt::detail {
 namespace {
 
+// Large buffers are mapped pages of their own and go back to the system when
+// freed, as device memory would: through malloc, transient buffers of many MiB
+// (map slabs, activations) raise glibc's mmap threshold and then stay in the heap
+// as fragments (a 1 GiB map grid grew to 2 GB of RSS that way).
+constexpr std::size_t kMappedBuffer = std::size_t{1} << 20;
+
 struct CpuBuffer : BufferImpl {
-  explicit CpuBuffer(std::size_t n) {
-    // 64-byte alignment for full-width vector loads; a zero-size buffer still gets a pointer.
-    data = static_cast<unsigned char*>(::operator new(n ? n : 64, std::align_val_t{64}, std::nothrow));
+  explicit CpuBuffer(std::size_t n) : mapped_bytes(n >= kMappedBuffer ? n : 0) {
+    if (mapped_bytes) {
+      void* p = ::mmap(nullptr, mapped_bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      data = p == MAP_FAILED ? nullptr : static_cast<unsigned char*>(p);  // page-aligned
+    } else {
+      // 64-byte alignment for full-width vector loads; a zero-size buffer still gets a pointer.
+      data = static_cast<unsigned char*>(::operator new(n ? n : 64, std::align_val_t{64}, std::nothrow));
+    }
     if (!data) throw Error(ErrorCode::out_of_memory, "cpu backend: host allocation of " + std::to_string(n) + " bytes failed");
   }
-  ~CpuBuffer() override { ::operator delete(data, std::align_val_t{64}); }
+  ~CpuBuffer() override {
+    if (mapped_bytes)
+      ::munmap(data, mapped_bytes);
+    else
+      ::operator delete(data, std::align_val_t{64});
+  }
+  const std::size_t mapped_bytes;  // nonzero: data is an mmap of this size
   unsigned char* data = nullptr;
 };
 
