@@ -23,15 +23,16 @@ Mapper::Mapper(Context& ctx, const MapperOptions& options) : ctx_(&ctx), options
   GridGeometry geom;
   geom.resolution = options_.resolution;
   geom.dims = options_.dims;
-  // The channels, and a 16 MiB slab for moving voxels between the grid and the store.
+  // The channels, and one slab for moving voxels between the grid and the store.
   const std::uint64_t channels = VoxelGrid::bytes_for(geom, counter_channels(options_.log_odds, options_.log_odds));
-  const std::uint64_t need = channels + (std::uint64_t{16} << 20);
+  const std::uint64_t slab = std::uint64_t{VoxelGrid::store_slab_voxels} * 4u;
+  const std::uint64_t need = channels + slab;
   const std::uint64_t budget = ctx.memory_budget(), used = ctx.bytes_in_use();
   if (need > (budget > used ? budget - used : 0)) {
     const auto mib = [](std::uint64_t b) { return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB"; };
     throw Error(ErrorCode::out_of_memory,
                 "Mapper: an ROI of " + std::to_string(geom.dims[0]) + "x" + std::to_string(geom.dims[1]) + "x" +
-                    std::to_string(geom.dims[2]) + " voxels needs " + mib(channels) + " for its channels and 16 MiB to move them, but the " +
+                    std::to_string(geom.dims[2]) + " voxels needs " + mib(channels) + " for its channels and " + mib(slab) + " to move them, but the " +
                     std::string(to_string(ctx.backend())) + " device's memory budget of " + mib(budget) + " (" +
                     (ctx.device().memory_source.empty() ? std::string("the device's memory") : ctx.device().memory_source) +
                     ", or UMWELT_MEMORY_BUDGET) leaves " + mib(budget > used ? budget - used : 0) +

@@ -28,10 +28,9 @@ ops::GridCoord to_roi(const VoxelCoord& global, const VoxelCoord& origin) {
   return c;
 }
 
-// Traffic between the grid and the store goes in slabs of at most this many
-// voxels (16 MiB of a 32-bit channel): the host and device copies it needs stay
-// bounded however large the ROI, so a 1 GiB grid spills with 1 GiB, not 3.
-constexpr std::size_t kSlabVoxels = std::size_t{4} << 20;
+// A 1 GiB grid spills with one slab at a time, not with a device and a host
+// copy of each channel.
+constexpr std::size_t kSlabVoxels = VoxelGrid::store_slab_voxels;
 
 // `box` cut along z, then y, into slabs of at most kSlabVoxels voxels.
 std::vector<VoxelBox> slabs(const VoxelBox& box) {
@@ -194,16 +193,18 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
       ops::grid_fill(*ctx_, geom_, tensors_[i], lo, hi, specs_[i].empty_bits);
     }
   }
-  if (store_)
-    for (const VoxelBox& b : entered)
-      for (const VoxelBox& slab : slabs(b))
-        for (const ChannelSpec& s : specs_)
-          if (store_->has_channel(s.name) && store_->active_voxels(s.name) > 0) {
-            DenseBlock blk = store_->load(s.name, slab);
-            bool any = false;
-            for (std::uint32_t v : blk.bits) any = any || v != 0u;
-            if (any) write(s.name, blk);
-          }
+  if (!store_) return;
+  std::vector<const ChannelSpec*> stored;  // channels of which the store holds anything (counted once)
+  for (const ChannelSpec& s : specs_)
+    if (store_->has_channel(s.name) && store_->active_voxels(s.name) > 0) stored.push_back(&s);
+  for (const VoxelBox& b : entered)
+    for (const VoxelBox& slab : slabs(b))
+      for (const ChannelSpec* s : stored) {
+        DenseBlock blk = store_->load(s->name, slab);
+        bool any = false;
+        for (std::uint32_t v : blk.bits) any = any || v != 0u;
+        if (any) write(s->name, blk);
+      }
 }
 
 bool VoxelGrid::scroll_to(const WorldPoint& position, std::uint32_t slack) {

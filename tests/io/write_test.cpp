@@ -16,13 +16,6 @@ namespace umwelt::test {
 namespace {
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 // Each writer of a file, by name.
 struct Writer {
   const char* name;

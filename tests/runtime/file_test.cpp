@@ -14,13 +14,6 @@ namespace umwelt::test {
 namespace {
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 TEST(OutputFile, WritesAndReplaces) {
   const fs::path d = fresh_folder("replace");
   const std::string p = (d / "a.bin").string();

@@ -11,7 +11,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <condition_variable>
 #include <cstdlib>
 #include <cstring>
@@ -19,6 +18,7 @@
 #include <fstream>
 #include <functional>
 #include <new>
+#include <optional>
 #include <thread>
 
 #include "../backend.hpp"

@@ -94,6 +94,10 @@ class UMWELT_API VoxelGrid {
   // Device bytes of the channels, and what a grid of this geometry would need.
   std::uint64_t bytes() const;
   static std::uint64_t bytes_for(const GridGeometry& geometry, const std::vector<ChannelSpec>& channels);
+  // Traffic with the store (scrolls, spill(), load_from_store()) goes in slabs
+  // of at most this many voxels, so the device and host copies it needs stay
+  // bounded (16 MiB of a 32-bit channel) however large the ROI.
+  static constexpr std::size_t store_slab_voxels = std::size_t{4} << 20;
 
   // Spill store (not owned; nullptr detaches). Attaching loads nothing.
   void set_store(VdbStore* store);
