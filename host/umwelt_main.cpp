@@ -23,6 +23,8 @@ commands:
                    latency percentiles of an ONNX model at batch N on every backend (or B)
   simulate aerial|lz|trail|scout [--seed N] [--config FILE.json] [--out DIR] [--scans|--patches|--frames N]
                    write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
+  lz dataset --out DIR [--patches N] [--seed S] [--split all|train|validation] [--models M,...]
+                   simulate landing-zone patches as 32^3 network inputs (docs/LZ.md)
   map RECORDING [--out DIR] [--backend B] [--resolution M] [--size X,Y,Z] [--max-range M]
                    cast a recording's rays into a scrolling voxel ROI spilled to OpenVDB;
                    write DIR/map.vdb and DIR/map.png (docs/MAPS.md)
@@ -63,6 +65,7 @@ int main(int argc, char** argv) {
     if (cmd == "bench") return umwelt::cli::bench(args);
 #if UMWELT_HAVE_MAPS
     if (cmd == "map") return umwelt::cli::map(args);
+    if (cmd == "lz") return umwelt::cli::lz(args);
 #else
     if (cmd == "map") throw umwelt::Error(umwelt::ErrorCode::invalid_argument, "this build has no maps (OpenVDB was not found)");
 #endif

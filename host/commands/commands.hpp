@@ -11,4 +11,5 @@ int infer(const std::vector<std::string>& args);
 int bench(const std::vector<std::string>& args);
 int simulate(const std::vector<std::string>& args);
 int map(const std::vector<std::string>& args);
+int lz(const std::vector<std::string>& args);
 }  // namespace umwelt::cli

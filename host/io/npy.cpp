@@ -265,10 +265,15 @@ std::vector<float> to_f32(const NpyArray& a) {
   return out;
 }
 
-void write_npy(const std::string& path, const Shape& shape, const std::vector<float>& values) {
-  if (checked_numel(shape) != values.size())
-    throw Error(ErrorCode::invalid_argument, path + ": " + std::to_string(values.size()) + " values for shape " +
-                                                 umwelt::to_string(shape));
+struct NpyWriter::Impl {
+  OutputFile file;
+  std::string path;
+  std::size_t numel = 0, written = 0;
+  explicit Impl(const std::string& p) : file(p), path(p) {}
+};
+
+NpyWriter::NpyWriter(const std::string& path, const Shape& shape) {
+  const std::size_t numel = checked_numel(shape);
   std::string dims;
   for (std::size_t d : shape) dims += std::to_string(d) + ", ";
   if (shape.size() > 1) dims.resize(dims.size() - 2);  // a 1-tuple keeps its comma: (5,)
@@ -277,14 +282,38 @@ void write_npy(const std::string& path, const Shape& shape, const std::vector<fl
   const std::size_t total = (10 + header.size() + 1 + 63) / 64 * 64;
   header.append(total - 10 - header.size() - 1, ' ');
   header += '\n';
-  OutputFile file(path);  // all or nothing: a temporary file renamed into place, every write checked
-  std::ostream& f = file.stream();
+  impl_ = std::make_unique<Impl>(path);  // a temporary file renamed into place by finish(), every write checked
+  impl_->numel = numel;
   const unsigned char pre[10] = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0, static_cast<unsigned char>(header.size() & 255),
                                  static_cast<unsigned char>(header.size() >> 8)};
-  f.write(reinterpret_cast<const char*>(pre), 10);
-  f << header;
-  f.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(float)));
-  file.commit();
+  impl_->file.write(pre, 10);
+  impl_->file.write(header);
+}
+
+NpyWriter::~NpyWriter() = default;
+
+void NpyWriter::append(const float* values, std::size_t count) {
+  if (count > impl_->numel - impl_->written)
+    throw Error(ErrorCode::invalid_argument, impl_->path + ": " + std::to_string(impl_->written + count) +
+                                                 " values appended for an array of " + std::to_string(impl_->numel));
+  impl_->file.write(values, count * sizeof(float));
+  impl_->written += count;
+}
+
+void NpyWriter::finish() {
+  if (impl_->written != impl_->numel)
+    throw Error(ErrorCode::invalid_argument, impl_->path + ": " + std::to_string(impl_->written) +
+                                                 " values appended for an array of " + std::to_string(impl_->numel));
+  impl_->file.commit();
+}
+
+void write_npy(const std::string& path, const Shape& shape, const std::vector<float>& values) {
+  if (checked_numel(shape) != values.size())
+    throw Error(ErrorCode::invalid_argument, path + ": " + std::to_string(values.size()) + " values for shape " +
+                                                 umwelt::to_string(shape));
+  NpyWriter w(path, shape);
+  w.append(values);
+  w.finish();
 }
 
 }  // namespace umwelt::io

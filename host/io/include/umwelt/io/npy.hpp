@@ -5,6 +5,7 @@
 // checked against the header before data is touched.
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,24 @@ UMWELT_API NpyF32 read_npy_f32(const std::string& path);
 UMWELT_API std::vector<float> to_f32(const NpyArray& a);
 // Writes an f32 array (format version 1).
 UMWELT_API void write_npy(const std::string& path, const Shape& shape, const std::vector<float>& values);
+
+// The same, streamed: the shape is known up front, the values come in pieces
+// (a dataset larger than memory), and the file appears only when finish() has
+// checked that exactly shape's element count was appended (all or nothing, like
+// every writer: destruction without finish() leaves no file).
+class UMWELT_API NpyWriter {
+ public:
+  NpyWriter(const std::string& path, const Shape& shape);
+  ~NpyWriter();
+  NpyWriter(const NpyWriter&) = delete;
+  NpyWriter& operator=(const NpyWriter&) = delete;
+  void append(const float* values, std::size_t count);
+  void append(const std::vector<float>& values) { append(values.data(), values.size()); }
+  void finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace umwelt::io
