@@ -277,10 +277,10 @@ def ablate(args):
 
 
 # ---- all: datasets from the default seeds, then training -------------------------------------
-def dataset(umwelt, folder, patches, seed, split, occupancy):
-    """Runs `umwelt lz dataset` unless `folder` already holds that dataset (a cache)."""
+def dataset(umwelt, folder, patches, seed, split, occupancy, fresh):
+    """Runs `umwelt lz dataset` unless `folder` already holds that dataset (a cache) and not `fresh`."""
     manifest = os.path.join(folder, "manifest.json")
-    if os.path.exists(manifest):
+    if os.path.exists(manifest) and not fresh:
         with open(manifest) as f:
             m = json.load(f)
         if (m.get("patches"), m.get("seed"), m.get("split")) == (patches, seed, split) and \
@@ -300,8 +300,8 @@ def run_all(args):
     start = time.time()
     occupancy = list(OCCUPANCY) if args.ablate else ["density"]
     train_dir, val_dir = os.path.join(args.out, "train"), os.path.join(args.out, "validation")
-    dataset(args.umwelt, train_dir, p["train"], 1, "train", occupancy)
-    dataset(args.umwelt, val_dir, p["validation"], 2, "validation", occupancy)
+    dataset(args.umwelt, train_dir, p["train"], 1, "train", occupancy, args.fresh)
+    dataset(args.umwelt, val_dir, p["validation"], 2, "validation", occupancy, args.fresh)
     common = dict(train=train_dir, validation=val_dir, epochs=p["epochs"], batch=20, lr=0.01, momentum=0.9,
                   seed=0, limit=None, threads=args.threads, models=p["models"])
     train(argparse.Namespace(**common, out=os.path.join(args.out, "models"), occupancy="density",
@@ -358,6 +358,7 @@ def main():
                    help=", ".join(f"{k}: {v['train']}/{v['validation']} patches, {v['models']}, {v['epochs']} epochs"
                                   for k, v in PROFILES.items()))
     r.add_argument("--threads", type=int, default=2)
+    r.add_argument("--fresh", action="store_true", help="make the datasets even where they exist")
     r.add_argument("--ablate", action="store_true", help="also the ablations (all three occupancy models)")
     r.set_defaults(func=run_all)
 
