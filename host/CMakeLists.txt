@@ -26,6 +26,6 @@ if(TARGET umwelt_maps)
   target_link_libraries(umwelt_cli PRIVATE umwelt_maps opencv_imgproc)
   target_compile_definitions(umwelt_cli PRIVATE UMWELT_HAVE_MAPS=1)
   # `umwelt lz ...`: landing-zone datasets, baselines, evaluation (pipelines/lz).
-  target_sources(umwelt_cli PRIVATE commands/lz.cpp)
+  target_sources(umwelt_cli PRIVATE commands/lz.cpp commands/map_lz.cpp)
   target_link_libraries(umwelt_cli PRIVATE umwelt_lz)
 endif()

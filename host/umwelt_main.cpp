@@ -28,6 +28,9 @@ commands:
   map RECORDING [--out DIR] [--backend B] [--resolution M] [--size X,Y,Z] [--max-range M]
                    cast a recording's rays into a scrolling voxel ROI spilled to OpenVDB;
                    write DIR/map.vdb and DIR/map.png (docs/MAPS.md)
+  map lz RECORDING --model MODEL.onnx [--out DIR] [--backend B] [--area X0,Y0,SIZE]
+                   landing-zone safety of a 10 x 10 m area's 1 x 1 m patches after every scan;
+                   write DIR/lz_heatmap.png and DIR/lz_patches.csv (docs/LZ.md)
 
 options:
   --help           this text

@@ -12,4 +12,5 @@ int bench(const std::vector<std::string>& args);
 int simulate(const std::vector<std::string>& args);
 int map(const std::vector<std::string>& args);
 int lz(const std::vector<std::string>& args);
+int map_lz(const std::vector<std::string>& args);  // `umwelt map lz ...`
 }  // namespace umwelt::cli

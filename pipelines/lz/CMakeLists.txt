@@ -6,7 +6,7 @@ if(NOT TARGET umwelt_maps)
   return()
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dataset.cpp)
-  add_library(umwelt_lz SHARED dataset.cpp)
+  add_library(umwelt_lz SHARED dataset.cpp detector.cpp)
   umwelt_component(umwelt_lz lz)
   target_link_libraries(umwelt_lz PUBLIC umwelt::umwelt umwelt_voxnet umwelt_maps umwelt_io
                                   PRIVATE umwelt_sim umwelt_warnings)

@@ -1,0 +1,18 @@
+# pipelines/lz: the patch window, datasets and the real-time area detector on every backend.
+if(TARGET umwelt_lz)
+  add_executable(umwelt_lz_tests lz/detector_test.cpp)
+  target_link_libraries(umwelt_lz_tests PRIVATE umwelt_test_support umwelt_lz umwelt_io GTest::gtest_main)
+  target_compile_definitions(umwelt_lz_tests PRIVATE UMWELT_LZ_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/lz-scratch")
+  foreach(backend IN LISTS compiled_backends)
+    add_test(NAME lz.${backend} COMMAND umwelt_lz_tests --gtest_filter=*/${backend}_*:*/${backend})
+    set_tests_properties(lz.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS pipelines)
+  endforeach()
+  add_test(NAME lz.window COMMAND umwelt_lz_tests --gtest_filter=LzWindow.*)
+  # `umwelt lz dataset` and `umwelt map lz`: bad input is refused with a message.
+  add_test(NAME cli.lz_dataset_bad_split COMMAND umwelt_cli lz dataset --out ${CMAKE_CURRENT_BINARY_DIR}/lz-scratch/cli --split test)
+  set_tests_properties(cli.lz_dataset_bad_split PROPERTIES PASS_REGULAR_EXPRESSION "split `test` is not all, train or validation")
+  add_test(NAME cli.lz_dataset_bad_model COMMAND umwelt_cli lz dataset --out ${CMAKE_CURRENT_BINARY_DIR}/lz-scratch/cli --models density,octree)
+  set_tests_properties(cli.lz_dataset_bad_model PROPERTIES PASS_REGULAR_EXPRESSION "unknown occupancy model `octree`")
+  add_test(NAME cli.map_lz_no_model COMMAND umwelt_cli map lz ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(cli.map_lz_no_model PROPERTIES PASS_REGULAR_EXPRESSION "--model MODEL.onnx is required")
+endif()
