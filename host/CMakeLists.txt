@@ -26,3 +26,9 @@ if(TARGET umwelt_maps)
   target_link_libraries(umwelt_cli PRIVATE umwelt_maps opencv_imgproc)
   target_compile_definitions(umwelt_cli PRIVATE UMWELT_HAVE_MAPS=1)
 endif()
+# `umwelt lz baselines` and `umwelt lz evaluate`: the baselines of thesis 4.4.2 and the ROC/AUC evaluation.
+if(TARGET umwelt_lz_baselines)
+  target_sources(umwelt_cli PRIVATE commands/lz_evaluate.cpp)
+  target_link_libraries(umwelt_cli PRIVATE umwelt_lz_baselines)
+  target_compile_definitions(umwelt_cli PRIVATE UMWELT_HAVE_LZ_BASELINES=1)  # for the `lz` dispatcher
+endif()

@@ -11,4 +11,6 @@ int infer(const std::vector<std::string>& args);
 int bench(const std::vector<std::string>& args);
 int simulate(const std::vector<std::string>& args);
 int map(const std::vector<std::string>& args);
+int lz_baselines(const std::vector<std::string>& args);  // `umwelt lz baselines`
+int lz_evaluate(const std::vector<std::string>& args);   // `umwelt lz evaluate`
 }  // namespace umwelt::cli
