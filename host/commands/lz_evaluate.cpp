@@ -117,7 +117,7 @@ int lz_evaluate(const std::vector<std::string>& args) {
   for (const auto& m : table) {
     const lz_baselines::ThesisAuc t = lz_baselines::thesis_auc(m.method);
     char thesis[64] = "-";
-    if (t.synthetic >= 0) std::snprintf(thesis, sizeof thesis, "%.3g, %.3g", t.synthetic, t.semi_synthetic);
+    if (t.synthetic >= 0) std::snprintf(thesis, sizeof thesis, "%.3f, %.3f", t.synthetic, t.semi_synthetic);
     std::printf("%-10s %8zu %8zu %6.3f   %s\n", m.method.c_str(), m.patches, m.safe, m.auc, thesis);
   }
   std::printf("roc: %s\nauc: %s\n", (std::filesystem::path(dir) / "roc.png").string().c_str(),

@@ -64,7 +64,8 @@ void draw_roc_png(const std::string& path, const std::vector<Scores>& methods) {
     const std::vector<RocPoint> curve = roc(methods[m].scores, methods[m].labels);
     std::vector<cv::Point> line;
     for (const RocPoint& p : curve) line.push_back(to_pixel(p.fpr, p.tpr));
-    cv::polylines(img, line, false, colour, 2, cv::LINE_AA);
+    // Earlier curves thicker, so that a later one on top of it leaves it visible.
+    cv::polylines(img, line, false, colour, 2 + 2 * int(methods.size() - 1 - m) / int(methods.size()), cv::LINE_AA);
     const cv::Point at = legend_at + cv::Point(10, 20 + 22 * int(m));
     cv::line(img, at + cv::Point(0, -5), at + cv::Point(30, -5), colour, 3, cv::LINE_AA);
     char label[128];
