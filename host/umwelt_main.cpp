@@ -65,6 +65,13 @@ int main(int argc, char** argv) {
     if (cmd == "bench") return umwelt::cli::bench(args);
 #if UMWELT_HAVE_MAPS
     if (cmd == "map") return umwelt::cli::map(args);
+#if UMWELT_HAVE_LZ_BASELINES
+    // TEMP until the lead's `umwelt lz` dispatcher (host/commands/lz.cpp) runs these.
+    if (cmd == "lz" && !args.empty() && (args[0] == "baselines" || args[0] == "evaluate")) {
+      const std::vector<std::string> rest(args.begin() + 1, args.end());
+      return args[0] == "baselines" ? umwelt::cli::lz_baselines(rest) : umwelt::cli::lz_evaluate(rest);
+    }
+#endif
     if (cmd == "lz") return umwelt::cli::lz(args);
 #else
     if (cmd == "map") throw umwelt::Error(umwelt::ErrorCode::invalid_argument, "this build has no maps (OpenVDB was not found)");
