@@ -26,3 +26,11 @@ if(TARGET umwelt_lz_baselines)
   set_tests_properties(lz.cli_baselines_bad_method PROPERTIES FIXTURES_REQUIRED lz_toy_datasets LABELS lz
     PASS_REGULAR_EXPRESSION "unknown baseline `svm` \\(plane, forest or bow\\)")
 endif()
+# What libumwelt_lz_baselines exports: its UMWELT_API, not the geometry helpers (detail).
+if(TARGET umwelt_lz_baselines)
+  add_test(NAME package.exports_lz_baselines COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM}
+    -DLIB=$<TARGET_FILE:umwelt_lz_baselines> "-DINTERNAL=::detail::"
+    "-DREQUIRE=umwelt::lz_baselines::auc(,umwelt::lz_baselines::read_dataset(,umwelt::lz_baselines::Forest::load("
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+  set_tests_properties(package.exports_lz_baselines PROPERTIES LABELS package)
+endif()
