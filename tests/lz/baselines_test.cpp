@@ -193,6 +193,9 @@ TEST(LzForest, LearnsTheToySetAndLoadsBackToTheSameScores) {
   lzb::VoxelForest loaded;
   loaded.load(path);
   EXPECT_EQ(loaded.score(v), s);
+  lzb::VoxelForest again;
+  again.train(t);
+  EXPECT_EQ(again.score(v), s);  // the same forest from the same data
   // A missing or broken file names the file.
   EXPECT_NE(error_of([&] { loaded.load(path + ".missing"); }).find("forest.yml.missing: cannot read"), std::string::npos);
   { std::ofstream(path + ".txt") << "not a forest\n"; }

@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include "geometry.hpp"
+#include "seeded_rng.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/lz_baselines/baselines.hpp"
 
@@ -157,13 +158,12 @@ void BagOfWords::train(const Dataset& train) {
 
   word_count_ = int(std::min<std::size_t>(std::size_t(params_.words), n));
   cv::Mat data(int(n), kVoxelFeatures, CV_32F, samples.data()), assignment, centres;
-  // k-means++ seeding from a fixed state: the same codebook every run (the caller's
-  // OpenCV RNG state is put back afterwards).
-  const cv::RNG caller_rng = cv::theRNG();
-  cv::theRNG().state = 0x6c7a626f77ull;
-  cv::kmeans(data, word_count_, assignment, cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-4),
-             1, cv::KMEANS_PP_CENTERS, centres);
-  cv::theRNG() = caller_rng;
+  {
+    const detail::SeededOpenCvRng seeded(0x6c7a626f77ull);  // the same codebook every run
+    cv::kmeans(data, word_count_, assignment,
+               cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-4), 1, cv::KMEANS_PP_CENTERS,
+               centres);
+  }
   words_.assign(centres.ptr<float>(0), centres.ptr<float>(0) + std::size_t(word_count_) * kVoxelFeatures);
   // sigma: the median distance of a sample to its nearest word.
   std::vector<float> nearest(n);

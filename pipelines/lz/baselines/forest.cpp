@@ -6,6 +6,7 @@
 #include <opencv2/ml.hpp>
 #include <sstream>
 
+#include "seeded_rng.hpp"
 #include "umwelt/error.hpp"
 #include "umwelt/file.hpp"
 #include "umwelt/lz_baselines/baselines.hpp"
@@ -50,6 +51,7 @@ void Forest::train(const std::vector<float>& samples, std::size_t features, cons
   t->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, impl_->params.trees, 0));
   const cv::Mat x(int(labels.size()), int(features), CV_32F, const_cast<float*>(samples.data()));
   try {
+    const detail::SeededOpenCvRng seeded(0x666f72657374ull);  // the same bootstrap samples every run
     t->train(cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, responses));
   } catch (const cv::Exception& e) {
     throw Error(ErrorCode::invalid_argument, std::string("forest: OpenCV could not train it: ") + e.what());
