@@ -13,4 +13,6 @@ int simulate(const std::vector<std::string>& args);
 int map(const std::vector<std::string>& args);
 int lz(const std::vector<std::string>& args);
 int map_lz(const std::vector<std::string>& args);  // `umwelt map lz ...`
+int lz_baselines(const std::vector<std::string>& args);  // `umwelt lz baselines`
+int lz_evaluate(const std::vector<std::string>& args);   // `umwelt lz evaluate`
 }  // namespace umwelt::cli
