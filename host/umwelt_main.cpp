@@ -25,6 +25,10 @@ commands:
                    write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
   lz dataset --out DIR [--patches N] [--seed S] [--split all|train|validation] [--models M,...]
                    simulate landing-zone patches as 32^3 network inputs (docs/LZ.md)
+  lz baselines --train DIR --validation DIR --out EVALDIR [--methods plane,forest,bow]
+                   train and score the plane-fit, raw-voxel forest and bag-of-words baselines
+  lz evaluate EVALDIR
+                   ROC curves (EVALDIR/roc.png) and AUCs of every EVALDIR/*.scores.csv
   map RECORDING [--out DIR] [--backend B] [--resolution M] [--size X,Y,Z] [--max-range M]
                    cast a recording's rays into a scrolling voxel ROI spilled to OpenVDB;
                    write DIR/map.vdb and DIR/map.png (docs/MAPS.md)
@@ -68,13 +72,6 @@ int main(int argc, char** argv) {
     if (cmd == "bench") return umwelt::cli::bench(args);
 #if UMWELT_HAVE_MAPS
     if (cmd == "map") return umwelt::cli::map(args);
-#if UMWELT_HAVE_LZ_BASELINES
-    // TEMP until the lead's `umwelt lz` dispatcher (host/commands/lz.cpp) runs these.
-    if (cmd == "lz" && !args.empty() && (args[0] == "baselines" || args[0] == "evaluate")) {
-      const std::vector<std::string> rest(args.begin() + 1, args.end());
-      return args[0] == "baselines" ? umwelt::cli::lz_baselines(rest) : umwelt::cli::lz_evaluate(rest);
-    }
-#endif
     if (cmd == "lz") return umwelt::cli::lz(args);
 #else
     if (cmd == "map") throw umwelt::Error(umwelt::ErrorCode::invalid_argument, "this build has no maps (OpenVDB was not found)");

@@ -17,7 +17,9 @@ constexpr const char* kLzUsage =
     "usage: umwelt lz dataset --out DIR [--patches N] [--seed S] [--split all|train|validation]\n"
     "                         [--models density,logodds,hit] [--backend B]\n"
     "  simulates N landing-zone patches (default 200) and writes their 32^3 network inputs, labels,\n"
-    "  points and a manifest into DIR (docs/LZ.md)\n";
+    "  points and a manifest into DIR (docs/LZ.md)\n"
+    "       umwelt lz baselines --train DIR --validation DIR --out EVALDIR [--methods plane,forest,bow]\n"
+    "       umwelt lz evaluate EVALDIR   (ROC curves and AUCs of EVALDIR/*.scores.csv)\n";
 
 [[noreturn]] void bad(const std::string& why) { throw Error(ErrorCode::invalid_argument, why + "\n" + kLzUsage); }
 
@@ -74,6 +76,10 @@ int lz(const std::vector<std::string>& args) {
   if (args.empty()) bad("which tool?");
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (args[0] == "dataset") return dataset(rest);
+#if UMWELT_HAVE_LZ_BASELINES
+  if (args[0] == "baselines") return lz_baselines(rest);
+  if (args[0] == "evaluate") return lz_evaluate(rest);
+#endif
   if (args[0] == "--help") { std::fputs(kLzUsage, stdout); return 0; }
   bad("unknown tool `" + args[0] + "`");
 }
