@@ -26,6 +26,9 @@ constexpr const char* kSimUsage =
     "                       [--scans N | --patches N | --frames N]\n"
     "  aerial: --scans N one-second scans of the helicopter lidar (default 10)\n"
     "  lz:     --patches N landing-zone patches sweeping Table 4.1 (default 8)\n"
+    "          --area [--scans N] [--split train|validation|all]: a 10 x 10 m landing area scanned\n"
+    "          from an approaching helicopter (default 60 scans, validation obstacles), with\n"
+    "          DIR/obstacles.csv and DIR/area.json (the truth)\n"
     "  trail:  --frames N lidar revolutions with a camera image each (default 10)\n"
     "  scout:  --frames N camera images from the MAV, GPS-INS poses, DIR/dem.tif (default 10)\n"
     "  writes the recording into DIR (default sim-<scenario>) and DIR/picture.png\n";
@@ -49,9 +52,15 @@ int simulate(const std::vector<std::string>& args) {
   }
   std::uint64_t seed = 1, count = 0;
   std::string config, out = "sim-" + scenario;
-  bool have_count = false;
+  bool have_count = false, area = false, have_split = false;
+  std::string count_option;
+  sim::LzSplit split = sim::LzSplit::validation;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
+    if (a == "--area" && scenario == "lz") {  // a flag: no value
+      area = true;
+      continue;
+    }
     if (i + 1 >= args.size()) {
       std::fprintf(stderr, "umwelt simulate: `%s` needs a value (or is unknown)\n%s", a.c_str(), kSimUsage);
       return 2;
@@ -60,14 +69,32 @@ int simulate(const std::vector<std::string>& args) {
     if (a == "--seed") seed = parse_count(a, v, 0, ~0ull);
     else if (a == "--config") config = v;
     else if (a == "--out") out = v;
-    else if ((a == "--scans" && scenario == "aerial") || (a == "--patches" && scenario == "lz") ||
+    else if (a == "--split" && scenario == "lz") {
+      have_split = true;
+      if (v == "train") split = sim::LzSplit::train;
+      else if (v == "validation") split = sim::LzSplit::validation;
+      else if (v == "all") split = sim::LzSplit::all;
+      else {
+        std::fprintf(stderr, "umwelt simulate: `--split %s`: not train, validation or all\n%s", v.c_str(), kSimUsage);
+        return 2;
+      }
+    } else if ((a == "--scans" && (scenario == "aerial" || scenario == "lz")) || (a == "--patches" && scenario == "lz") ||
              (a == "--frames" && (scenario == "trail" || scenario == "scout"))) {
       count = parse_count(a, v, 1, 100000);
       have_count = true;
+      count_option = a;
     } else {
       std::fprintf(stderr, "umwelt simulate: unknown option `%s` for %s\n%s", a.c_str(), scenario.c_str(), kSimUsage);
       return 2;
     }
+  }
+  if (scenario == "lz" && have_count && (count_option == "--scans") != area) {
+    std::fprintf(stderr, "umwelt simulate: lz takes --patches N, or --scans N with --area\n%s", kSimUsage);
+    return 2;
+  }
+  if (have_split && !area) {
+    std::fprintf(stderr, "umwelt simulate: --split goes with --area (lz dataset takes its own)\n%s", kSimUsage);
+    return 2;
   }
   check_writable_folder(out);  // before the computation, not after it
   const auto t0 = std::chrono::steady_clock::now();
@@ -146,6 +173,28 @@ int simulate(const std::vector<std::string>& args) {
     std::printf("scout: %d images of %dx%d, %zu primitives, DEM %s (height error sigma %g m), %.2f s\n", frames,
                 cfg.image_width, cfg.image_height, s.scene().primitive_count(), (dir / "dem.tif").c_str(),
                 cfg.dem_error_sigma, seconds_since(t0));
+  } else if (area) {
+    sim::LzAreaConfig cfg = sim::load_lz_area_config(config);
+    if (have_count) cfg.scans = int(count);
+    const sim::LzArea a = sim::simulate_lz_area(cfg, seed, split);
+    io::RecordingWriter w(out, "lz_area", seed, sim::lz_area_calibration(cfg));
+    for (const io::PointCloud& c : a.scans) {
+      points += c.size();
+      w.add_frame(c, "scan");
+    }
+    w.add_poses(a.poses);
+    w.finish();
+    sim::write_lz_area_truth(out, a.truth());
+    sim::write_lz_area_png(picture, a);
+    const sim::LzAreaTruth truth = a.truth();
+    int unsafe = 0;
+    for (int i = 0; i < truth.patches(); ++i)
+      for (int j = 0; j < truth.patches(); ++j) unsafe += !truth.patch_safe(i, j);
+    std::printf("lz area: %g x %g m, %d scans, %zu points (%.0f per m^2), %zu obstacles (%s), %d of %d patches unsafe, "
+                "%.2f s\ntruth: %s/obstacles.csv, %s/area.json\n",
+                a.size, a.size, cfg.scans, points, double(points) / (a.size * a.size), a.obstacles.size(),
+                sim::lz_split_name(split), unsafe, truth.patches() * truth.patches(), seconds_since(t0), out.c_str(),
+                out.c_str());
   } else {
     const sim::LzConfig cfg = sim::load_lz_config(config);
     const std::size_t n = have_count ? count : 8;

@@ -133,6 +133,36 @@ LzConfig parse_lz_config(const std::string& text, const std::string& what) {
   return c;
 }
 
+LzAreaConfig parse_lz_area_config(const std::string& text, const std::string& what) {
+  LzAreaConfig c;
+  const std::vector<Key> keys = {
+      {"size", &c.size, 2, 100},
+      {"scans", nullptr, 1, 100000, &c.scans},
+      {"obstacles", nullptr, 0, 100, &c.obstacles},
+      {"points_per_scan", &c.points_per_scan, 10, 1e6},
+      {"blades_per_m2", &c.blades_per_m2, 0, 5000},
+      {"resolution_deg", &c.resolution_deg, 0.01, 2},
+      {"blade_width", &c.blade_width, 0.001, 0.05},
+      {"blade_height", &c.blade_height, 0.02, 1},
+      {"start_distance", &c.start_distance, 1, 500},
+      {"start_altitude", &c.start_altitude, 2, 200},
+      {"end_distance", &c.end_distance, 1, 500},
+      {"end_altitude", &c.end_altitude, 2, 200},
+      {"scan_period", &c.scan_period, 0.01, 60},
+      {"ground_amplitude", &c.patch.ground_amplitude, 0, 0.5},
+      {"range_noise_sigma", &c.patch.range_noise_sigma, 0, 0.5},
+      {"walk_sigma", &c.patch.walk_sigma, 0, 1},
+      {"pulse_rate", &c.patch.pulse_rate, 1000, 2e6},
+      {"height_spread", &c.patch.height_spread, 0, 1},
+      {"inclination_sigma_deg", &c.patch.inclination_sigma_deg, 0, 60},
+  };
+  apply(text, what, keys);
+  const double off = c.size / 2 + 0.5;  // the helicopter stays off the area
+  if (c.start_distance <= off) fail(what, "`start_distance` must be above size / 2 + 0.5 = " + number(off));
+  if (c.end_distance <= off) fail(what, "`end_distance` must be above size / 2 + 0.5 = " + number(off));
+  return c;
+}
+
 TrailConfig parse_trail_config(const std::string& text, const std::string& what) {
   TrailConfig c;
   const std::vector<Key> keys = {
@@ -196,6 +226,9 @@ AerialConfig load_aerial_config(const std::string& path) {
 }
 LzConfig load_lz_config(const std::string& path) {
   return path.empty() ? LzConfig{} : parse_lz_config(read_text(path), path);
+}
+LzAreaConfig load_lz_area_config(const std::string& path) {
+  return path.empty() ? LzAreaConfig{} : parse_lz_area_config(read_text(path), path);
 }
 
 }  // namespace umwelt::sim

@@ -31,6 +31,24 @@ Span intersect(const Convex& c, const Ray& r) {
   return {std::max(t0, 0.0), t1, face};
 }
 
+std::vector<Vec3> convex_vertices(const Convex& c) {
+  std::vector<Vec3> out;
+  const auto& p = c.planes;
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      for (std::size_t k = j + 1; k < n; ++k) {
+        const Vec3 a{p[i][0], p[i][1], p[i][2]}, b{p[j][0], p[j][1], p[j][2]}, e{p[k][0], p[k][1], p[k][2]};
+        const double det = dot(a, cross(b, e));
+        if (std::abs(det) < 1e-12) continue;
+        const Vec3 v = (1.0 / det) * (p[i][3] * cross(b, e) + p[j][3] * cross(e, a) + p[k][3] * cross(a, b));
+        bool inside = true;
+        for (const auto& q : p) inside = inside && q[0] * v.x + q[1] * v.y + q[2] * v.z <= q[3] + 1e-9;
+        if (inside) out.push_back(v);
+      }
+  return out;
+}
+
 Span intersect(const Cylinder& c, const Ray& r) {
   const Vec3 w = r.o - c.p0;
   const double da = dot(r.d, c.a), wa = dot(w, c.a);

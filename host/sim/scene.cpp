@@ -7,26 +7,14 @@
 namespace umwelt::sim {
 
 namespace {
-// Vertices of a convex polytope: every triple of planes whose meeting point
-// satisfies all planes (at most 8 planes here, so 56 triples, once per build).
+// The bounds of a convex polytope from its vertices (at most a few dozen planes, once per build).
 void convex_bounds(const Convex& c, Vec3& lo, Vec3& hi) {
   lo = {kNoHit, kNoHit, kNoHit};
   hi = {-kNoHit, -kNoHit, -kNoHit};
-  const auto& p = c.planes;
-  const std::size_t n = p.size();
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j)
-      for (std::size_t k = j + 1; k < n; ++k) {
-        const Vec3 a{p[i][0], p[i][1], p[i][2]}, b{p[j][0], p[j][1], p[j][2]}, e{p[k][0], p[k][1], p[k][2]};
-        const double det = dot(a, cross(b, e));
-        if (std::abs(det) < 1e-12) continue;
-        const Vec3 v = (1.0 / det) * (p[i][3] * cross(b, e) + p[j][3] * cross(e, a) + p[k][3] * cross(a, b));
-        bool inside = true;
-        for (const auto& q : p) inside = inside && q[0] * v.x + q[1] * v.y + q[2] * v.z <= q[3] + 1e-9;
-        if (!inside) continue;
-        lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)};
-        hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
-      }
+  for (const Vec3& v : convex_vertices(c)) {
+    lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)};
+    hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
+  }
 }
 }  // namespace
 

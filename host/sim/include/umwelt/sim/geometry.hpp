@@ -48,6 +48,9 @@ struct Convex {
   std::vector<std::array<double, 4>> planes;  // nx, ny, nz, d (outward normals)
 };
 UMWELT_API Span intersect(const Convex& c, const Ray& r);
+// The corners of a bounded polytope: every meeting point of three planes that
+// satisfies all of them (duplicates where more than three planes meet).
+UMWELT_API std::vector<Vec3> convex_vertices(const Convex& c);
 
 // A finite cylinder from p0 along unit axis a for length len, radius rad, with caps.
 struct Cylinder {
