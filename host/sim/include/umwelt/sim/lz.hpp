@@ -143,6 +143,6 @@ UMWELT_API void write_lz_area_truth(const std::string& dir, const LzAreaTruth& t
 UMWELT_API LzAreaTruth read_lz_area_truth(const std::string& dir);
 // Top view: points by label, the patch grid, the obstacles' footprints outlined.
 UMWELT_API void write_lz_area_png(const std::string& path, const LzArea& area, double patch = 1.0,
-                                  int side_px = 1000);
+                                  int side_px = 600);
 
 }  // namespace umwelt::sim
