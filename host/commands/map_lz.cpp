@@ -3,7 +3,8 @@
 // (lz::AreaDetector). Writes DIR/lz_heatmap.png (the area from above: the
 // points' columns in gray, each 1 x 1 m patch coloured by its safety
 // probability, the best patch outlined) and DIR/lz_patches.csv, and prints the
-// best patch and the per-scan timing. docs/LZ.md.
+// best patch and the per-scan timing. A recording with the simulator's truth
+// (area.json, obstacles.csv) gives the area and is scored against it. docs/LZ.md.
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,10 @@
 #include "umwelt/io/recording.hpp"
 #include "umwelt/lz/detector.hpp"
 #include "umwelt/onnx/import.hpp"
+#include "umwelt/sim/lz.hpp"
+#if UMWELT_HAVE_LZ_BASELINES
+#include "umwelt/lz_baselines/evaluation.hpp"
+#endif
 #include "umwelt/umwelt.hpp"
 
 namespace umwelt::cli {
@@ -29,7 +35,8 @@ constexpr const char* kMapLzUsage =
     "usage: umwelt map lz RECORDING --model MODEL.onnx [--out DIR] [--backend B] [--area X0,Y0,SIZE]\n"
     "                     [--ground Z] [--occupancy density|logodds|hit]\n"
     "  classifies the 1 x 1 m patches of a landing area (default: the recording's area.json, else\n"
-    "  -5,-5,10) after every scan; writes DIR/lz_heatmap.png and DIR/lz_patches.csv\n"
+    "  -5,-5,10; ground height default 0) after every scan; writes DIR/lz_heatmap.png and\n"
+    "  DIR/lz_patches.csv, scored against the recording's obstacles.csv when it has one\n"
     "  (default DIR: the recording's folder)\n";
 
 [[noreturn]] void bad(const std::string& why) { throw Error(ErrorCode::invalid_argument, why + "\n" + kMapLzUsage); }
@@ -41,7 +48,9 @@ double median(std::vector<double> v) {
 }
 
 // The heat map: 40 pixels per metre, north up.
-std::vector<std::uint8_t> draw_heatmap(const lz::AreaDetector& d, const lz::DetectorOptions& o) {
+// With the truth, each obstacle's footprint is drawn as a black circle.
+std::vector<std::uint8_t> draw_heatmap(const lz::AreaDetector& d, const lz::DetectorOptions& o,
+                                       const sim::LzAreaTruth* truth) {
   const int ppm = 40, margin = 20;
   const int side = int(std::lround(o.size * ppm));
   cv::Mat img(side + 2 * margin + 30, side + 2 * margin, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -80,6 +89,11 @@ std::vector<std::uint8_t> draw_heatmap(const lz::AreaDetector& d, const lz::Dete
         cv::putText(img, t, rc.tl() + cv::Point(4, cell / 2 + 4), cv::FONT_HERSHEY_PLAIN, 0.8, cv::Scalar(0, 0, 0), 1);
       }
       cv::rectangle(img, rc, cv::Scalar(120, 120, 120), 1);
+    }
+  if (truth)
+    for (const sim::LzAreaObstacle& ob : truth->obstacles) {
+      const cv::Point c(margin + int(std::lround((ob.x - o.x0) * ppm)), margin + side - int(std::lround((ob.y - o.y0) * ppm)));
+      cv::circle(img, c, std::max(2, int(std::lround(ob.across / 2 * ppm))), cv::Scalar(0, 0, 0), 2);
     }
   const lz::AreaDetector::Best b = d.best();
   std::string caption = "no patch evaluated";
@@ -129,7 +143,14 @@ int map_lz(const std::vector<std::string>& args) {
   if (dir.empty()) bad("which recording?");
   if (model_path.empty()) bad("--model MODEL.onnx is required (tools/lz_train.py writes one)");
   if (!io::is_recording(dir)) bad("`" + dir + "` is not a recording (no recording.json; see docs/RECORDINGS.md)");
-  (void)area_given;
+  namespace fs = std::filesystem;
+  // The simulator's truth, when the recording has it: the area, and which patches are safe.
+  std::optional<sim::LzAreaTruth> truth;
+  if (fs::exists(fs::path(dir) / "area.json")) {
+    truth = sim::read_lz_area_truth(dir);
+    if (!area_given) o.x0 = truth->x0, o.y0 = truth->y0, o.size = truth->size;
+    o.patch = truth->patch;
+  }
   if (out.empty()) out = dir;
   check_writable_folder(out);
   const io::Recording rec = io::read_recording(dir);
@@ -157,17 +178,24 @@ int map_lz(const std::vector<std::string>& args) {
     cast_ms.push_back(r.cast_ms), classify_ms.push_back(r.classify_ms);
   }
   const lz::AreaDetector::ScanReport all = det.evaluate_all();
-  const std::vector<std::uint8_t> png = draw_heatmap(det, o);
-  std::string csv = "i,j,x,y,safety,evaluations\n";
+  const bool scored = truth && truth->x0 == o.x0 && truth->y0 == o.y0 && truth->size == o.size;
+  const std::vector<std::uint8_t> png = draw_heatmap(det, o, scored ? &*truth : nullptr);
+  std::string csv = scored ? "i,j,x,y,safety,evaluations,truth_safe\n" : "i,j,x,y,safety,evaluations\n";
+  std::vector<float> scores, labels;  // evaluated patches, against the truth
   for (std::size_t j = 0; j < det.patches_y(); ++j)
     for (std::size_t i = 0; i < det.patches_x(); ++i) {
       const auto c = det.centre(i, j);
       char row[160];
-      std::snprintf(row, sizeof row, "%zu,%zu,%.3f,%.3f,%.6f,%u\n", i, j, c[0], c[1], double(det.safety(i, j)),
+      std::snprintf(row, sizeof row, "%zu,%zu,%.3f,%.3f,%.6f,%u", i, j, c[0], c[1], double(det.safety(i, j)),
                     det.evaluations(i, j));
       csv += row;
+      if (scored) {
+        const bool safe = truth->patch_safe(int(i), int(j));
+        csv += safe ? ",1" : ",0";
+        if (!std::isnan(det.safety(i, j))) scores.push_back(det.safety(i, j)), labels.push_back(safe ? 1.f : 0.f);
+      }
+      csv += "\n";
     }
-  namespace fs = std::filesystem;
   const std::string png_path = (fs::path(out) / "lz_heatmap.png").string(), csv_path = (fs::path(out) / "lz_patches.csv").string();
   write_file(csv_path, csv);
   write_file(png_path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
@@ -182,6 +210,16 @@ int map_lz(const std::vector<std::string>& args) {
   else {
     const auto c = det.centre(b.i, b.j);
     std::printf("best patch: (%zu, %zu) at (%.2f, %.2f), safe with p = %.3f\n", b.i, b.j, c[0], c[1], double(b.p));
+  }
+  if (scored) {
+    std::size_t right = 0, unsafe = 0;
+    for (std::size_t q = 0; q < scores.size(); ++q) right += (scores[q] >= 0.5f) == (labels[q] > 0.5f), unsafe += labels[q] < 0.5f;
+    std::printf("against the truth: %zu evaluated patches (%zu unsafe), %.1f %% right at p = 0.5", scores.size(), unsafe,
+                scores.empty() ? 0.0 : 100.0 * double(right) / double(scores.size()));
+#if UMWELT_HAVE_LZ_BASELINES
+    if (unsafe > 0 && unsafe < scores.size()) std::printf(", AUC %.3f", lz_baselines::auc(scores, labels));
+#endif
+    std::printf("\n");
   }
   std::printf("heat map: %s\npatches: %s\n", png_path.c_str(), csv_path.c_str());
   return 0;

@@ -17,8 +17,10 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The catalogue model's name ("rock_03"), else the kind's ("none").
 std::string obstacle_name(const sim::LzPatchParams& p) {
-  return p.obstacle == sim::LzPatchParams::box ? "box" : p.obstacle == sim::LzPatchParams::rock ? "rock" : "none";
+  if (p.obstacle_model >= 0) return sim::lz_obstacle_models().at(std::size_t(p.obstacle_model)).name;
+  return sim::lz_obstacle_kind_name(p.obstacle);
 }
 
 GridGeometry window_geometry(const PatchWindow& w) {
@@ -109,8 +111,12 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.patches == 0) throw Error(ErrorCode::invalid_argument, "lz dataset: --patches must be at least 1");
   if (o.models.empty()) throw Error(ErrorCode::invalid_argument, "lz dataset: no occupancy model asked for");
-  if (o.split != "train" && o.split != "validation" && o.split != "all")
-    throw Error(ErrorCode::invalid_argument, "lz dataset: split `" + o.split + "` is not all, train or validation");
+  const sim::LzSplit split = o.split == "train"        ? sim::LzSplit::train
+                             : o.split == "validation" ? sim::LzSplit::validation
+                             : o.split == "all"        ? sim::LzSplit::all
+                                                       : throw Error(ErrorCode::invalid_argument,
+                                                                     "lz dataset: split `" + o.split +
+                                                                         "` is not all, train or validation");
   check_writable_folder(o.out);
   namespace fs = std::filesystem;
   const fs::path dir(o.out);
@@ -127,7 +133,7 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
   DatasetSummary sum;
   for (std::size_t i = 0; i < o.patches; ++i) {
     const std::uint64_t seed = sim::mix_seed(o.seed, i);
-    const sim::LzPatchParams params = sim::lz_sweep(i, o.seed);
+    const sim::LzPatchParams params = sim::lz_sweep(i, o.seed, split);
     const sim::LzPatch p = sim::simulate_lz_patch(cfg, params, seed);
     // The point-level augmentation of thesis 4.3.1: a random yaw about the patch's
     // centre, and a shift of the window.
@@ -169,7 +175,7 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
     sum.points += inside;
     char row[512];
     std::snprintf(row, sizeof row, "%zu,%llu,%d,%s,%d,%.3f,%zu,%s\n", i, static_cast<unsigned long long>(seed),
-                  p.safe ? 1 : 0, obstacle_name(params).c_str(), -1, yaw * 180 / kPi, inside,
+                  p.safe ? 1 : 0, obstacle_name(params).c_str(), params.obstacle_model, yaw * 180 / kPi, inside,
                   p.tag().c_str());
     csv += row;
     if (o.progress) o.progress(i + 1);
