@@ -16,3 +16,18 @@ if(TARGET umwelt_lz)
   add_test(NAME cli.map_lz_no_model COMMAND umwelt_cli map lz ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(cli.map_lz_no_model PROPERTIES PASS_REGULAR_EXPRESSION "--model MODEL.onnx is required")
 endif()
+# `umwelt map lz` end to end on a small simulated approach (3 scans), with the seeded LZ2 of
+# tools/voxnet.py: every patch is evaluated and scored against the area's truth files.
+if(TARGET umwelt_lz AND TARGET umwelt_voxnet_models)
+  set(lz_area_dir ${CMAKE_CURRENT_BINARY_DIR}/lz-scratch/area)
+  add_test(NAME lz.simulate_area COMMAND umwelt_cli simulate lz --area --scans 3 --seed 4 --out ${lz_area_dir})
+  set_tests_properties(lz.simulate_area PROPERTIES FIXTURES_SETUP lz_area)
+  add_test(NAME cli.map_lz COMMAND umwelt_cli map lz ${lz_area_dir} --model ${UMWELT_VOXNET_DIR}/lz2.opset13.onnx
+                                   --backend cpu --out ${CMAKE_CURRENT_BINARY_DIR}/lz-scratch/area-map)
+  set_tests_properties(cli.map_lz PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED "lz_area;voxnet_models"
+    PASS_REGULAR_EXPRESSION "map lz: 3 scans.*best patch: \\([0-9]+, [0-9]+\\).*against the truth: 100 evaluated patches.*heat map: .*lz_heatmap.png")
+  add_test(NAME cli.map_lz_wrong_model COMMAND umwelt_cli map lz ${lz_area_dir} --model ${UMWELT_VOXNET_DIR}/voxnet.opset13.onnx
+                                              --backend cpu --out ${CMAKE_CURRENT_BINARY_DIR}/lz-scratch/area-map)
+  set_tests_properties(cli.map_lz_wrong_model PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED "lz_area;voxnet_models"
+    PASS_REGULAR_EXPRESSION "the network gives 10 classes; a landing-zone detector gives 2")
+endif()
