@@ -25,9 +25,16 @@ commands:
                    write a simulated, labelled recording and DIR/picture.png (docs/RECORDINGS.md)
   lz dataset --out DIR [--patches N] [--seed S] [--split all|train|validation] [--models M,...]
                    simulate landing-zone patches as 32^3 network inputs (docs/LZ.md)
+  lz baselines --train DIR --validation DIR --out EVALDIR [--methods plane,forest,bow]
+                   train and score the plane-fit, raw-voxel forest and bag-of-words baselines
+  lz evaluate EVALDIR
+                   ROC curves (EVALDIR/roc.png) and AUCs of every EVALDIR/*.scores.csv
   map RECORDING [--out DIR] [--backend B] [--resolution M] [--size X,Y,Z] [--max-range M]
                    cast a recording's rays into a scrolling voxel ROI spilled to OpenVDB;
                    write DIR/map.vdb and DIR/map.png (docs/MAPS.md)
+  map lz RECORDING --model MODEL.onnx [--out DIR] [--backend B] [--area X0,Y0,SIZE]
+                   landing-zone safety of a 10 x 10 m area's 1 x 1 m patches after every scan;
+                   write DIR/lz_heatmap.png and DIR/lz_patches.csv (docs/LZ.md)
 
 options:
   --help           this text

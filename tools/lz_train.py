@@ -41,7 +41,7 @@ PROFILES = {
 
 # ---- data ------------------------------------------------------------------------------
 def load_set(folder, occupancy, limit=None):
-    """(inputs [N, 1, 32, 32, 32] f32, labels [N] int64, patch indices [N]) of a dataset folder."""
+    """(inputs [N, 1, 32, 32, 32] f32, labels [N] int64, patch indices [N]: the rows, as the score files want)."""
     path = os.path.join(folder, f"input_{occupancy}.npy")
     if not os.path.exists(path):
         sys.exit(f"lz_train: {path} does not exist (make it with `umwelt lz dataset --models {occupancy}`)")
@@ -51,16 +51,11 @@ def load_set(folder, occupancy, limit=None):
         sys.exit(f"lz_train: {path} is {x.dtype} {list(x.shape)}, not f32 [N, 1, 32, 32, 32]")
     if y.shape != (x.shape[0],):
         sys.exit(f"lz_train: {folder}/labels.npy has shape {list(y.shape)}, the inputs have {x.shape[0]} patches")
-    index = np.arange(x.shape[0])
-    patches_csv = os.path.join(folder, "patches.csv")
-    if os.path.exists(patches_csv):
-        with open(patches_csv) as f:
-            index = np.array([int(r["index"]) for r in csv.DictReader(f)])
     n = x.shape[0] if limit is None else min(limit, x.shape[0])
     labels = y[:n].astype(np.int64)
     if not np.isin(labels, (0, 1)).all():
         sys.exit(f"lz_train: {folder}/labels.npy holds values other than 0 and 1")
-    return np.array(x[:n]), labels, index[:n]  # a copy: torch wants writable arrays
+    return np.array(x[:n]), labels, np.arange(n)  # a copy: torch wants writable arrays
 
 
 def symmetry(x, s):
