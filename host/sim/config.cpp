@@ -127,6 +127,7 @@ LzConfig parse_lz_config(const std::string& text, const std::string& what) {
       {"box_size", &c.box_size, 0.05, 1},
       {"rock_min", &c.rock_min, 0.05, 1},
       {"rock_max", &c.rock_max, 0.05, 1},
+      {"obstacle_reach", &c.obstacle_reach, 0, 10},
   };
   apply(text, what, keys);
   if (c.rock_min > c.rock_max) fail(what, "`rock_min` is above `rock_max`");

@@ -320,7 +320,8 @@ LzPatch simulate_lz_patch(const LzConfig& cfg, const LzPatchParams& prm, std::ui
   LzPatch out;
   // The obstacle, somewhere inside the patch.
   if (prm.obstacle != LzPatchParams::none) {
-    const double x = rng.uniform(-half + 0.3, half - 0.3), y = rng.uniform(-half + 0.3, half - 0.3);
+    const double reach = cfg.obstacle_reach > 0 ? std::min(cfg.obstacle_reach, half) : half - 0.3;
+    const double x = rng.uniform(-reach, reach), y = rng.uniform(-reach, reach);
     const double g = hf.height(x, y);
     if (prm.obstacle_model >= 0) {
       out.obstacle_yaw = rng.uniform(0, 2 * kPi);

@@ -126,7 +126,10 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
     inputs.push_back(std::make_unique<io::NpyWriter>((dir / ("input_" + model_name(m) + ".npy")).string(),
                                                      Shape{o.patches, 1, s, s, s}));
   PatchVoxelizer vox(ctx, o.window);
-  const sim::LzConfig cfg;
+  // Every obstacle inside the window at any yaw and shift: its centre within a square
+  // whose corners stay half the largest footprint (0.5 m) plus the shift inside the window.
+  sim::LzConfig cfg;
+  cfg.obstacle_reach = std::max(0.05, (o.window.extent() / 2 - 0.25 - o.shift_xy * std::sqrt(2.0)) / std::sqrt(2.0));
   const double half = o.window.extent() / 2, top = o.window.extent() - o.window.below_ground;
   std::vector<float> labels, points;  // points: [M, 5] rows
   std::string csv = "index,seed,safe,obstacle,model,yaw_deg,points,tag\n";

@@ -63,6 +63,10 @@ struct LzConfig {
   double inclination_sigma_deg = 15;
   double box_size = 0.15;           // m (the original box, obstacle_model -1)
   double rock_min = 0.15, rock_max = 0.40;  // m, heights of the original rocks (obstacle_model -1)
+  // m: the obstacle's centre is uniform in +- this about the patch centre in x and y;
+  // 0: 0.3 m inside the patch's edges. A network window smaller than the patch needs it
+  // (lz::DatasetOptions: the obstacle must stay inside the window at every yaw).
+  double obstacle_reach = 0;
 };
 
 struct UMWELT_API LzPatch {
