@@ -32,11 +32,16 @@ OCCUPANCY = ("density", "logodds", "hit")
 REFERENCE_PATCHES = 8  # validation patches of the C++ parity test
 # Profiles of `all`: patches per set, models and epochs. `ci` must stay well under a
 # minute on 2 cores; `demo` a couple of minutes; `full` is the thesis (six epochs).
+# `full` is the thesis's training (4.4.1: SGD lr 0.01 momentum 0.9, six epochs). The short
+# profiles train VoxNet (the cheapest of the three to train) with Adam (lr 1e-3): on a few
+# hundred patches SGD at the thesis's settings barely leaves chance in the same steps
+# (docs/LZ.md, "Training"), Adam learns the task.
 PROFILES = {
-    "ci": {"train": 200, "validation": 80, "models": "lz2", "epochs": 1},
-    "demo": {"train": 480, "validation": 160, "models": "lz2", "epochs": 2},
-    "full": {"train": 4000, "validation": 1000, "models": "lz1,lz2,voxnet", "epochs": 6},
+    "ci": {"train": 240, "validation": 100, "models": "voxnet", "epochs": 10, "optimizer": "adam"},
+    "demo": {"train": 600, "validation": 200, "models": "voxnet", "epochs": 10, "optimizer": "adam"},
+    "full": {"train": 4000, "validation": 1000, "models": "lz1,lz2,voxnet", "epochs": 6, "optimizer": "sgd"},
 }
+LEARNING_RATE = {"sgd": 0.01, "adam": 0.001}
 
 
 # ---- data ------------------------------------------------------------------------------
@@ -123,12 +128,15 @@ def safety(model, x):
     return p.mean(axis=0), p[0]
 
 
-def fit(model, x, y, epochs, batch, lr, momentum, augment, seed, log=print):
-    """SGD with momentum on the NLL of the log-softmax, minibatches of `batch` in an order
-    shuffled per epoch; with `augment`, each patch turned by one of the 8 symmetries at
-    random. Returns the mean loss of the last epoch."""
+def fit(model, x, y, epochs, batch, lr, momentum, augment, seed, log=print, optimizer="sgd"):
+    """SGD with momentum (or Adam) on the NLL of the log-softmax, minibatches of `batch` in
+    an order shuffled per epoch; with `augment`, each patch turned by one of the 8
+    symmetries at random. Returns the mean loss of the last epoch."""
     rng = np.random.default_rng(seed)
-    opt = torch.optim.SGD(model.parameters(), lr=lr, momentum=momentum)
+    if optimizer == "adam":
+        opt = torch.optim.Adam(model.parameters(), lr=lr)
+    else:
+        opt = torch.optim.SGD(model.parameters(), lr=lr, momentum=momentum)
     last = float("nan")
     for epoch in range(epochs):
         model.train()
@@ -181,10 +189,13 @@ def train(args):
           f"{args.occupancy} input, {args.threads} threads")
     for i, name in enumerate(models):
         start = time.time()
-        print(f"{name}: {args.epochs} epochs, minibatch {args.batch}, SGD lr {args.lr} momentum {args.momentum}, "
+        lr = args.lr if args.lr is not None else LEARNING_RATE[args.optimizer]
+        how = f"SGD lr {lr} momentum {args.momentum}" if args.optimizer == "sgd" else f"Adam lr {lr}"
+        print(f"{name}: {args.epochs} epochs, minibatch {args.batch}, {how}, "
               f"augmentation {'off' if args.no_augment else 'on'}")
         model = build(name, args.seed + i)
-        loss = fit(model, x, y, args.epochs, args.batch, args.lr, args.momentum, not args.no_augment, args.seed + i)
+        loss = fit(model, x, y, args.epochs, args.batch, lr, args.momentum, not args.no_augment, args.seed + i,
+                   optimizer=args.optimizer)
         voted, single = safety(model, vx)
         export(model, os.path.join(args.out, f"{name}.onnx"))
         write_scores(os.path.join(args.out, f"{name}.scores.csv"), vindex, vy, voted)
@@ -252,6 +263,7 @@ def check(args):
 def ablate(args):
     models = parse_models(args.models)
     deterministic(args.seed, args.threads)
+    lr = args.lr if args.lr is not None else LEARNING_RATE[args.optimizer]
     rows_a, rows_b = [], []
     for i, name in enumerate(models):
         x, y, _ = load_set(args.train, "density", args.limit)
@@ -259,7 +271,7 @@ def ablate(args):
         cells = {}
         for augment in (False, True):
             model = build(name, args.seed + i)
-            fit(model, x, y, args.epochs, args.batch, args.lr, args.momentum, augment, args.seed + i)
+            fit(model, x, y, args.epochs, args.batch, lr, args.momentum, augment, args.seed + i, optimizer=args.optimizer)
             voted, single = safety(model, vx)
             cells[augment, False], cells[augment, True] = auc(vy, single), auc(vy, voted)
             if augment:
@@ -271,7 +283,7 @@ def ablate(args):
             x, y, _ = load_set(args.train, occupancy, args.limit)
             vx, vy, _ = load_set(args.validation, occupancy, args.limit)
             model = build(name, args.seed + i)
-            fit(model, x, y, args.epochs, args.batch, args.lr, args.momentum, True, args.seed + i)
+            fit(model, x, y, args.epochs, args.batch, lr, args.momentum, True, args.seed + i, optimizer=args.optimizer)
             by_model[occupancy] = auc(vy, safety(model, vx)[0])
         rows_b.append(f"| {name} | {by_model['density']:.3f} | {by_model['logodds']:.3f} | {by_model['hit']:.3f} |")
     print(f"\nTable 4.4a: validation AUC, rotation augmentation at training x voting at test "
@@ -310,8 +322,9 @@ def run_all(args):
     train_dir, val_dir = os.path.join(args.out, "train"), os.path.join(args.out, "validation")
     dataset(args.umwelt, train_dir, p["train"], 1, "train", occupancy, args.fresh)
     dataset(args.umwelt, val_dir, p["validation"], 2, "validation", occupancy, args.fresh)
-    common = dict(train=train_dir, validation=val_dir, epochs=p["epochs"], batch=20, lr=0.01, momentum=0.9,
-                  seed=0, limit=None, threads=args.threads, models=p["models"])
+    common = dict(train=train_dir, validation=val_dir, epochs=p["epochs"], batch=20, lr=None, momentum=0.9,
+                  seed=0, limit=None, threads=args.threads, models=p["models"],
+                  optimizer=args.optimizer or p["optimizer"])
     train(argparse.Namespace(**common, out=os.path.join(args.out, "models"), occupancy="density",
                              no_augment=False, profile=args.profile))
     if args.ablate:
@@ -337,7 +350,9 @@ def main():
         q.add_argument("--models", default=models, help="comma separated subset of " + ",".join(MODELS))
         q.add_argument("--epochs", type=int, default=6)
         q.add_argument("--batch", type=int, default=20, help="minibatch size")
-        q.add_argument("--lr", type=float, default=0.01)
+        q.add_argument("--optimizer", choices=sorted(LEARNING_RATE), default="sgd",
+                       help="sgd: the thesis's (momentum below); adam: what the short profiles use")
+        q.add_argument("--lr", type=float, help="learning rate (default: sgd 0.01, adam 0.001)")
         q.add_argument("--momentum", type=float, default=0.9)
         q.add_argument("--seed", type=int, default=0, help="weights, order and augmentation of model i use seed + i")
         q.add_argument("--limit", type=int, help="use at most the first N patches of each set")
@@ -363,10 +378,11 @@ def main():
     r.add_argument("--umwelt", required=True, help="the umwelt command line tool")
     r.add_argument("--out", required=True, help="folder: train/, validation/, models/")
     r.add_argument("--profile", choices=PROFILES, default="demo",
-                   help=", ".join(f"{k}: {v['train']}/{v['validation']} patches, {v['models']}, {v['epochs']} epochs"
-                                  for k, v in PROFILES.items()))
+                   help=", ".join(f"{k}: {v['train']}/{v['validation']} patches, {v['models']}, {v['epochs']} epochs, "
+                                  f"{v['optimizer']}" for k, v in PROFILES.items()))
     r.add_argument("--threads", type=int, default=2)
     r.add_argument("--fresh", action="store_true", help="make the datasets even where they exist")
+    r.add_argument("--optimizer", choices=sorted(LEARNING_RATE), help="instead of the profile's")
     r.add_argument("--ablate", action="store_true", help="also the ablations (all three occupancy models)")
     r.set_defaults(func=run_all)
 

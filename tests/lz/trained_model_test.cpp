@@ -44,7 +44,7 @@ std::vector<double> first_scores(const std::string& file, std::size_t n) {
   return scores;
 }
 
-// The models the fixture trained (the `ci` profile trains lz2; a full run all three).
+// The models the fixture trained (the `ci` profile trains voxnet; a full run all three).
 std::vector<std::string> trained_models() {
   std::vector<std::string> names;
   for (const char* name : {"lz1", "lz2", "voxnet"})
