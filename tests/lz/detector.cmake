@@ -31,3 +31,10 @@ if(TARGET umwelt_lz AND TARGET umwelt_voxnet_models)
   set_tests_properties(cli.map_lz_wrong_model PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED "lz_area;voxnet_models"
     PASS_REGULAR_EXPRESSION "the network gives 10 classes; a landing-zone detector gives 2")
 endif()
+# What libumwelt_lz exports: the API its headers mark UMWELT_API.
+if(TARGET umwelt_lz)
+  add_test(NAME package.exports_lz COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_lz>
+    "-DINTERNAL=::detail::" "-DREQUIRE=umwelt::lz::AreaDetector::insert_scan(,umwelt::lz::write_dataset("
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+  set_tests_properties(package.exports_lz PROPERTIES LABELS package)
+endif()
