@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "commands/commands.hpp"
+#include "commands/frame_rays.hpp"
 #include "umwelt/file.hpp"
 #include "commands/options.hpp"
 #include "umwelt/io/recording.hpp"
@@ -140,22 +141,11 @@ int map(const std::vector<std::string>& args) {
   for (std::size_t f = 0; f < rec.frames.size(); ++f) {
     const io::PointCloud cloud = io::read_frame(rec, f);
     unread += cloud.dropped_nonfinite;
-    // An empty frame (or one whose every point was dropped) needs no origins.
-    if (cloud.size() > 0 && !cloud.has_origin())
-      bad("frame " + std::to_string(f) + " (" + rec.frames[f].file + ") has no ray origins (origin_x/y/z)");
     // Double world coordinates: the mapper takes its world origin off in double.
-    std::vector<double> pts(3 * cloud.size()), org(3 * cloud.size());
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      pts[3 * i] = cloud.x[i];
-      pts[3 * i + 1] = cloud.y[i];
-      pts[3 * i + 2] = cloud.z[i];
-      org[3 * i] = cloud.origin_x[i];
-      org[3 * i + 1] = cloud.origin_y[i];
-      org[3 * i + 2] = cloud.origin_z[i];
-    }
+    const FrameRays rays = frame_rays(cloud, "frame " + std::to_string(f) + " (" + rec.frames[f].file + ")");
     maps::MapperFrame frame;
-    frame.points = pts;
-    frame.origins = org;
+    frame.points = rays.points;
+    frame.origins = rays.origins;
     frame.time = rec.frames[f].t_start;
     // The ROI follows the sensor's pose at the middle of the frame; without poses
     // there, the mapper takes the median of the frame's origins (never one point's).

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "commands/commands.hpp"
+#include "commands/frame_rays.hpp"
 #include "commands/options.hpp"
 #include "umwelt/file.hpp"
 #include "umwelt/io/recording.hpp"
@@ -166,14 +167,8 @@ int map_lz(const std::vector<std::string>& args) {
   for (std::size_t f = 0; f < rec.frames.size(); ++f) {
     const io::PointCloud cloud = io::read_frame(rec, f);
     unread += cloud.dropped_nonfinite;
-    if (cloud.size() > 0 && !cloud.has_origin())
-      bad("frame " + std::to_string(f) + " (" + rec.frames[f].file + ") has no ray origins (origin_x/y/z)");
-    std::vector<double> pts(3 * cloud.size()), org(3 * cloud.size());
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      pts[3 * i] = cloud.x[i], pts[3 * i + 1] = cloud.y[i], pts[3 * i + 2] = cloud.z[i];
-      org[3 * i] = cloud.origin_x[i], org[3 * i + 1] = cloud.origin_y[i], org[3 * i + 2] = cloud.origin_z[i];
-    }
-    const lz::AreaDetector::ScanReport r = det.insert_scan(pts, org);
+    const FrameRays frame = frame_rays(cloud, "frame " + std::to_string(f) + " (" + rec.frames[f].file + ")");
+    const lz::AreaDetector::ScanReport r = det.insert_scan(frame.points, frame.origins);
     rays += r.rays, dropped += r.dropped, evaluated += r.patches_evaluated;
     cast_ms.push_back(r.cast_ms), classify_ms.push_back(r.classify_ms);
   }
