@@ -85,11 +85,36 @@ def auc(labels, scores):
     return float((below + 0.5 * ties).sum() / (len(pos) * len(neg)))
 
 
+def landing(path, write):
+    """Every file all or nothing: `write(temporary path)` beside `path`, synced, then renamed over it."""
+    tmp = f"{path}.tmp{os.getpid()}"
+    try:
+        write(tmp)
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def write_text(path, text):
+    def write(tmp):
+        with open(tmp, "w") as f:
+            f.write(text)
+    landing(path, write)
+
+
+def save_npy(path, array):
+    def write(tmp):
+        with open(tmp, "wb") as f:
+            np.save(f, array)
+    landing(path, write)
+
+
 def write_scores(path, index, labels, scores):
-    with open(path, "w") as f:
-        f.write("index,label,score\n")
-        for i, y, s in zip(index, labels, scores):
-            f.write(f"{int(i)},{int(y)},{float(s):.9g}\n")
+    write_text(path, "index,label,score\n" + "".join(f"{int(i)},{int(y)},{float(s):.9g}\n"
+                                                      for i, y, s in zip(index, labels, scores)))
 
 
 # ---- training --------------------------------------------------------------------------
@@ -164,8 +189,9 @@ def export(model, path):
     """ONNX opset 13, input `input` [N, 1, 32, 32, 32] (N dynamic), output `probabilities` [N, 2]."""
     model.eval()
     x = torch.zeros(1, 1, voxnet.EDGE, voxnet.EDGE, voxnet.EDGE)
-    torch.onnx.export(model, x, path, opset_version=13, input_names=["input"], output_names=["probabilities"],
-                      dynamic_axes={"input": {0: "N"}, "probabilities": {0: "N"}}, do_constant_folding=True)
+    landing(path, lambda tmp: torch.onnx.export(
+        model, x, tmp, opset_version=13, input_names=["input"], output_names=["probabilities"],
+        dynamic_axes={"input": {0: "N"}, "probabilities": {0: "N"}}, do_constant_folding=True))
 
 
 def deterministic(seed, threads):
@@ -201,8 +227,8 @@ def train(args):
         write_scores(os.path.join(args.out, f"{name}.scores.csv"), vindex, vy, voted)
         write_scores(os.path.join(args.out, f"{name}-novote.scores.csv"), vindex, vy, single)
         ref = vx[:REFERENCE_PATCHES]
-        np.save(os.path.join(args.out, f"{name}.reference.input.npy"), ref)
-        np.save(os.path.join(args.out, f"{name}.reference.output.npy"),
+        save_npy(os.path.join(args.out, f"{name}.reference.input.npy"), ref)
+        save_npy(os.path.join(args.out, f"{name}.reference.output.npy"),
                 rotated_probabilities(model, ref, turns=1)[0].astype(np.float32))
         entry = {"auc": auc(vy, voted), "auc_novote": auc(vy, single),
                  "accuracy": float(((voted > 0.5) == (vy == 1)).mean()), "final_training_loss": loss,
@@ -210,8 +236,7 @@ def train(args):
                  "patches": {"train": int(len(x)), "validation": int(len(vx))},
                  "arguments": {k: v for k, v in vars(args).items() if k != "func"}}
         metrics[name] = entry
-        with open(metrics_path, "w") as f:
-            json.dump(metrics, f, indent=1)
+        write_text(metrics_path, json.dumps(metrics, indent=1))
         print(f"{name}: validation AUC {entry['auc']:.4f} (with voting), {entry['auc_novote']:.4f} (without), "
               f"accuracy {entry['accuracy']:.3f} at 0.5, {entry['seconds']} s -> {args.out}/{name}.onnx")
     return metrics
