@@ -51,11 +51,13 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 target_link_libraries(umwelt_bench_sim PRIVATE umwelt_sim opencv_core opencv_imgcodecs benchmark::benchmark umwelt_warnings)
 target_include_directories(umwelt_bench_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-# The real-time landing-zone detector (pipelines/lz) per backend against PyTorch's LZ2 at batch 100.
+# The real-time landing-zone detector (pipelines/lz) per backend against PyTorch and ONNX Runtime
+# (optional: bench/setup-peers) at batch 100.
 if(TARGET umwelt_lz AND TARGET umwelt_voxnet_models)
   add_executable(umwelt_bench_lz lz_bench.cpp)
   target_link_libraries(umwelt_bench_lz PRIVATE umwelt::umwelt umwelt_lz umwelt_onnx umwelt_warnings)
   target_compile_definitions(umwelt_bench_lz PRIVATE UMWELT_VOXNET_DIR="${CMAKE_BINARY_DIR}/voxnet"
-                             UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                             UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             UMWELT_BENCH_VENV="${CMAKE_BINARY_DIR}/bench-venv")
   add_dependencies(umwelt_bench_lz umwelt_voxnet_models)
 endif()

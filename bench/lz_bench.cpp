@@ -2,9 +2,12 @@
 // a full re-evaluation of the 10 x 10 m area's 100 patches (windows cut from the
 // grid on the device, occupancy input, VoxNet-LZ2 at batch 100) and an incremental
 // scan (3000 rays cast, only the patches whose windows they crossed classified),
-// against PyTorch's forward of the same network at batch 100 in the same run
-// (tools/bench_torch.py --models lz2: the same architecture; the weights do not
-// change the work). The scans are synthetic: 3000 rays from a sensor 20 m out
+// against two peers in the same run, both forwards of the same network at batch 100
+// with the same threads: PyTorch (tools/bench_torch.py: the architecture the model's
+// file name says, voxnet, lz1 or else lz2, with its seeded weights; the weights do not
+// change the work) and ONNX Runtime on the same ONNX file (tools/bench_onnx.py, from
+// build/bench-venv, which bench/setup-peers makes; skipped, saying so, without it).
+// The scans are synthetic: 3000 rays from a sensor 20 m out
 // and 10 m up onto a noisy ground with a few boxes, each scan over one strip of
 // the area, as a nodding scanner sweeps it.
 //
@@ -13,6 +16,7 @@
 //   UMWELT_BENCH_NO_PEER=1 ...                   # umwelt only
 //   UMWELT_BENCH_ONLY=cpu ...                    # one backend
 #include <malloc.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -47,11 +51,8 @@ void scan(int k, std::vector<double>& pts, std::vector<double>& org) {
   }
 }
 
-// tools/bench_torch.py's median ms for lz2 at batch 100 (the faster mode), or -1.
-double torch_peer(int threads, std::string& config) {
-  const std::string cmd = std::string(UMWELT_PYTHON) + " " + UMWELT_SOURCE_DIR +
-                          "/tools/bench_torch.py --models lz2 --batches 100 --threads " + std::to_string(threads) +
-                          " 2>/dev/null";
+// A peer's median ms at batch 100 (the faster mode) from its JSON lines, or -1; its config line.
+double run_peer(const std::string& cmd, std::string& config) {
   std::fprintf(stderr, "lz bench: running the peer: %s\n", cmd.c_str());
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return -1;
@@ -60,6 +61,7 @@ double torch_peer(int threads, std::string& config) {
   while (std::fgets(buf, sizeof buf, p)) {
     const std::string line = buf;
     if (line.find("\"type\": \"config\"") != std::string::npos) config = line.substr(0, line.size() - 1);
+    if (line.find("\"type\": \"skip\"") != std::string::npos) config = line.substr(0, line.size() - 1);
     if (line.find("\"type\": \"best\"") == std::string::npos) continue;
     const auto at = line.find("\"median_ms\": ");
     if (at != std::string::npos) best = std::atof(line.c_str() + at + 13);
@@ -77,13 +79,28 @@ int main(int argc, char** argv) {
   const char* only = std::getenv("UMWELT_BENCH_ONLY");
   // The same glibc settings the peer runs with (tools/bench_torch.py): keep freed memory.
   mallopt(M_MMAP_THRESHOLD, 1 << 30), mallopt(M_TRIM_THRESHOLD, 1 << 30), mallopt(M_TOP_PAD, 1 << 30);
-  std::string config;
-  const double peer = std::getenv("UMWELT_BENCH_NO_PEER") ? -1 : torch_peer(threads, config);
+  const std::string base = model.substr(model.find_last_of('/') + 1);
+  const std::string arch = base.rfind("voxnet", 0) == 0 ? "voxnet" : base.rfind("lz1", 0) == 0 ? "lz1" : "lz2";
+  std::string torch_config, ort_config;
+  double torch_ms = -1, ort_ms = -1;
+  if (!std::getenv("UMWELT_BENCH_NO_PEER")) {
+    torch_ms = run_peer(std::string(UMWELT_PYTHON) + " " + UMWELT_SOURCE_DIR + "/tools/bench_torch.py --models " + arch +
+                            " --batches 100 --threads " + std::to_string(threads) + " 2>/dev/null",
+                        torch_config);
+    const std::string venv_python = std::string(UMWELT_BENCH_VENV) + "/bin/python";
+    if (access(venv_python.c_str(), X_OK) == 0)
+      ort_ms = run_peer(venv_python + " " + UMWELT_SOURCE_DIR + "/tools/bench_onnx.py " + model + " --batch 100 --threads " +
+                            std::to_string(threads) + " 2>/dev/null",
+                        ort_config);
+    else
+      ort_config = "ONNX Runtime: not installed (bench/setup-peers makes " + std::string(UMWELT_BENCH_VENV) + "); skipped";
+  }
   std::printf("lz bench: %s, %d threads; model %s; area 10 x 10 m, 100 patches of 1 m, windows 32^3 of 0.05 m\n",
               bench::cpu_name().c_str(), threads, model.c_str());
-  if (!config.empty()) std::printf("peer: %s\n", config.c_str());
-  std::printf("%-10s %-40s %14s %14s %14s %14s %12s\n", "backend", "device", "full 100 ms", "per patch ms",
-              "scan cast ms", "scan class. ms", "vs torch");
+  if (!torch_config.empty()) std::printf("peer torch (%s): %s\n", arch.c_str(), torch_config.c_str());
+  if (!ort_config.empty()) std::printf("peer onnxruntime: %s\n", ort_config.c_str());
+  std::printf("%-10s %-30s %12s %12s %12s %14s %10s %10s\n", "backend", "device", "full 100 ms", "per patch ms",
+              "scan cast ms", "scan class. ms", "vs torch", "vs ort");
   std::vector<double> pts, org;
   for (const bench::Device& d : bench::devices(threads)) {
     if (only && d.options.backend != only) continue;
@@ -104,12 +121,14 @@ int main(int argc, char** argv) {
       cast.push_back(s.cast_ms), classify.push_back(s.classify_ms);
     }
     const double f = bench::median(full);
-    char ratio[32] = "-";
-    if (peer > 0) std::snprintf(ratio, sizeof ratio, "%.2fx", peer / f);
-    std::printf("%-10s %-40.40s %14.1f %14.2f %14.2f %14.1f %12s\n", d.label.c_str(), d.info.name.c_str(), f, f / 100,
-                bench::median(cast), bench::median(classify), ratio);
+    char vs_torch[32] = "-", vs_ort[32] = "-";
+    if (torch_ms > 0) std::snprintf(vs_torch, sizeof vs_torch, "%.2fx", torch_ms / f);
+    if (ort_ms > 0) std::snprintf(vs_ort, sizeof vs_ort, "%.2fx", ort_ms / f);
+    std::printf("%-10s %-30.30s %12.1f %12.2f %12.2f %14.1f %10s %10s\n", d.label.c_str(), d.info.name.c_str(), f,
+                f / 100, bench::median(cast), bench::median(classify), vs_torch, vs_ort);
   }
-  if (peer > 0) std::printf("torch lz2 forward at batch 100: %.1f ms (ratio = torch ms / umwelt full re-evaluation ms)\n", peer);
-  else std::printf("torch peer: not run (UMWELT_BENCH_NO_PEER, or tools/bench_torch.py failed)\n");
+  std::printf("peers at batch 100: torch %s %.1f ms, onnxruntime %.1f ms (-1: not run); ratio = peer ms / umwelt full "
+              "re-evaluation ms (which also cuts the 100 windows and prepares the input)\n",
+              arch.c_str(), torch_ms, ort_ms);
   return 0;
 }
