@@ -1,8 +1,12 @@
 // Landing-zone patches as network inputs, and simulated datasets of them (docs/LZ.md).
 #include "umwelt/lz/dataset.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
+#include <future>
+#include <thread>
 #include <cstdio>
 #include <filesystem>
 
@@ -134,10 +138,23 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
   std::vector<float> labels, points;  // points: [M, 5] rows
   std::string csv = "index,seed,safe,obstacle,model,yaw_deg,points,tag\n";
   DatasetSummary sum;
+  // The simulator is pure host work and each patch depends only on its seed: patches are
+  // simulated ahead on every core, then cast into the grid one after the other, in order.
+  const std::size_t ahead = std::max(2u, std::thread::hardware_concurrency());
+  std::deque<std::future<sim::LzPatch>> queue;
+  std::size_t queued = 0;
+  const auto refill = [&] {
+    for (; queued < o.patches && queue.size() < ahead; ++queued)
+      queue.push_back(std::async(std::launch::async, [&cfg, &o, split, k = queued] {
+        return sim::simulate_lz_patch(cfg, sim::lz_sweep(k, o.seed, split), sim::mix_seed(o.seed, k));
+      }));
+  };
   for (std::size_t i = 0; i < o.patches; ++i) {
     const std::uint64_t seed = sim::mix_seed(o.seed, i);
-    const sim::LzPatchParams params = sim::lz_sweep(i, o.seed, split);
-    const sim::LzPatch p = sim::simulate_lz_patch(cfg, params, seed);
+    refill();
+    const sim::LzPatch p = queue.front().get();
+    queue.pop_front();
+    const sim::LzPatchParams& params = p.params;
     // The point-level augmentation of thesis 4.3.1: a random yaw about the patch's
     // centre, and a shift of the window.
     sim::Rng rng(sim::mix_seed(seed, 0x1a));
