@@ -76,6 +76,7 @@ AreaDetector::ScanReport AreaDetector::insert_scan(std::span<const double> point
   const auto t0 = std::chrono::steady_clock::now();
   ScanReport r;
   r.rays = points.size() / 3;
+  if (r.rays == 0) return r;  // e.g. a frame whose every point was dropped when read
   const maps::VoxelGrid::ScanStats s = grid_.insert_scan(points, origins, opt_.rays);
   r.dropped = s[ops::kDroppedNonFinite] + s[ops::kDroppedFar] + s[ops::kDroppedZero] + s[ops::kDroppedShort];
   r.cast_ms = ms_since(t0);

@@ -118,6 +118,17 @@ TEST_P(LzDetector, OnlyPatchesWhoseWindowsTheRaysCrossAreEvaluatedAgain) {
   EXPECT_EQ(d.evaluate_all().patches_evaluated, 9u);
 }
 
+TEST_P(LzDetector, AScanThatMissesTheAreaEvaluatesNothing) {
+  lz::AreaDetector d(ctx(), obstacle_network(), area_options());
+  std::vector<double> pts, org;
+  scene(20, 2, -9, -9, 0, {25, 25, 10}, pts, org);  // ground 20 m away, seen from beside it
+  const lz::AreaDetector::ScanReport r = d.insert_scan(pts, org);
+  EXPECT_EQ(r.patches_evaluated, 0u);
+  EXPECT_EQ(r.dropped, 0u);
+  EXPECT_TRUE(std::isnan(d.best().p)) << "no patch has a safety yet";
+  EXPECT_EQ(d.insert_scan({}, {}).patches_evaluated, 0u) << "an empty scan";
+}
+
 TEST_P(LzDetector, EveryBackendGivesTheSameSafety) {
   std::vector<double> pts, org;
   scene(-0.5, 4, 0.5, 2.5, 0.2, {12, -3, 9}, pts, org);
