@@ -14,7 +14,10 @@ function(umwelt_component target name)
     EXPORT_NAME ${name}
     OUTPUT_NAME umwelt_${name}
     VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    # A component finds the components it needs beside it when installed (a RUNPATH is not
+    # inherited: the `umwelt` command's own reaches only the libraries it links directly).
+    INSTALL_RPATH "$ORIGIN")
   target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   install(TARGETS ${target} EXPORT umweltTargets
