@@ -45,8 +45,15 @@ endif()
 if(UMWELT_WITH_VULKAN)
   list(APPEND compiled_backends vulkan)
 endif()
+# Under the sanitizers, conv3d's naive host oracle (instrumented, like all host code) is most
+# of the device backends' conformance time, while their conv3d kernels run uninstrumented in
+# PoCL / lavapipe anyway: sanitized builds check conv3d on cpu only (conformance.cpu, .cpu_*).
 foreach(backend IN LISTS compiled_backends)
-  add_test(NAME conformance.${backend} COMMAND umwelt_conformance --gtest_filter=*/${backend}_*:*/${backend})
+  set(skip "")
+  if(UMWELT_SANITIZE AND NOT backend STREQUAL "cpu")
+    set(skip "-Backends/Conv3d.*")
+  endif()
+  add_test(NAME conformance.${backend} COMMAND umwelt_conformance --gtest_filter=*/${backend}_*:*/${backend}${skip})
   set_tests_properties(conformance.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 1200 LABELS conformance)
 endforeach()
 if(UMWELT_WITH_VULKAN)
