@@ -10,6 +10,8 @@ endif()
 add_library(umwelt_lz_baselines SHARED dataset.cpp geometry.cpp plane_fit.cpp forest.cpp bag_of_words.cpp
                                        evaluation.cpp roc_picture.cpp)
 umwelt_component(umwelt_lz_baselines lz_baselines)
+# The 3x3 eigen-decompositions of the point features (header-only Eigen, Debian libeigen3-dev).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 target_include_directories(umwelt_lz_baselines SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(umwelt_lz_baselines PUBLIC umwelt::umwelt
-                      PRIVATE umwelt_io opencv_core opencv_ml opencv_imgproc opencv_imgcodecs umwelt_warnings)
+                      PRIVATE umwelt_io Eigen3::Eigen opencv_core opencv_ml opencv_imgproc opencv_imgcodecs umwelt_warnings)

@@ -70,7 +70,7 @@ std::vector<float> voxel_features(const Point* points, std::size_t count) {
     float* o = &f[k * kVoxelFeatures];
     // Spectral (Lalonde et al.), over the 3x3x3 neighbourhood, relative to l1 so that
     // they describe the shape, not the point density.
-    const detail::Eigen3 e = detail::eigen_symmetric(neighbourhood(voxels, slot, v, 1).covariance());
+    const detail::SymmetricEigen e = detail::eigen_symmetric(neighbourhood(voxels, slot, v, 1).covariance());
     const double l1 = std::max(e.l[0], 0.0), l2 = std::clamp(e.l[1], 0.0, l1), l3 = std::clamp(e.l[2], 0.0, l2);
     if (l1 > 1e-12) {
       o[0] = float(l3 / l1);         // scatter

@@ -18,12 +18,12 @@ struct Moments {
   std::array<double, 9> covariance() const;
 };
 
-// Eigen-decomposition of a symmetric 3x3 matrix (cyclic Jacobi, deterministic):
-// values l[0] >= l[1] >= l[2], unit vectors v[k] for l[k].
-struct Eigen3 {
+// Eigen-decomposition of a symmetric 3x3 matrix (Eigen's SelfAdjointEigenSolver):
+// values l[0] >= l[1] >= l[2], unit vectors v[k] for l[k] (their signs arbitrary).
+struct SymmetricEigen {
   std::array<double, 3> l{};
   std::array<std::array<double, 3>, 3> v{};
 };
-Eigen3 eigen_symmetric(const std::array<double, 9>& a);
+SymmetricEigen eigen_symmetric(const std::array<double, 9>& a);
 
 }  // namespace umwelt::lz_baselines::detail
