@@ -134,7 +134,7 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
   // whose corners stay half the largest footprint (0.5 m) plus the shift inside the window.
   sim::LzConfig cfg;
   cfg.obstacle_reach = std::max(0.05, (o.window.extent() / 2 - 0.25 - o.shift_xy * std::sqrt(2.0)) / std::sqrt(2.0));
-  const double half = o.window.extent() / 2, top = o.window.extent() - o.window.below_ground;
+  const double half = o.window.extent() / 2, extent = o.window.extent();
   std::vector<float> labels, points;  // points: [M, 5] rows
   std::string csv = "index,seed,safe,obstacle,model,yaw_deg,points,tag\n";
   DatasetSummary sum;
@@ -186,7 +186,7 @@ DatasetSummary write_dataset(Context& ctx, const DatasetOptions& o) {
     std::size_t inside = 0;
     for (std::size_t q = 0; q < n; ++q) {
       const double x = xyz[3 * q] + half, y = xyz[3 * q + 1] + half, z = xyz[3 * q + 2] + o.window.below_ground;
-      if (x < 0 || y < 0 || z < 0 || x >= 2 * half || y >= 2 * half || z >= top + o.window.below_ground) continue;
+      if (x < 0 || y < 0 || z < 0 || x >= extent || y >= extent || z >= extent) continue;
       points.insert(points.end(), {float(i), float(x), float(y), float(z), pc.range.empty() ? 0.f : pc.range[q]});
       ++inside;
     }

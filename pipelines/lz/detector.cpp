@@ -105,15 +105,15 @@ AreaDetector::ScanReport AreaDetector::insert_scan(std::span<const double> point
     const double ya = o[1] + t0r * (p[1] - o[1]), yb = o[1] + t1r * (p[1] - o[1]);
     // Window (i, j) covers centre +- half: i from the lowest to the highest centre within reach.
     const auto first = [&](double lo, double origin) {
-      return std::max(0.0, std::ceil((lo - half - origin) / opt_.patch - 0.5));
+      return static_cast<long>(std::max(0.0, std::ceil((lo - half - origin) / opt_.patch - 0.5)));
     };
     const auto last = [&](double hi, double origin, std::size_t n) {
-      return std::min(double(n) - 1, std::floor((hi + half - origin) / opt_.patch - 0.5));
+      return static_cast<long>(std::min(double(n) - 1, std::floor((hi + half - origin) / opt_.patch - 0.5)));
     };
-    const double i0 = first(std::min(xa, xb), opt_.x0), i1 = last(std::max(xa, xb), opt_.x0, nx_);
-    const double j0 = first(std::min(ya, yb), opt_.y0), j1 = last(std::max(ya, yb), opt_.y0, ny_);
-    for (double j = j0; j <= j1; ++j)
-      for (double i = i0; i <= i1; ++i) changed[std::size_t(j) * nx_ + std::size_t(i)] = 1;
+    const long i0 = first(std::min(xa, xb), opt_.x0), i1 = last(std::max(xa, xb), opt_.x0, nx_);
+    const long j0 = first(std::min(ya, yb), opt_.y0), j1 = last(std::max(ya, yb), opt_.y0, ny_);
+    for (long j = j0; j <= j1; ++j)
+      for (long i = i0; i <= i1; ++i) changed[std::size_t(j) * nx_ + std::size_t(i)] = 1;
   }
   std::vector<std::size_t> todo;
   for (std::size_t q = 0; q < changed.size(); ++q)

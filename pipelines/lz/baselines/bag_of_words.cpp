@@ -116,6 +116,19 @@ void check_points(const Dataset& d) {
 
 }  // namespace
 
+namespace {
+// Every patch's histogram, one row each: what the forest trains on and scores.
+std::vector<float> histograms(const BagOfWords& bow, const Dataset& data) {
+  std::vector<float> rows;
+  for (std::size_t i = 0; i < data.patches; ++i) {
+    const std::vector<float> h =
+        bow.histogram(data.points.data() + data.point_begin[i], data.point_begin[i + 1] - data.point_begin[i]);
+    rows.insert(rows.end(), h.begin(), h.end());
+  }
+  return rows;
+}
+}  // namespace
+
 void BagOfWords::train(const Dataset& train) {
   check_points(train);
   // The codebook's samples: the features of every codebook_patches_every-th patch.
@@ -182,14 +195,7 @@ void BagOfWords::train(const Dataset& train) {
   std::nth_element(nearest.begin(), nearest.begin() + long(n / 2), nearest.end());
   sigma_ = std::max(nearest[n / 2], 1e-3f);
 
-  std::vector<float> hist;
-  hist.reserve(train.patches * std::size_t(word_count_));
-  for (std::size_t i = 0; i < train.patches; ++i) {
-    const std::vector<float> h =
-        histogram(train.points.data() + train.point_begin[i], train.point_begin[i + 1] - train.point_begin[i]);
-    hist.insert(hist.end(), h.begin(), h.end());
-  }
-  forest_.train(hist, std::size_t(word_count_), train.labels);
+  forest_.train(histograms(*this, train), std::size_t(word_count_), train.labels);
 }
 
 std::vector<float> BagOfWords::histogram(const Point* points, std::size_t count) const {
@@ -228,14 +234,7 @@ std::vector<float> BagOfWords::histogram(const Point* points, std::size_t count)
 
 std::vector<float> BagOfWords::score(const Dataset& data) const {
   check_points(data);
-  std::vector<float> hist;
-  hist.reserve(data.patches * std::size_t(word_count_));
-  for (std::size_t i = 0; i < data.patches; ++i) {
-    const std::vector<float> h =
-        histogram(data.points.data() + data.point_begin[i], data.point_begin[i + 1] - data.point_begin[i]);
-    hist.insert(hist.end(), h.begin(), h.end());
-  }
-  return forest_.score(hist, std::size_t(word_count_));
+  return forest_.score(histograms(*this, data), std::size_t(word_count_));
 }
 
 std::unique_ptr<Baseline> make_baseline(const std::string& name) {
