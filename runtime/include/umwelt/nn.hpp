@@ -42,7 +42,9 @@ struct HostTensor {
 //   global_avgpool  [N, C, spatial...] -> [N, C, 1...]
 //   softmax         over `axis`, `log` for log_softmax
 //   transpose       output dim i is input dim perm[i]
-// Which fields matter depends on the op.
+// Which fields matter depends on the op. Values are f32 unless an op says
+// otherwise (e.g. indices or labels as u32); an op takes only f32 operands unless
+// it says otherwise, and Graph::add checks that.
 struct Layer {
   std::string op = "unary";
   std::string name;  // shown in errors
@@ -82,6 +84,7 @@ class UMWELT_API Graph {
 
   // References into the graph stay valid only until the next value is added.
   const Shape& shape(ValueId v) const { return values_.at(v).shape; }
+  DType dtype(ValueId v) const { return values_.at(v).dtype; }
   bool is_constant(ValueId v) const { return values_.at(v).constant >= 0; }
   // The data of a constant value (or of a reshape of one); valid until the next constant is added.
   const HostTensor& constant_data(ValueId v) const;
@@ -100,6 +103,7 @@ class UMWELT_API Graph {
     int producer = -1;       // layer index, -1 for inputs and constants
     int constant = -1;       // index into constants_
     bool batched = false;    // dim 0 is the batch dimension
+    DType dtype = DType::f32;  // inputs and constants are f32; a layer's output as its op says
   };
   const std::vector<Value>& values() const { return values_; }
   const std::vector<Layer>& layers() const { return layers_; }

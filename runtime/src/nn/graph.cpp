@@ -66,6 +66,7 @@ ValueId Graph::reshape(ValueId source, Shape shape) {
   values_[id].root = root;
   values_[id].source = source;
   values_[id].constant = values_[root].constant;
+  values_[id].dtype = values_[root].dtype;
   values_[id].producer = -1;
   // Per-sample blocks stay contiguous only when dim 0 is kept.
   values_[id].batched = batched && keeps_batch;
@@ -84,11 +85,14 @@ void Graph::output(ValueId value, const std::string& name) {
 ValueId Graph::add(Layer layer) {
   const detail::Op& op = detail::find_op(layer.op, layer.name);
   std::vector<Shape> in;
+  std::vector<DType> types;
   for (ValueId v : layer.inputs) {
     if (v >= values_.size()) fail(layer.name, "input value " + std::to_string(v) + " does not exist");
     in.push_back(values_[v].shape);
+    types.push_back(values_[v].dtype);
   }
   Shape out = op.infer(layer, in);
+  const DType type = op.dtype(layer, types);
   if (checked_numel(out) == 0) fail(layer.name, "output " + to_string(out) + " is empty");
   // Batch bookkeeping: which outputs carry the batch, and whether any layer mixes samples.
   bool batched = false;
@@ -106,6 +110,7 @@ ValueId Graph::add(Layer layer) {
   for (ValueId v : layer.inputs) ++readers_[values_[v].root];
   const ValueId id = new_value(layer.name, std::move(out));
   values_[id].batched = batched;
+  values_[id].dtype = type;
   values_[id].producer = static_cast<int>(layers_.size());
   layer.output = id;
   layers_.push_back(std::move(layer));

@@ -141,7 +141,8 @@ Tensor Network::view(ValueId v, std::size_t batch, const MemoryPlan& plan, const
   const auto& root = graph_.values()[value.root];
   if (root.constant >= 0)
     return Tensor(constant_buffers_[static_cast<std::size_t>(root.constant)], DType::f32, value.shape);
-  return Tensor(arena, DType::f32, shape_at(v, batch), plan.offset.at(value.root) / sizeof(float));
+  // Every dtype has 4-byte elements, so offsets count words.
+  return Tensor(arena, root.dtype, shape_at(v, batch), plan.offset.at(value.root) / sizeof(float));
 }
 
 std::size_t Network::check_input_shape(std::size_t i, const Shape& got, const std::string& what) const {
@@ -207,6 +208,10 @@ std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
 
   std::vector<HostTensor> outs;
   for (const auto& [v, name] : graph_.outputs()) {
+    if (graph_.dtype(v) != DType::f32)
+      fail("network output `" + name + "`",
+           "is " + std::string(to_string(graph_.dtype(v))) +
+               "; host runs return f32 only: run the network on device tensors (Network::run(inputs, outputs))");
     HostTensor t;
     t.shape = shape_at(v, batch);
     t.data.resize(checked_numel(t.shape));
@@ -255,12 +260,12 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
     for (const auto& o : outs) s += (s.empty() ? "`" : ", `") + o.second + "`";
     return s;
   };
-  // A tensor the run can read or write: this context's, f32, contiguous.
-  auto check_tensor = [&](const Tensor& t, const std::string& what) {
+  // A tensor the run can read or write: this context's, of the value's type, contiguous.
+  auto check_tensor = [&](const Tensor& t, const std::string& what, DType type) {
     if (!t.buffer().valid()) fail(what, "has no buffer");
     if (umwelt::detail::Access::impl(t.buffer())->owner.get() != &umwelt::detail::Access::impl(*ctx_))
       fail(what, t.describe() + " belongs to another context than the network's");
-    if (t.dtype() != DType::f32) fail(what, t.describe() + " must be f32");
+    if (t.dtype() != type) fail(what, t.describe() + " must be " + std::string(to_string(type)));
     if (!t.is_contiguous()) fail(what, t.describe() + " must be contiguous");
   };
   for (const auto& entry : inputs) {
@@ -281,7 +286,7 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
     const std::string what = "network input `" + name + "`";
     const auto it = inputs.find(name);
     if (it == inputs.end()) fail(what, "is missing (the model's inputs: " + input_names() + ")");
-    check_tensor(it->second, what);
+    check_tensor(it->second, what, DType::f32);
     const std::size_t b = check_input_shape(i, it->second.shape(), what);
     if (i == 0) batch = b;
     in[i] = it->second;
@@ -292,9 +297,9 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
     const Shape want = shape_at(outs[o].first, batch);
     Tensor& t = outputs[outs[o].second];
     if (!t.buffer().valid()) {
-      t = ctx_->tensor(DType::f32, want);
+      t = ctx_->tensor(graph_.dtype(outs[o].first), want);
     } else {
-      check_tensor(t, what);
+      check_tensor(t, what, graph_.dtype(outs[o].first));
       if (t.shape() != want) fail(what, t.describe() + " must have the shape " + to_string(want));
     }
     // Sub-batches write outputs while later inputs are still to be read.

@@ -27,8 +27,12 @@ class Op {
   // layer mixes samples along dim 0, or a per-sample operand could not follow a
   // different batch.
   virtual bool separable(const Layer&, const std::vector<Operand>&, const Shape&) const { return true; }
-  // Queues the layer on views of its operands and output (all f32, in the arena or
-  // constants); returns the kernels' event.
+  // The output's element type for operands of `in` types. The default takes f32
+  // operands only and gives f32; an op that reads or writes integers (indices,
+  // labels) says so here.
+  virtual DType dtype(const Layer& layer, const std::vector<DType>& in) const;
+  // Queues the layer on views of its operands and output (of the types above, in
+  // the arena or constants); returns the kernels' event.
   virtual Event encode(Context& ctx, const Layer& layer, const std::vector<Tensor>& in, const Tensor& out) const = 0;
 };
 
@@ -36,6 +40,9 @@ class Op {
 const Op& find_op(const std::string& name, const std::string& layer);
 
 // ---- helpers for ops --------------------------------------------------------
+// Fails naming the layer unless operand `i` has type `want`.
+void need_dtype(const Layer& l, const std::vector<DType>& in, std::size_t i, DType want);
+
 [[noreturn]] inline void fail(const std::string& layer, const std::string& why) {
   throw Error(ErrorCode::invalid_argument, "layer `" + layer + "`: " + why);
 }

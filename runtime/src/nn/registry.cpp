@@ -33,6 +33,17 @@ const std::map<std::string, const Op*>& ops_by_name() {
 }
 }  // namespace
 
+DType Op::dtype(const Layer& layer, const std::vector<DType>& in) const {
+  for (std::size_t i = 0; i < in.size(); ++i) need_dtype(layer, in, i, DType::f32);
+  return DType::f32;
+}
+
+void need_dtype(const Layer& l, const std::vector<DType>& in, std::size_t i, DType want) {
+  if (in.at(i) != want)
+    fail(l.name, "operand " + std::to_string(i) + " is " + std::string(to_string(in[i])) + "; `" + l.op +
+                     "` takes " + std::string(to_string(want)) + " there");
+}
+
 const Op& find_op(const std::string& name, const std::string& layer) {
   const auto& table = ops_by_name();
   const auto it = table.find(name);
