@@ -60,6 +60,7 @@ umwelt_add_family(scatter_add ENTRY scatter_add PARAMS ScatterAddParams BUFFERS 
 umwelt_add_family(conv3d SOURCES src/cpu/conv3d_tiled_generic.cpp
   ENTRY conv3d_direct PARAMS Conv3dParams BUFFERS in w bias out
   ENTRY conv3d_tiled PARAMS Conv3dParams BUFFERS in w bias out)
+umwelt_add_family(conv_transpose ENTRY conv_transpose PARAMS ConvTransposeParams BUFFERS in w bias out)
 umwelt_add_family(pool3d
   ENTRY pool3d PARAMS Pool3dParams BUFFERS in out
   ENTRY global_avgpool PARAMS GlobalPoolParams BUFFERS in out)

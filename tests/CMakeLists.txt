@@ -194,7 +194,8 @@ set_tests_properties(cli.bench_bad_batch PROPERTIES PASS_REGULAR_EXPRESSION "--b
 # load libtorch). Without libtorch it builds and skips, or fails under
 # UMWELT_REQUIRE_PEERS=1 (CI).
 include(${PROJECT_SOURCE_DIR}/cmake/libtorch.cmake)
-add_executable(umwelt_conformance_libtorch conformance/conv3d_libtorch_test.cpp)
+add_executable(umwelt_conformance_libtorch conformance/conv3d_libtorch_test.cpp
+  conformance/conv_transpose_libtorch_test.cpp)
 target_link_libraries(umwelt_conformance_libtorch PRIVATE umwelt_test_support umwelt_libtorch GTest::gtest_main)
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME conformance_libtorch.${backend} COMMAND umwelt_conformance_libtorch --gtest_filter=*/${backend}_*:*/${backend})

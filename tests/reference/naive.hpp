@@ -208,6 +208,53 @@ inline Conv3dRef conv3d(const std::vector<float>& x, const Dims& xs, const std::
   return conv3d(x, xs, w, ws, bias, stride, pad, pad, dil, 1, act, slope);
 }
 
+// Transposed convolution from its definition, in scatter form: every input
+// element x[n, c, i] adds x * w[c, k', kd, kh, kw] to the full output at
+// i * stride + tap * dilation (per axis), whose first `pad` and last `pad_end`
+// positions are cut off and which `out_pad` zeros extend at the end. Weight
+// [C, K / groups, kD, kH, kW]; input channel c feeds output channels
+// (c / (C / groups)) * (K / groups) + k'. act as in conv3d.
+inline Conv3dRef conv_transpose(const std::vector<float>& x, const Dims& xs, const std::vector<float>& w,
+                                const Dims& ws, const std::vector<float>* bias, const Dims& stride, const Dims& pad,
+                                const Dims& pad_end, const Dims& out_pad, const Dims& dil, std::size_t groups, int act,
+                                float slope) {
+  const std::size_t N = xs[0], C = xs[1], Kg = ws[1], K = Kg * groups, Cg = C / groups;
+  Dims os = {N, K, 0, 0, 0};
+  for (int a = 0; a < 3; ++a)
+    os[2 + a] = (xs[2 + a] - 1) * stride[a] + dil[a] * (ws[2 + a] - 1) + out_pad[a] + 1 - pad[a] - pad_end[a];
+  Conv3dRef r;
+  r.out.assign(count(os), 0.0);
+  r.abs_sum.assign(count(os), 0.0);
+  for (std::size_t i = 0; i < count(xs); ++i) {
+    const Dims c = unravel(i, xs);  // n, c, id, ih, iw
+    for (std::size_t kl = 0; kl < Kg; ++kl)
+      for (std::size_t kd = 0; kd < ws[2]; ++kd)
+        for (std::size_t kh = 0; kh < ws[3]; ++kh)
+          for (std::size_t kw = 0; kw < ws[4]; ++kw) {
+            const long od = long(c[2] * stride[0] + kd * dil[0]) - long(pad[0]);
+            const long oh = long(c[3] * stride[1] + kh * dil[1]) - long(pad[1]);
+            const long ow = long(c[4] * stride[2] + kw * dil[2]) - long(pad[2]);
+            if (od < 0 || oh < 0 || ow < 0 || od >= long(os[2]) || oh >= long(os[3]) || ow >= long(os[4])) continue;
+            const std::size_t k = c[1] / Cg * Kg + kl;
+            const std::size_t at = (((c[0] * K + k) * os[2] + std::size_t(od)) * os[3] + std::size_t(oh)) * os[4] +
+                                   std::size_t(ow);
+            const double v = double(x[i]) * double(w[(((c[1] * Kg + kl) * ws[2] + kd) * ws[3] + kh) * ws[4] + kw]);
+            r.out[at] += v;
+            r.abs_sum[at] += std::fabs(v);
+          }
+  }
+  for (std::size_t i = 0; i < r.out.size(); ++i) {
+    const std::size_t k = unravel(i, os)[1];
+    if (bias) {
+      r.out[i] += (*bias)[k];
+      r.abs_sum[i] += std::fabs((*bias)[k]);
+    }
+    if (act == 1 && r.out[i] < 0) r.out[i] = 0;
+    if (act == 2 && r.out[i] < 0) r.out[i] *= slope;
+  }
+  return r;
+}
+
 // Pooling geometry of one axis, PyTorch/ONNX: n = floor or ceil of
 // (in + pad + pad_end - dil (k - 1) - 1) / stride, + 1; in ceil mode the last
 // window must start before in + pad.

@@ -5,6 +5,7 @@
 // umwelt/sim/*.hpp.
 #include "umwelt/buffer.hpp"
 #include "umwelt/context.hpp"
+#include "umwelt/conv_transpose.hpp"
 #include "umwelt/device.hpp"
 #include "umwelt/elevation.hpp"
 #include "umwelt/error.hpp"
