@@ -21,7 +21,9 @@ void main() {
   const uint td = od + umw_geo_pad(p.geo_d), th = oh + umw_geo_pad(p.geo_h), tw = ow + umw_geo_pad(p.geo_w);
   const uint sd = umw_geo_stride(p.geo_d), sh = umw_geo_stride(p.geo_h), sw = umw_geo_stride(p.geo_w);
   const uint dd = umw_geo_dilation(p.geo_d), dh = umw_geo_dilation(p.geo_h), dw = umw_geo_dilation(p.geo_w);
-  const uint fd = umw_ct_first(td, sd, dd, p.k_d), fh = umw_ct_first(th, sh, dh, p.k_h), fw = umw_ct_first(tw, sw, dw, p.k_w);
+  /* The first tap of each axis that can reach this output, and the step to the next. */
+  const uint fd = umw_ct_first(td, sd, dd, p.k_d), fh = umw_ct_first(th, sh, dh, p.k_h);
+  const uint fw = umw_ct_first(tw, sw, dw, p.k_w);
   const uint ed = umw_ct_step(sd, dd), eh = umw_ct_step(sh, dh), ew = umw_ct_step(sw, dw);
   const uint kvol = p.k_d * p.k_h * p.k_w;
   float acc = 0.0f;

@@ -79,7 +79,9 @@ void conv_transpose(const CpuCall& c) {
   }
 
   const std::uint32_t first_row = c.begin / ow_n, last_row = (c.end + ow_n - 1) / ow_n;
-  const std::uint64_t per_row = std::max<std::uint64_t>(1, std::uint64_t(ow_n) * cg * std::max<std::uint64_t>(1, kvol / (abi::umw_geo_stride(p.geo_d) * abi::umw_geo_stride(p.geo_h) * std::uint64_t(sw))));
+  // Work per row: ow_n outputs times about cg * kvol / (sd * sh * sw) terms each.
+  const std::uint64_t strides = std::uint64_t(abi::umw_geo_stride(p.geo_d)) * abi::umw_geo_stride(p.geo_h) * sw;
+  const std::uint64_t per_row = std::uint64_t(ow_n) * cg * std::max<std::uint64_t>(1, kvol / strides);
   const std::uint32_t grain = std::uint32_t(std::max<std::uint64_t>(1, kGrainElements / per_row));
   parallel_range(first_row, last_row, grain, [&](std::uint32_t r0, std::uint32_t r1) {
     std::vector<float> acc(ow_n);
@@ -105,14 +107,20 @@ void conv_transpose(const CpuCall& c) {
               for (const ClassTap& t : taps[cl]) axpy(acc.data() + first[cl], in_row, w_row[t.kw], t.lo, t.hi, t.q);
           }
       }
+      // Back to output order, class by class (no division per element); a
+      // dispatch may start or end inside the row.
+      // (Locals, not the params: stores to `out` would make the compiler reload them.)
       const std::uint32_t o0 = row * ow_n;
-      const std::uint32_t b = std::max(c.begin, o0), e = std::min(c.end, o0 + ow_n);
-      const float add = (p.flags & 1u) ? bias[k] : 0.f;
-      for (std::uint32_t o = b; o < e; ++o) {
-        const std::uint32_t ow = o - o0;
-        float v = acc[first[ow % std::uint32_t(sw)] + ow / std::uint32_t(sw)];
-        if (p.flags & 1u) v += add;
-        out[o] = abi::umw_activate((p.flags >> 8) & 255u, v, p.slope);
+      const std::uint32_t lo = std::max(c.begin, o0) - o0, hi = std::min(c.end, o0 + ow_n) - o0;
+      const bool has_bias = p.flags & 1u;
+      const float add = has_bias ? bias[k] : 0.f, slope = p.slope;
+      const std::uint32_t act = (p.flags >> 8) & 255u, step = std::uint32_t(sw);
+      float* const y = out + o0;
+      for (int cl = 0; cl < classes; ++cl) {
+        const float* a = acc.data() + first[cl];
+        const std::uint32_t j0 = lo > std::uint32_t(cl) ? (lo - std::uint32_t(cl) + step - 1) / step : 0;
+        for (std::uint32_t j = j0, ow = std::uint32_t(cl) + j0 * step; ow < hi; ++j, ow += step)
+          y[ow] = abi::umw_activate(act, has_bias ? a[j] + add : a[j], slope);
       }
     }
   });
