@@ -23,6 +23,7 @@ add_library(umwelt SHARED
   src/nn/ops/binary.cpp
   src/nn/ops/concat.cpp
   src/nn/ops/conv.cpp
+  src/nn/ops/conv_transpose.cpp
   src/nn/ops/gemm.cpp
   src/nn/ops/global_avgpool.cpp
   src/nn/ops/pool.cpp

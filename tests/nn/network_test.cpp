@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 
+#include "reference/naive.hpp"
 #include "support/backends.hpp"
 #include "support/compare.hpp"
 #include "umwelt/nn.hpp"
@@ -187,6 +188,51 @@ TEST_P(NetworkTest, ChainMatchesHostReference) {
     std::vector<double> bound(want.size(), 1e-4);
     EXPECT_TRUE(all_within(out[0].data, want, bound)) << "batch " << n;
   }
+}
+
+// An upsampling decoder step: x [N, 4, 5, 6] -> conv_transpose 3x3, stride 2, pad 1,
+// output_padding 1 (3 channels, + bias) -> leaky relu; the pass fuses the activation.
+TEST_P(NetworkTest, ConvTransposeLayerMatchesTheReferenceAndTakesTheActivation) {
+  Graph g;
+  const auto x = g.input("x", {1, 4, 5, 6});
+  const auto w = random_floats(4 * 3 * 9, 31, -1, 1), b = random_floats(3, 32, -1, 1);
+  Layer up;
+  up.op = "conv_transpose";
+  up.name = "up";
+  up.inputs = {x, g.constant("w", {{4, 3, 3, 3}, w}), g.constant("b", {{3}, b})};
+  up.conv_transpose.stride = {1, 2, 2};
+  up.conv_transpose.padding = {0, 1, 1};
+  up.conv_transpose.output_padding = {0, 1, 1};
+  const auto y = g.add(up);
+  EXPECT_EQ(g.shape(y), (Shape{1, 3, 10, 12}));
+  Layer lr;
+  lr.op = "unary";
+  lr.name = "leaky";
+  lr.unary = ops::UnaryOp::leaky_relu;
+  lr.alpha = 0.1f;
+  lr.inputs = {y};
+  g.output(g.add(lr), "y");
+  EXPECT_EQ(nn::fuse_activations(g), 1u);
+  ASSERT_EQ(g.layers().size(), 1u);
+  EXPECT_EQ(g.layers()[0].activation, ops::Activation::leaky_relu);
+  nn::Network net(ctx(), std::move(g));
+  for (std::size_t n : {1u, 2u}) {
+    HostTensor in{{n, 4, 5, 6}, random_floats(n * 120, 33, -1, 1)};
+    const auto out = net.run({in});
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_EQ(out[0].shape, (Shape{n, 3, 10, 12}));
+    const auto ref = naive::conv_transpose(in.data, {n, 4, 1, 5, 6}, w, {4, 3, 1, 3, 3}, &b, {1, 2, 2}, {0, 1, 1},
+                                           {0, 1, 1}, {0, 1, 1}, {1, 1, 1}, 1, 2, 0.1f);
+    std::vector<double> bound(ref.out.size());
+    for (std::size_t i = 0; i < bound.size(); ++i) bound[i] = 40 * kEps32 * ref.abs_sum[i];
+    EXPECT_TRUE(all_within(out[0].data, ref.out, bound)) << "batch " << n;
+  }
+  // The bias must match the output channels ([C, K, ...] weight: K = 3).
+  Graph bad;
+  Layer l = up;
+  l.inputs = {bad.input("x", {1, 4, 5, 6}), bad.constant("w", {{4, 3, 3, 3}, w}),
+              bad.constant("b", {{4}, {1, 2, 3, 4}})};
+  EXPECT_THROW(bad.add(l), Error);
 }
 
 TEST_P(NetworkTest, SubBatchesUnderASmallBudgetGiveTheSameOutputs) {
@@ -400,8 +446,8 @@ UMWELT_INSTANTIATE_BACKENDS(NetworkTest);
 
 TEST(Graph, LayersNameARegisteredOp) {
   const std::vector<std::string> ops = nn::registered_ops();
-  for (const char* op : {"conv", "gemm", "unary", "binary", "batch_norm", "concat", "maxpool", "avgpool",
-                         "global_avgpool", "softmax", "transpose"})
+  for (const char* op : {"conv", "conv_transpose", "gemm", "unary", "binary", "batch_norm", "concat", "maxpool",
+                         "avgpool", "global_avgpool", "softmax", "transpose"})
     EXPECT_NE(std::find(ops.begin(), ops.end(), op), ops.end()) << op;
   Graph g;
   Layer l;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "umwelt/context.hpp"
+#include "umwelt/conv_transpose.hpp"
 #include "umwelt/export.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/tensor.hpp"
@@ -31,6 +32,8 @@ struct HostTensor {
 
 // One layer: `op` names a registered op (runtime/src/nn/ops/, one file each):
 //   conv            x, w[, b]; 1-3 spatial dims; `conv`, fused `activation` / `slope`
+//   conv_transpose  x, w [C, K / groups, kernel...][, b]; 1-3 spatial dims; `conv_transpose`,
+//                   fused `activation` / `slope`
 //   gemm            out = act(alpha * op(a) @ op(b) + beta * c); a, b[, c]; a may have
 //                   leading dims (flattened), b is 2-D (or batched with a's leading dims)
 //   unary           `unary` with alpha / beta as in ops::unary
@@ -51,6 +54,7 @@ struct Layer {
   std::vector<ValueId> inputs;
   ValueId output = 0;
   ops::Conv3dOptions conv;  // conv
+  ops::ConvTransposeOptions conv_transpose;  // conv_transpose (its activation: the fields below)
   ops::Pool3dOptions pool;  // maxpool / avgpool
   bool trans_a = false, trans_b = false;  // gemm
   float alpha = 1.f, beta = 1.f;          // gemm, unary
@@ -138,8 +142,8 @@ UMWELT_API std::size_t fold_batch_norm(Graph& graph);
 // A gemm of two operands (no activation, beta 1) whose only reader adds a constant c
 // (c of rank <= 1, or 2 for a 2-D output, broadcasting to the output): c becomes its bias.
 UMWELT_API std::size_t fuse_matmul_bias(Graph& graph);
-// Conv or gemm (no activation yet) whose only reader is a relu / leaky_relu unary:
-// the activation runs inside the conv / gemm.
+// Conv, conv_transpose or gemm (no activation yet) whose only reader is a relu /
+// leaky_relu unary: the activation runs inside the conv / gemm.
 UMWELT_API std::size_t fuse_activations(Graph& graph);
 // The passes above in the order the ONNX importer uses (folds before fusions, so
 // Conv -> BatchNormalization -> Relu becomes one conv); returns the groups replaced.

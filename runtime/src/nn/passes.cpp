@@ -172,7 +172,8 @@ std::optional<Fusion> bias_into_gemm(const Graph& g, std::size_t at) {
 
 std::optional<Fusion> activation_into_producer(const Graph& g, std::size_t at) {
   const Layer& p = g.layers()[at];
-  if ((p.op != "conv" && p.op != "gemm") || p.activation != ops::Activation::none) return {};
+  if ((p.op != "conv" && p.op != "conv_transpose" && p.op != "gemm") || p.activation != ops::Activation::none)
+    return {};
   const auto next = only_reader(g, p.output, at);
   if (!next) return {};
   const Layer& act = g.layers()[*next];

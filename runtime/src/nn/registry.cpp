@@ -6,6 +6,7 @@
 
 #define UMWELT_NN_OPS(X) \
   X(conv)                \
+  X(conv_transpose)      \
   X(gemm)                \
   X(unary)               \
   X(binary)              \
