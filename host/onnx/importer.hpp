@@ -21,6 +21,7 @@
 // op: its file in ops/ defining `const OpEntry op_<Name>{...}`, and one line here.
 #define UMWELT_ONNX_OPS(X) \
   X(Conv)                  \
+  X(ConvTranspose)         \
   X(MaxPool)               \
   X(AveragePool)           \
   X(GlobalAveragePool)     \

@@ -25,7 +25,7 @@ const fs::path kData = "/usr/share/libonnx-testdata/data";
 const std::set<std::string> kListedOps = {
     "Conv", "MaxPool", "AveragePool", "GlobalAveragePool", "Gemm", "MatMul", "Relu", "LeakyRelu", "PRelu",
     "Flatten", "Reshape", "Softmax", "LogSoftmax", "Dropout", "BatchNormalization", "Add", "Mul", "Concat",
-    "Identity", "Constant"};
+    "Identity", "Constant", "ConvTranspose"};
 
 // Cases that use only listed ops with f32 data but need something the table
 // does not claim, and why. Each must still be rejected with a clear error.
@@ -151,7 +151,12 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
                            "test_Linear", "test_flatten_axis0", "test_concat_3d_axis_1", "test_BatchNorm3d_eval",
                            "test_maxpool_2d_default", "test_maxpool_3d_default", "test_MaxPool3d", "test_softmax_axis_0",
                            "test_logsoftmax_default_axis", "test_PReLU_3d", "test_globalaveragepool", "test_matmul_4d",
-                           "test_transpose_default", "test_Linear_no_bias"})
+                           "test_transpose_default", "test_Linear_no_bias", "test_convtranspose",
+                           "test_convtranspose_1d", "test_convtranspose_3d", "test_convtranspose_autopad_same",
+                           "test_convtranspose_dilations", "test_convtranspose_kernel_shape",
+                           "test_convtranspose_output_shape", "test_convtranspose_pad", "test_convtranspose_pads",
+                           "test_convtranspose_with_kernel", "test_ConvTranspose2d", "test_ConvTranspose2d_no_bias",
+                           "test_operator_convtranspose"})
     EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
 }
 
