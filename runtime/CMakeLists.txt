@@ -28,6 +28,7 @@ add_library(umwelt SHARED
   src/nn/ops/global_avgpool.cpp
   src/nn/ops/pool.cpp
   src/nn/ops/softmax.cpp
+  src/nn/ops/slice.cpp
   src/nn/ops/transpose.cpp
   src/nn/ops/unary.cpp)
 add_library(umwelt::umwelt ALIAS umwelt)
@@ -85,6 +86,7 @@ umwelt_add_family(raycast INT64
   ENTRY ray_visits PARAMS RayParams BUFFERS pts org a b stats
   ENTRY point_count PARAMS RayParams BUFFERS pts a stats
   ENTRY scan_logodds PARAMS ScanLogoddsParams BUFFERS marks touched stats logodds)
+umwelt_add_family(image ENTRY image_input PARAMS ImageInputParams BUFFERS src out)
 umwelt_build_families(umwelt)
 
 # Per-ISA micro-kernels (runtime dispatch in src/cpu/conv3d.cpp): one portable

@@ -12,6 +12,7 @@
 #include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/grid_ops.hpp"
+#include "umwelt/image.hpp"
 #include "umwelt/nn.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/raycast.hpp"
