@@ -26,6 +26,7 @@ add_library(umwelt SHARED
   src/nn/ops/gemm.cpp
   src/nn/ops/global_avgpool.cpp
   src/nn/ops/pool.cpp
+  src/nn/ops/resize.cpp
   src/nn/ops/softmax.cpp
   src/nn/ops/transpose.cpp
   src/nn/ops/unary.cpp)
@@ -69,6 +70,7 @@ umwelt_add_family(gemm
 umwelt_add_family(softmax
   ENTRY softmax PARAMS SoftmaxParams BUFFERS in out
   ENTRY softmax_wide PARAMS SoftmaxParams BUFFERS in out)
+umwelt_add_family(resize ENTRY resize PARAMS ResizeParams BUFFERS in out)
 umwelt_add_family(occupancy_input ENTRY occupancy_input PARAMS ElementwiseParams BUFFERS out grid passes)
 umwelt_add_family(elevation INT64
   ENTRY elevation_rays PARAMS ElevationRaysParams BUFFERS pts org scan stats

@@ -361,6 +361,136 @@ inline SoftmaxRef softmax(const std::vector<float>& x, std::size_t outer, std::s
   return r;
 }
 
+// ---- resize: ONNX Resize (opsets 11-17), written from the operator's definition
+// and its reference (onnx/backend/test/case/node/resize.py), in double. Per axis:
+// the resized length is scale * in (a real number, as in the reference); output
+// index x samples coordinate c of the input; a neighbour outside the input is
+// the edge element.
+enum class ResizeCoord { half_pixel, pytorch_half_pixel, align_corners, asymmetric, tf_half_pixel_for_nn };
+enum class ResizeNearest { round_prefer_floor, round_prefer_ceil, floor, ceil };
+
+inline double resize_coord(std::size_t x, std::size_t in, double scale, ResizeCoord mode) {
+  const double resized = scale * double(in);
+  switch (mode) {
+    case ResizeCoord::align_corners: return resized == 1 ? 0.0 : double(x) * double(in - 1) / (resized - 1);
+    case ResizeCoord::asymmetric: return double(x) / scale;
+    case ResizeCoord::tf_half_pixel_for_nn: return (double(x) + 0.5) / scale;
+    case ResizeCoord::pytorch_half_pixel: return resized == 1 ? -0.5 : (double(x) + 0.5) / scale - 0.5;
+    case ResizeCoord::half_pixel: break;
+  }
+  return (double(x) + 0.5) / scale - 0.5;
+}
+
+// The coordinate as docs/KERNELS.md says the kernel computes it: in f32, with the
+// scale and resized length - 1 rounded to f32 first.
+inline float resize_coord_f32(std::size_t x, std::size_t in, double scale, ResizeCoord mode) {
+  const float s = float(scale), span = float(scale * double(in) - 1), fx = float(x);
+  switch (mode) {
+    case ResizeCoord::align_corners: return span == 0 ? 0.f : fx * float(in - 1) / span;
+    case ResizeCoord::asymmetric: return fx / s;
+    case ResizeCoord::tf_half_pixel_for_nn: return (fx + 0.5f) / s;
+    case ResizeCoord::pytorch_half_pixel: return span == 0 ? -0.5f : (fx + 0.5f) / s - 0.5f;
+    case ResizeCoord::half_pixel: break;
+  }
+  return (fx + 0.5f) / s - 0.5f;
+}
+
+inline std::size_t resize_clamp(double i, std::size_t len) {
+  return i < 0 ? 0 : i >= double(len) ? len - 1 : static_cast<std::size_t>(i);
+}
+
+// The nearest neighbour of coordinate c: an integer c is itself; otherwise floor or
+// ceil as the rounding says (round_prefer_floor: ceil only past 0.5).
+inline std::size_t resize_nearest(double c, std::size_t len, ResizeNearest mode) {
+  const double f = std::floor(c), r = c - f;
+  bool up = false;
+  if (r > 0) {
+    if (mode == ResizeNearest::round_prefer_floor) up = r > 0.5;
+    if (mode == ResizeNearest::round_prefer_ceil) up = r >= 0.5;
+    if (mode == ResizeNearest::ceil) up = true;
+  }
+  return resize_clamp(f + (up ? 1 : 0), len);
+}
+
+struct ResizeRef {
+  Dims shape;
+  std::vector<double> out;                  // at the exact coordinates
+  std::vector<double> bound;                // linear: what f32 coordinates and sums may add
+  std::vector<std::vector<float>> choices;  // nearest: every value an output may take
+};
+
+// NCDHW x of shape xs resized to os; scales[a] is ONNX's scale of spatial axis a.
+// The kernel computes coordinates in f32, so a coordinate within
+// delta = 8 eps (|c| + 1) of a rounding boundary may go either way (nearest: both
+// neighbours are allowed) or move by delta (linear: bound += delta * the slope).
+inline ResizeRef resize(const std::vector<float>& x, const Dims& xs, const Dims& os, const double scales[3], bool linear,
+                        ResizeCoord coord, ResizeNearest nearest) {
+  const double eps = std::ldexp(1.0, -24);
+  ResizeRef r;
+  r.shape = os;
+  const std::size_t n = count(os);
+  r.out.assign(n, 0.0);
+  r.bound.assign(n, 0.0);
+  r.choices.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Dims o = unravel(i, os);
+    double c[3], delta[3];
+    for (int a = 0; a < 3; ++a) {
+      c[a] = resize_coord(o[2 + a], xs[2 + a], scales[a], coord);
+      // Where the contract's f32 formula (docs/KERNELS.md) is exact, so is the
+      // kernel: ties (r = 0.5 or 0) must then follow the rounding mode.
+      delta[a] = double(resize_coord_f32(o[2 + a], xs[2 + a], scales[a], coord)) == c[a]
+                     ? 0.0
+                     : 8 * eps * (std::abs(c[a]) + 1);
+    }
+    auto at = [&](std::size_t d, std::size_t h, std::size_t w) {
+      return x[(((o[0] * xs[1] + o[1]) * xs[2] + d) * xs[3] + h) * xs[4] + w];
+    };
+    if (!linear) {
+      std::vector<std::size_t> idx[3];
+      for (int a = 0; a < 3; ++a)
+        for (double cc : {c[a] - delta[a], c[a], c[a] + delta[a]}) {
+          const std::size_t k = resize_nearest(cc, xs[2 + a], nearest);
+          if (std::find(idx[a].begin(), idx[a].end(), k) == idx[a].end()) idx[a].push_back(k);
+        }
+      r.out[i] = at(resize_nearest(c[0], xs[2], nearest), resize_nearest(c[1], xs[3], nearest),
+                    resize_nearest(c[2], xs[4], nearest));
+      for (std::size_t d : idx[0])
+        for (std::size_t h : idx[1])
+          for (std::size_t w : idx[2]) r.choices[i].push_back(at(d, h, w));
+      continue;
+    }
+    // Linear: per axis floor(c) and floor(c) + 1 with weights 1 - t and t, the
+    // inner axis folded first, as in the reference's recursion.
+    double f[3], t[3];
+    for (int a = 0; a < 3; ++a) {
+      f[a] = std::floor(c[a]);
+      t[a] = c[a] - f[a];
+    }
+    double v = 0, mag = 0;
+    for (int dd = 0; dd < 2; ++dd) {
+      double vh = 0;
+      for (int hh = 0; hh < 2; ++hh) {
+        double vw = 0;
+        for (int ww = 0; ww < 2; ++ww)
+          vw += (ww ? t[2] : 1 - t[2]) *
+                at(resize_clamp(f[0] + dd, xs[2]), resize_clamp(f[1] + hh, xs[3]), resize_clamp(f[2] + ww, xs[4]));
+        vh += (hh ? t[1] : 1 - t[1]) * vw;
+      }
+      v += (dd ? t[0] : 1 - t[0]) * vh;
+    }
+    // The largest neighbour within one element of the taps bounds the slope.
+    for (int dd = -1; dd < 3; ++dd)
+      for (int hh = -1; hh < 3; ++hh)
+        for (int ww = -1; ww < 3; ++ww)
+          mag = std::max(mag, std::abs(double(at(resize_clamp(f[0] + dd, xs[2]), resize_clamp(f[1] + hh, xs[3]),
+                                                 resize_clamp(f[2] + ww, xs[4])))));
+    r.out[i] = v;
+    r.bound[i] = mag * (2 * (delta[0] + delta[1] + delta[2]) + 16 * eps);
+  }
+  return r;
+}
+
 // Network input of one voxel, in double (thesis 4.3.1-4.3.2, as ops.hpp states it):
 // log-odds clamped to [-4, 4]; density (mu - 0.5) * 2 with mu = (1 + h) / (2 + h + p);
 // hit (min(h, 1) - 0.5) * 2.

@@ -14,6 +14,7 @@
 #include "umwelt/context.hpp"
 #include "umwelt/export.hpp"
 #include "umwelt/ops.hpp"
+#include "umwelt/resize.hpp"
 #include "umwelt/tensor.hpp"
 
 namespace umwelt::nn {
@@ -42,6 +43,9 @@ struct HostTensor {
 //   global_avgpool  [N, C, spatial...] -> [N, C, 1...]
 //   softmax         over `axis`, `log` for log_softmax
 //   transpose       output dim i is input dim perm[i]
+//   resize          [N, C, spatial...] (1-3 spatial dims), `resize` options (scales
+//                   aligned to the last spatial dims); an axis of scale 0 takes its
+//                   length from attributes["sizes"] (one value per spatial dim)
 // Which fields matter depends on the op. Values are f32 unless an op says
 // otherwise (e.g. indices or labels as u32); an op takes only f32 operands unless
 // it says otherwise, and Graph::add checks that.
@@ -52,6 +56,7 @@ struct Layer {
   ValueId output = 0;
   ops::Conv3dOptions conv;  // conv
   ops::Pool3dOptions pool;  // maxpool / avgpool
+  ops::ResizeOptions resize;  // resize
   bool trans_a = false, trans_b = false;  // gemm
   float alpha = 1.f, beta = 1.f;          // gemm, unary
   ops::Activation activation = ops::Activation::none;  // fused after conv / gemm

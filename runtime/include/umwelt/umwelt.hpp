@@ -14,5 +14,6 @@
 #include "umwelt/nn.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/raycast.hpp"
+#include "umwelt/resize.hpp"
 #include "umwelt/tensor.hpp"
 #include "umwelt/version.hpp"

@@ -15,7 +15,8 @@
   X(avgpool)             \
   X(global_avgpool)      \
   X(softmax)             \
-  X(transpose)
+  X(transpose)           \
+  X(resize)
 
 namespace umwelt::nn {
 namespace detail {
