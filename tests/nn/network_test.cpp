@@ -396,12 +396,70 @@ TEST_P(NetworkTest, DeviceRunErrorsNameTheTensorAndTheCause) {
   expect_invalid({{"x", x}, {"k", k}}, {{"sum", x}}, {"network output `sum`", "overlaps input `x`"});
 }
 
+TEST_P(NetworkTest, ResizeLayersUpsampleAnyBatch) {
+  // Bilinear align_corners 3x4 -> 5x7: even outputs are the inputs, odd ones
+  // the means of their two (or four) neighbours; then 1-D nearest by sizes.
+  Graph g;
+  const auto x = g.input("x", {1, 2, 3, 4});
+  Layer up;
+  up.op = "resize";
+  up.name = "up";
+  up.inputs = {x};
+  up.resize.mode = ops::ResizeMode::linear;
+  up.resize.coordinates = ops::ResizeCoordinates::align_corners;
+  up.attributes["sizes"] = {5, 7};
+  const auto y = g.add(up);
+  EXPECT_EQ(g.shape(y), (Shape{1, 2, 5, 7}));
+  g.output(y, "y");
+  const auto row = g.reshape(x, {1, 6, 4});  // the rows of x as 1-D signals
+  Layer near;
+  near.op = "resize";
+  near.name = "near";
+  near.inputs = {row};
+  near.resize.coordinates = ops::ResizeCoordinates::asymmetric;
+  near.resize.nearest = ops::NearestRounding::floor;
+  near.resize.scales = {0, 0, 2};
+  g.output(g.add(near), "z");
+  nn::Network net(ctx(), g);
+  ASSERT_TRUE(net.graph().batch_separable());
+  for (std::size_t n : {1u, 3u}) {
+    HostTensor tx{{n, 2, 3, 4}, random_floats(n * 24, 21, -1, 1)};
+    const auto out = net.run({tx});
+    ASSERT_EQ(out.size(), 2u);
+    ASSERT_EQ(out[0].shape, (Shape{n, 2, 5, 7}));
+    ASSERT_EQ(out[1].shape, (Shape{n, 6, 8}));
+    auto in = [&](std::size_t p, double h, double w) {  // bilinear of the input at (h, w)
+      const std::size_t h0 = std::size_t(h), w0 = std::size_t(w);
+      const std::size_t h1 = std::min<std::size_t>(h0 + 1, 2), w1 = std::min<std::size_t>(w0 + 1, 3);
+      const double rh = h - h0, rw = w - w0;
+      auto v = [&](std::size_t a, std::size_t b) { return double(tx.data[(p * 3 + a) * 4 + b]); };
+      return (1 - rh) * ((1 - rw) * v(h0, w0) + rw * v(h0, w1)) + rh * ((1 - rw) * v(h1, w0) + rw * v(h1, w1));
+    };
+    for (std::size_t p = 0; p < n * 2; ++p)
+      for (std::size_t i = 0; i < 5; ++i)
+        for (std::size_t j = 0; j < 7; ++j) {
+          const float got = out[0].data[(p * 5 + i) * 7 + j];
+          if (i % 2 == 0 && j % 2 == 0) EXPECT_EQ(got, tx.data[(p * 3 + i / 2) * 4 + j / 2]) << p << "," << i << "," << j;
+          else EXPECT_NEAR(got, in(p, i / 2.0, j / 2.0), 1e-6) << p << "," << i << "," << j;
+        }
+    for (std::size_t p = 0; p < n * 6; ++p)
+      for (std::size_t k = 0; k < 8; ++k) EXPECT_EQ(out[1].data[p * 8 + k], tx.data[p * 4 + k / 2]) << p << "," << k;
+  }
+  Graph bad;
+  Layer l = up;
+  l.inputs = {bad.input("x", {1, 2, 3, 4})};
+  l.attributes["sizes"] = {5};
+  EXPECT_THROW(bad.add(l), Error);  // one size for two spatial dims
+  l.attributes.clear();
+  EXPECT_THROW(bad.add(l), Error);  // scale 0 without sizes
+}
+
 UMWELT_INSTANTIATE_BACKENDS(NetworkTest);
 
 TEST(Graph, LayersNameARegisteredOp) {
   const std::vector<std::string> ops = nn::registered_ops();
   for (const char* op : {"conv", "gemm", "unary", "binary", "batch_norm", "concat", "maxpool", "avgpool",
-                         "global_avgpool", "softmax", "transpose"})
+                         "global_avgpool", "softmax", "transpose", "resize"})
     EXPECT_NE(std::find(ops.begin(), ops.end(), op), ops.end()) << op;
   Graph g;
   Layer l;
