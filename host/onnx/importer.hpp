@@ -42,7 +42,16 @@
   X(Squeeze)               \
   X(Unsqueeze)             \
   X(Transpose)             \
-  X(Constant)
+  X(Constant)              \
+  X(Resize)                \
+  X(Upsample)              \
+  X(Shape)                 \
+  X(Gather)                \
+  X(Slice)                 \
+  X(Cast)                  \
+  X(ConstantOfShape)       \
+  X(Div)                   \
+  X(Floor)
 
 namespace umwelt::onnx {
 
@@ -135,12 +144,34 @@ class Importer {
            "` must be an integer constant (an initializer or Constant node)");
     return it->second.i64;
   }
+  // A FLOAT constant input (Resize's scales, ...); `what` names it in errors.
+  std::vector<float> float_constant(int i, const char* what) {
+    if (!has_input(i)) fail("input `" + std::string(what) + "` is missing");
+    auto it = consts_.find(node_->input(i));
+    if (it == consts_.end() || it->second.dtype != ::onnx::TensorProto_DataType_FLOAT)
+      fail("input `" + std::string(what) + "` (`" + node_->input(i) +
+           "`) must be a FLOAT tensor known at load (an initializer, a Constant node or folded shape arithmetic)");
+    return it->second.f32;
+  }
   bool is_load_constant(int i) const { return has_input(i) && consts_.count(node_->input(i)); }
+  // The value of input i when it is known at load, else nullptr.
+  const DecodedTensor* load_constant(int i) const {
+    if (!has_input(i)) return nullptr;
+    auto it = consts_.find(node_->input(i));
+    return it == consts_.end() ? nullptr : &it->second;
+  }
+  // The graph value of input i when it is one (not a load constant), else nullptr.
+  const ValueId* graph_value(int i) const {
+    if (!has_input(i)) return nullptr;
+    auto it = env_.find(node_->input(i));
+    return it == env_.end() ? nullptr : &it->second;
+  }
+  const NodeProto& node() const { return *node_; }
   void define(int output, ValueId v) {
     if (node_->output_size() <= output) fail("output " + std::to_string(output) + " is missing");
     env_[node_->output(output)] = v;
   }
-  void define_constant(DecodedTensor t) { consts_[node_->output(0)] = std::move(t); }
+  void define_constant(DecodedTensor t, int output = 0) { consts_[node_->output(output)] = std::move(t); }
   void no_extra_outputs(int allowed) const {
     for (int i = allowed; i < node_->output_size(); ++i)
       if (!node_->output(i).empty())
@@ -175,6 +206,11 @@ struct Spatial {
   std::array<std::uint32_t, 3> kernel{1, 1, 1}, stride{1, 1, 1}, pad_begin{0, 0, 0}, pad_end{0, 0, 0},
       dilation{1, 1, 1};
 };
+// Shape arithmetic on values known at load (ops/fold.cpp): evaluates the node on
+// the host and defines its output as a load constant when every input is one
+// (Shape needs only the static shape). Returns false when it cannot.
+bool fold_at_load(Importer& im, const NodeProto& n);
+
 Spatial spatial_attrs(Importer& im, std::size_t dims, const Shape& in_shape, const std::vector<std::size_t>& kernel);
 
 }  // namespace umwelt::onnx

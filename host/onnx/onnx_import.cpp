@@ -80,7 +80,7 @@ void Importer::run(const ::onnx::ModelProto& model) {
         fail("attribute `" + a.name() + "` is not supported");
     if (n.output_size() < 1 || n.output(0).empty()) fail("has no output");
     try {
-      row->build(*this, n);
+      if (!fold_at_load(*this, n)) row->build(*this, n);
     } catch (const Error& e) {
       // Errors from the graph builder (shapes) get the node's name in front.
       const std::string msg = e.what();

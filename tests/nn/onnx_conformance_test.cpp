@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -98,6 +99,41 @@ std::string compare(const nn::HostTensor& got, const nn::HostTensor& want) {
   return "";
 }
 
+// ONNX's Resize and Upsample cases feed scales, sizes and roi as graph inputs;
+// umwelt needs them at load (static shapes), so they are bound to the values of
+// test_data_set_0 as initializers. Returns the model's bytes and which inputs remain.
+std::string bind_load_inputs(const fs::path& dir, std::set<std::size_t>& bound) {
+  std::ifstream f(dir / "model.onnx", std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string bytes = ss.str();
+  ::onnx::ModelProto m;
+  if (!m.ParseFromString(bytes)) return bytes;
+  std::set<std::string> wanted;
+  for (const auto& n : m.graph().node())
+    if (n.op_type() == "Resize" || n.op_type() == "Upsample")
+      for (int i = 1; i < n.input_size(); ++i) wanted.insert(n.input(i));
+  const auto inputs = sorted_files(dir / "test_data_set_0", "input_");
+  ::onnx::GraphProto* g = m.mutable_graph();
+  bool changed = false;
+  for (int i = 0; i < g->input_size(); ++i) {
+    if (!wanted.count(g->input(i).name()) || std::size_t(i) >= inputs.size()) continue;
+    std::ifstream t(inputs[std::size_t(i)], std::ios::binary);
+    ::onnx::TensorProto* init = g->add_initializer();
+    if (!init->ParseFromIstream(&t)) return bytes;
+    init->set_name(g->input(i).name());
+    bound.insert(std::size_t(i));
+    changed = true;
+  }
+  if (!changed) return bytes;
+  ::onnx::GraphProto kept = *g;
+  kept.clear_input();
+  for (int i = 0; i < g->input_size(); ++i)
+    if (!bound.count(std::size_t(i))) *kept.add_input() = g->input(i);
+  *g = kept;
+  return m.SerializeAsString();
+}
+
 class OnnxConformance : public BackendTest {};
 
 TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
@@ -107,11 +143,14 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
   std::set<std::string> claimed;
   for (const Case& c : cases) {
     onnx::Model model;
+    std::set<std::size_t> bound;  // inputs bound at load
     try {
-      model = onnx::load_model((c.dir / "model.onnx").string());
+      const std::string bytes = bind_load_inputs(c.dir, bound);
+      model = onnx::parse_model(bytes.data(), bytes.size(), (c.dir / "model.onnx").string());
     } catch (const Error& e) {
       ++rejected;
       const std::string msg = e.what();
+      if (std::getenv("UMWELT_ONNX_REJECTIONS")) std::printf("[ rejected ] %s: %s\n", c.name.c_str(), msg.c_str());
       EXPECT_EQ(e.code(), ErrorCode::invalid_argument) << c.name << ": " << msg;
       // The error names the file and, for node-level causes, the node and its op.
       EXPECT_NE(msg.find("model.onnx: "), std::string::npos) << c.name << ": " << msg;
@@ -126,7 +165,9 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
       for (const auto& e : fs::directory_iterator(c.dir)) {
         if (!e.is_directory() || e.path().filename().string().rfind("test_data_set_", 0) != 0) continue;
         std::vector<nn::HostTensor> inputs, want;
-        for (const auto& p : sorted_files(e.path(), "input_")) inputs.push_back(onnx::load_tensor(p.string()));
+        const auto files = sorted_files(e.path(), "input_");
+        for (std::size_t i = 0; i < files.size(); ++i)
+          if (!bound.count(i)) inputs.push_back(onnx::load_tensor(files[i].string()));
         for (const auto& p : sorted_files(e.path(), "output_")) want.push_back(onnx::load_tensor(p.string()));
         const auto got = net.run(inputs);
         ASSERT_EQ(got.size(), want.size()) << c.name;
@@ -151,7 +192,15 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
                            "test_Linear", "test_flatten_axis0", "test_concat_3d_axis_1", "test_BatchNorm3d_eval",
                            "test_maxpool_2d_default", "test_maxpool_3d_default", "test_MaxPool3d", "test_softmax_axis_0",
                            "test_logsoftmax_default_axis", "test_PReLU_3d", "test_globalaveragepool", "test_matmul_4d",
-                           "test_transpose_default", "test_Linear_no_bias"})
+                           "test_transpose_default", "test_Linear_no_bias", "test_upsample_nearest",
+                           "test_resize_downsample_scales_linear", "test_resize_downsample_scales_linear_align_corners",
+                           "test_resize_downsample_scales_nearest", "test_resize_downsample_sizes_linear_pytorch_half_pixel",
+                           "test_resize_downsample_sizes_nearest", "test_resize_downsample_sizes_nearest_tf_half_pixel_for_nn",
+                           "test_resize_upsample_scales_linear", "test_resize_upsample_scales_linear_align_corners",
+                           "test_resize_upsample_scales_nearest", "test_resize_upsample_sizes_nearest",
+                           "test_resize_upsample_sizes_nearest_ceil_half_pixel",
+                           "test_resize_upsample_sizes_nearest_floor_align_corners",
+                           "test_resize_upsample_sizes_nearest_round_prefer_ceil_asymmetric"})
     EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
 }
 
