@@ -115,11 +115,25 @@ endif()
 set_tests_properties(cli.devices_without_drivers PROPERTIES PASS_REGULAR_EXPRESSION "${why_missing}")
 
 # Network executor and ONNX import (with ONNX's own backend tests), once per backend.
-add_executable(umwelt_nn_tests nn/network_test.cpp nn/passes_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp)
+add_executable(umwelt_nn_tests nn/network_test.cpp nn/passes_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp
+  nn/torch_export_test.cpp)
+# PyTorch exports of F.interpolate / x.view(x.size(0), -1), written at test time by
+# tests/nn/torch_export.py (fixture nn.torch_export_models) for nn/torch_export_test.cpp.
+set(UMWELT_TORCH_EXPORT_DIR ${CMAKE_BINARY_DIR}/torch_export)
+target_compile_definitions(umwelt_nn_tests PRIVATE UMWELT_TORCH_EXPORT_DIR="${UMWELT_TORCH_EXPORT_DIR}")
 target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx umwelt_io onnx_proto GTest::gtest_main)
+execute_process(COMMAND /usr/bin/python3 -c "import torch, onnx" RESULT_VARIABLE _torch_export_rc OUTPUT_QUIET ERROR_QUIET)
+if(_torch_export_rc EQUAL 0)
+  add_test(NAME nn.torch_export_models COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nn/torch_export.py
+           ${UMWELT_TORCH_EXPORT_DIR})
+  set_tests_properties(nn.torch_export_models PROPERTIES FIXTURES_SETUP torch_export TIMEOUT 300 LABELS peer)
+endif()
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME nn.${backend} COMMAND umwelt_nn_tests --gtest_filter=*/${backend}_*:*/${backend})
   set_tests_properties(nn.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS nn)
+  if(_torch_export_rc EQUAL 0)
+    set_tests_properties(nn.${backend} PROPERTIES FIXTURES_REQUIRED torch_export)
+  endif()
 endforeach()
 add_test(NAME nn.files COMMAND umwelt_nn_tests --gtest_filter=OnnxImport.*:Npy.*:Graph.*:PassRules.*)
 # `umwelt infer` on a model of ONNX's test data with an input written by numpy.
