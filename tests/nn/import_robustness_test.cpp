@@ -178,6 +178,32 @@ TEST(OnnxImport, UnsupportedThingsNameNodeOpAndAttribute) {
   EXPECT_NE(import_error(m).find("declared [1,4,5,5] but computes [1,3,5,5]"), std::string::npos) << import_error(m);
 }
 
+TEST(OnnxImport, ShapeArithmeticOnRunTimeValuesIsRefused) {
+  // Div and Gather fold only on values known at load; on the conv's output they
+  // are refused, naming the node; Resize needs its scales at load.
+  auto m = conv_model();
+  m.mutable_graph()->mutable_node(1)->set_op_type("Div");
+  m.mutable_graph()->mutable_node(1)->add_input("c");
+  EXPECT_NE(import_error(m).find("node `relu0` (Div): is supported only on values known at load"), std::string::npos)
+      << import_error(m);
+  m = conv_model();
+  auto* r = m.mutable_graph()->mutable_node(1);
+  r->set_op_type("Resize");
+  r->add_input("");
+  r->add_input("c");
+  EXPECT_NE(import_error(m).find("(Resize): input `scales` (`c`) must be a FLOAT tensor known at load"),
+            std::string::npos)
+      << import_error(m);
+  m = conv_model();
+  r = m.mutable_graph()->mutable_node(1);
+  r->set_op_type("Resize");
+  auto* mode = r->add_attribute();
+  mode->set_name("mode");
+  mode->set_type(::onnx::AttributeProto::STRING);
+  mode->set_s("cubic");
+  EXPECT_NE(import_error(m).find("attribute `mode` = `cubic` is not supported"), std::string::npos) << import_error(m);
+}
+
 // ---- .npy -------------------------------------------------------------------
 
 std::string npy_bytes(const std::string& descr, const std::string& shape, std::size_t data_bytes,
