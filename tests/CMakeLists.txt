@@ -261,6 +261,7 @@ if(_py_torch_rc EQUAL 0)
     set_tests_properties(voxnet.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 900
                          FIXTURES_REQUIRED voxnet_models LABELS "pipelines;peer")
   endforeach()
+  include(pipelines/segnets.cmake)
 elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
   message(FATAL_ERROR "UMWELT_REQUIRE_PEERS=1 but ${UMWELT_PYTHON} cannot import torch, onnx and numpy "
                       "(install python3-torch python3-onnx python3-numpy)")

@@ -17,6 +17,7 @@ import json
 import os
 
 import numpy as np
+import onnx
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -129,9 +130,10 @@ class ScoutNet(nn.Module):
     resolutions, are unpadded: 448 -> 446 -> 223 -> 221 -> 110; later layers pad);
     skip layers (pool3 and conv6 scored by 1x1 convolutions and summed); a fully
     connected layer with global information (global average of conv7 -> FC 256 -> 64,
-    added to every position's score through a 1x1 projection); ReLU; K classes."""
+    added to every position's score through a 1x1 projection); ReLU; two classes, as
+    the thesis labels cars only."""
 
-    def __init__(self, classes=6):
+    def __init__(self, classes=2):
         super().__init__()
         self.conv1 = nn.Sequential(ConvBnAct(3, 16, 3, pad=0), nn.MaxPool2d(2, 2))           # 446 -> 223
         self.conv2 = nn.Sequential(ConvBnAct(16, 32, 3, pad=0), nn.MaxPool2d(2, 2))          # 221 -> 110
@@ -242,6 +244,12 @@ MODELS = {
 }
 
 
+TRAIL = "smooth_trail,grass,rough_trail,puddle,obstacle,low_vegetation,high_vegetation,sky"  # Table 5.4
+LABELS = {"enet": "high_vegetation,rough_terrain,smooth_terrain,no_info",  # ch. 5.2's four classes
+          "darkfcn": TRAIL, "darkfcn448": TRAIL, "cnnsfcn": TRAIL, "scoutnet": "background,car"}  # ch. 6: cars
+LABELS["enet360"] = LABELS["enet"]
+
+
 def build(name):
     """The model in eval mode with seeded random weights: He-initialised convolutions,
     batch norms with random statistics and affine terms (so folding them is tested), and
@@ -334,6 +342,10 @@ def export(out, models, opset):
         # The batch is fixed: ENet's unpooling shapes are constants of the export.
         torch.onnx.export(model, x, path + ".tmp", opset_version=opset, input_names=["input"],
                           output_names=["logits"], do_constant_folding=True)
+        # The class names, for `umwelt segment`.
+        m = onnx.load(path + ".tmp")
+        onnx.helper.set_model_props(m, {"labels": LABELS[name]})
+        onnx.save(m, path + ".tmp")
         os.replace(path + ".tmp", path)
         print(f"wrote {path}")
 

@@ -199,6 +199,7 @@ Model parse_model(const void* data, std::size_t bytes, const std::string& what, 
   m.graph = std::move(im.graph);
   for (ValueId v : m.graph.inputs()) m.input_names.push_back(m.graph.values()[v].name);
   for (const auto& [v, name] : m.graph.outputs()) m.output_names.push_back(name);
+  for (const auto& prop : proto.metadata_props()) m.metadata[prop.key()] = prop.value();
   return m;
 }
 

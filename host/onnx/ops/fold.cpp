@@ -277,8 +277,40 @@ void build_load_only(Importer& im, const NodeProto& n) {
 
 const OpEntry op_Shape{{"Shape", 1, 17, {"start", "end"}, "folded at load (shapes are static)"}, build_load_only};
 const OpEntry op_Gather{{"Gather", 1, 17, {"axis"}, "only on values known at load (folded)"}, build_load_only};
-const OpEntry op_Slice{{"Slice", 1, 17, {"starts", "ends", "axes"}, "only on values known at load (folded)"},
-                       build_load_only};
+// Slice of data computed at run time (an FCN's crop): unit steps, bounds known at
+// load, dim 0 whole; the box becomes an nn `slice` layer (a strided copy).
+void build_slice(Importer& im, const NodeProto& n) {
+  if (!im.graph_value(0)) return build_load_only(im, n);
+  const ValueId x = im.in(0);
+  const Shape s = im.graph.shape(x);
+  const auto starts = input_or_attr(im, 1, "starts"), ends = input_or_attr(im, 2, "ends");
+  auto axes = input_or_attr(im, 3, "axes");
+  const auto steps = im.opset >= 10 && im.has_input(4) ? im.int_constant(4) : std::vector<std::int64_t>{};
+  if (starts.size() != ends.size()) im.fail("starts and ends differ in length");
+  if (axes.empty())
+    for (std::size_t i = 0; i < starts.size(); ++i) axes.push_back(std::int64_t(i));
+  if (axes.size() != starts.size()) im.fail("axes and starts differ in length");
+  std::vector<double> begin(s.size(), 0.0), end(s.begin(), s.end());
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    if (!steps.empty() && steps.at(i) != 1)
+      im.fail("a Slice of run-time data with step " + std::to_string(steps[i]) + " is not supported (steps must be 1)");
+    const std::size_t a = norm_axis(im, axes[i], s.size());
+    const std::int64_t len = std::int64_t(s[a]);
+    auto clampi = [&](std::int64_t v) { return std::clamp<std::int64_t>(v < 0 ? v + len : v, 0, len); };
+    begin[a] = double(clampi(starts[i]));
+    end[a] = double(clampi(ends[i]));
+  }
+  Layer l = im.layer("slice");
+  l.inputs = {x};
+  l.attributes["begin"] = begin;
+  l.attributes["end"] = end;
+  im.define(0, im.graph.add(l));
+}
+
+const OpEntry op_Slice{{"Slice", 1, 17, {"starts", "ends", "axes"},
+                        "folded at load on known values; on run-time data: unit steps, bounds known at load, dim 0 "
+                        "whole (a strided copy)"},
+                       build_slice};
 const OpEntry op_Cast{{"Cast", 6, 17, {"to"}, "folded at load to FLOAT, INT64 or INT32; FLOAT to FLOAT at run time"},
                       build_load_only};
 const OpEntry op_ConstantOfShape{{"ConstantOfShape", 9, 17, {"value"}, "folded at load"}, build_load_only};

@@ -49,6 +49,7 @@ struct HostTensor {
 //   resize          [N, C, spatial...] (1-3 spatial dims), `resize` options (scales
 //                   aligned to the last spatial dims); an axis of scale 0 takes its
 //                   length from attributes["sizes"] (one value per spatial dim)
+//   slice           attributes `begin`, `end`: the box [begin, end) of each dim (dim 0 whole)
 // Which fields matter depends on the op. Values are f32 unless an op says
 // otherwise (e.g. indices or labels as u32); an op takes only f32 operands unless
 // it says otherwise, and Graph::add checks that.

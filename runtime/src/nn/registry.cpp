@@ -16,6 +16,7 @@
   X(avgpool)             \
   X(global_avgpool)      \
   X(softmax)             \
+  X(slice)               \
   X(transpose)           \
   X(resize)
 

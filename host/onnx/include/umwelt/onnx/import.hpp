@@ -4,6 +4,7 @@
 // docs/ONNX.md); anything outside it is an Error(invalid_argument) naming the
 // node, its op and the attribute or input at fault.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,7 @@ struct Model {
   nn::Graph graph;
   int opset = 0;
   std::vector<std::string> input_names, output_names;
+  std::map<std::string, std::string> metadata;  // the model's metadata_props (e.g. `labels`)
 };
 
 // `what` names the source in errors (usually the file path).
