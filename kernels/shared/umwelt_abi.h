@@ -104,7 +104,11 @@ typedef std::uint32_t uint;
 #define UMW_UNARY_SQUARE 6u
 #define UMW_UNARY_LEAKY_RELU 7u /* x >= 0 ? x : alpha * x; NaN stays NaN */
 #define UMW_UNARY_RSQRT 8u      /* 1 / sqrt(x), x >= 0 (batch normalisation with run-time statistics) */
-#define UMW_UNARY_COUNT 9u
+#define UMW_UNARY_SIGMOID 9u    /* 1 / (1 + exp(-x)) */
+#define UMW_UNARY_TANH 10u      /* umw_tanh below */
+#define UMW_UNARY_HARD_SIGMOID 11u /* clamp(alpha * x + beta, 0, 1); NaN stays NaN */
+#define UMW_UNARY_HARD_SWISH 12u   /* x * clamp(x / 6 + 1/2, 0, 1); NaN stays NaN */
+#define UMW_UNARY_COUNT 13u
 
 #define UMW_BINARY_ADD 0u
 #define UMW_BINARY_SUB 1u
@@ -136,6 +140,26 @@ UMW_FN uint umw_item_offset(uint i, uint items, uint d1, uint d2, uint d3, uint 
   return umw_offset4(i, d1, d2, d3, s0, s1, s2, s3);
 }
 
+/* clamp to [0, 1] with NaN kept (a NaN fails both tests). */
+UMW_FN float umw_clamp01(float x) { return x < 0.0f ? 0.0f : (x > 1.0f ? 1.0f : x); }
+
+/* tanh from exp, the same on every backend (GLSL's built-in tanh loses all
+ * relative accuracy near 0 on some drivers). For |x| >= 1/4,
+ * 1 - 2 / (exp(2|x|) + 1) cancels at most ~3x; exp overflowing to inf gives 1.
+ * Below, the Taylor series to x^11 (the next term is < 2.2e-10 relative). */
+UMW_FN float umw_tanh(float x) {
+  const float a = x < 0.0f ? -x : x;
+  float t;
+  if (a < 0.25f) {
+    const float z = a * a;
+    /* a * (1 + ...) keeps the sign of a zero */
+    t = a * (1.0f + z * (-0.33333333f + z * (0.13333333f + z * (-0.053968254f + z * (0.021869489f + z * -0.0088632355f)))));
+  } else {
+    t = 1.0f - 2.0f / (UMW_EXP(2.0f * a) + 1.0f);
+  }
+  return x < 0.0f ? -t : t; /* -0 stays -0 (a is -0 then) */
+}
+
 UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {
   if (op == UMW_UNARY_SCALE_SHIFT) return alpha * x + beta;
   if (op == UMW_UNARY_CLAMP) return x < alpha ? alpha : (x > beta ? beta : x);
@@ -145,6 +169,10 @@ UMW_FN float umw_unary(uint op, float x, float alpha, float beta) {
   if (op == UMW_UNARY_SQUARE) return x * x;
   if (op == UMW_UNARY_LEAKY_RELU) return x >= 0.0f ? x : alpha * x;
   if (op == UMW_UNARY_RSQRT) return 1.0f / UMW_SQRT(x);
+  if (op == UMW_UNARY_SIGMOID) return 1.0f / (1.0f + UMW_EXP(-x));
+  if (op == UMW_UNARY_TANH) return umw_tanh(x);
+  if (op == UMW_UNARY_HARD_SIGMOID) return umw_clamp01(alpha * x + beta);
+  if (op == UMW_UNARY_HARD_SWISH) return x * umw_clamp01(x * (1.0f / 6.0f) + 0.5f);
   return x;
 }
 

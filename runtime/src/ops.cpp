@@ -163,6 +163,9 @@ Event copy(Context& ctx, const Tensor& src, const Tensor& dst) {
   return elementwise(ctx, "unary", UMW_UNARY_IDENTITY, dst, src, nullptr, 1.f, 0.f, name);
 }
 
+static_assert(static_cast<std::uint32_t>(UnaryOp::hard_swish) + 1 == UMW_UNARY_COUNT, "UnaryOp and umwelt_abi.h differ");
+static_assert(static_cast<std::uint32_t>(BinaryOp::prelu) + 1 == UMW_BINARY_COUNT, "BinaryOp and umwelt_abi.h differ");
+
 Event unary(Context& ctx, UnaryOp op, const Tensor& in, const Tensor& out, float alpha, float beta) {
   const std::string name = "unary";
   check_owner(ctx, in, name, "in");

@@ -1,8 +1,11 @@
 // Conformance of the elementwise family (fill, copy, unary, binary) on every
 // backend against tests/reference/naive.hpp.
 // Tolerances: every op is exact (one f32 rounding, same as the reference)
-// except scale_shift, which may round twice or fuse: |d| <= 2 eps (|a x| + |b|).
+// except scale_shift, which may round twice or fuse: |d| <= 2 eps (|a x| + |b|),
+// and the activations sigmoid, tanh, hard_sigmoid, hard_swish (their own test).
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "reference/naive.hpp"
@@ -59,7 +62,8 @@ TEST_P(Elementwise, CopyContiguousAndStrided) {
 }
 
 const char* unary_name(UnaryOp op) {
-  const char* names[] = {"identity", "scale_shift", "clamp", "relu", "abs", "neg", "square", "leaky_relu", "rsqrt"};
+  const char* names[] = {"identity", "scale_shift", "clamp", "relu",         "abs",       "neg",        "square",
+                         "leaky_relu", "rsqrt",     "sigmoid", "tanh", "hard_sigmoid", "hard_swish"};
   return names[static_cast<int>(op)];
 }
 
@@ -96,6 +100,64 @@ TEST_P(Elementwise, UnaryOpsMatchReference) {
       EXPECT_EQ(got[2], 0.f) << "rsqrt(+inf)";
     }
     EXPECT_TRUE(all_within(got, want, bound)) << unary_name(op);
+  }
+}
+
+// The activations of the segmentation networks. sigmoid and tanh go through exp,
+// which OpenCL and GLSL do not round correctly (GLSL allows 3 + 2|x| ulp), so
+// their bounds grow with |x| (docs/KERNELS.md); hard_sigmoid and hard_swish round
+// alpha * x + beta (maybe fused) like scale_shift, then clamp (1-Lipschitz).
+TEST_P(Elementwise, ActivationsWithinTheirBounds) {
+  auto x = random_floats(40000, 23, -12.f, 12.f);
+  const auto wide = random_floats(4000, 24, -100.f, 100.f);
+  const auto tiny = random_floats(4000, 25, -0.3f, 0.3f);
+  x.insert(x.end(), wide.begin(), wide.end());
+  x.insert(x.end(), tiny.begin(), tiny.end());
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<float> special = {0.f,  -0.f,   inf,   -inf,  nan,    1e-30f, -1e-30f, 1e-6f, -3e-5f, 0.25f,
+                                      -0.25f, 0.2499f, 3.f, -3.f, 87.f, -87.f, 89.f, -89.f, 1e30f, -1e30f};
+  x.insert(x.begin(), special.begin(), special.end());
+  Tensor in = ctx().tensor(DType::f32, {x.size()});
+  Tensor out = ctx().tensor(DType::f32, {x.size()});
+  in.upload(x);
+  for (const UnaryOp op : {UnaryOp::sigmoid, UnaryOp::tanh, UnaryOp::hard_sigmoid, UnaryOp::hard_swish}) {
+    const float a = op == UnaryOp::hard_sigmoid ? 0.2f : 1.f, b = op == UnaryOp::hard_sigmoid ? 0.5f : 0.f;
+    ops::unary(ctx(), op, in, out, a, b);
+    const auto got = out.download<float>();
+    std::vector<double> want(x.size()), bound(x.size());
+    double worst = 0;  // the largest |d| / bound seen, printed to keep the bounds honest
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      want[i] = naive::unary(static_cast<naive::Unary>(op), x[i], a, b);
+      const double ax = std::fabs(double(x[i])), w = std::fabs(want[i]);
+      if (!std::isfinite(x[i])) continue;  // bound 0: the exact results checked below
+      switch (op) {
+        case UnaryOp::sigmoid:  // exp, 1 + e, a division; denormal results may flush to 0
+          bound[i] = (12 + 4 * ax) * kEps32 * w + 1e-37;
+          break;
+        case UnaryOp::tanh:  // a series below 1/4, else 1 - 2 / (exp(2|x|) + 1)
+          bound[i] = ax < 0.25 ? 4 * kEps32 * w : 4 * kEps32 * w + (12 + 8 * ax) * kEps32 * (1 - w);
+          break;
+        case UnaryOp::hard_sigmoid: bound[i] = 2 * kEps32 * (std::fabs(double(a) * x[i]) + std::fabs(b)); break;
+        default: bound[i] = kEps32 * w + kEps32 * ax * (ax / 2 + 1); break;
+      }
+      if (std::isfinite(want[i]) && std::isfinite(got[i]) && bound[i] > 0)
+        worst = std::max(worst, std::fabs(got[i] - want[i]) / bound[i]);
+    }
+    std::printf("[ measured ] %s %s: worst |d| / bound = %.3f\n", GetParam().name.c_str(),
+                unary_name(op), worst);
+    EXPECT_TRUE(all_within(got, want, bound)) << unary_name(op);
+    // Exact points every backend must hit.
+    if (op == UnaryOp::sigmoid) {
+      EXPECT_EQ(got[0], 0.5f);
+      EXPECT_EQ(got[2], 1.f) << "sigmoid(+inf)";
+      EXPECT_EQ(got[3], 0.f) << "sigmoid(-inf)";
+    }
+    if (op == UnaryOp::tanh) {
+      EXPECT_TRUE(same_float(got[1], -0.f)) << "tanh(-0) = " << got[1];
+      EXPECT_EQ(got[2], 1.f);
+      EXPECT_EQ(got[3], -1.f);
+    }
+    EXPECT_TRUE(std::isnan(got[4])) << unary_name(op) << "(NaN) = " << got[4];
   }
 }
 

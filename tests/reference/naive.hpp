@@ -84,7 +84,11 @@ inline std::vector<float> broadcast_binary(Binary op, const std::vector<float>& 
   return out;
 }
 
-enum class Unary { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu, rsqrt };
+enum class Unary {
+  identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu, rsqrt, sigmoid, tanh, hard_sigmoid, hard_swish
+};
+// clamp to [0, 1], NaN kept.
+inline double clamp01(double x) { return std::isnan(x) ? x : std::min(1.0, std::max(0.0, x)); }
 // Exact value in double (scale_shift is the only op that rounds more than once in f32).
 inline double unary(Unary op, float x, float alpha, float beta) {
   switch (op) {
@@ -97,6 +101,10 @@ inline double unary(Unary op, float x, float alpha, float beta) {
     case Unary::square: return float(x * x);
     case Unary::leaky_relu: return std::isnan(x) || x >= 0 ? x : float(alpha * x);
     case Unary::rsqrt: return 1.0 / std::sqrt(double(x));
+    case Unary::sigmoid: return 1.0 / (1.0 + std::exp(-double(x)));
+    case Unary::tanh: return std::tanh(double(x));
+    case Unary::hard_sigmoid: return clamp01(double(alpha) * x + beta);
+    case Unary::hard_swish: return double(x) * clamp01(double(x) / 6 + 0.5);
   }
   return 0;
 }
@@ -358,6 +366,40 @@ inline SoftmaxRef softmax(const std::vector<float>& x, std::size_t outer, std::s
         r.log_sum[at(j)] = std::log(s);
       }
     }
+  return r;
+}
+
+// Local response normalisation across the channels of a contiguous
+// [N, C, inner] tensor, in double: out = x / (bias + alpha / size * S)^beta with
+// S the sum of x^2 over channels [c - before, c - before + size - 1] inside [0, C).
+// Also returns, per element, the window's term count and the base of the power.
+struct LrnRef {
+  std::vector<double> out, base;
+  std::vector<std::size_t> terms;
+};
+inline LrnRef lrn(const std::vector<float>& x, std::size_t n, std::size_t c, std::size_t inner, std::size_t size,
+                  std::size_t before, double alpha, double beta, double bias) {
+  LrnRef r;
+  r.out.resize(x.size());
+  r.base.resize(x.size());
+  r.terms.resize(x.size());
+  for (std::size_t b = 0; b < n; ++b)
+    for (std::size_t ch = 0; ch < c; ++ch)
+      for (std::size_t s = 0; s < inner; ++s) {
+        double sum = 0;
+        std::size_t terms = 0;
+        for (std::size_t j = 0; j < size; ++j) {
+          const long k = long(ch) - long(before) + long(j);
+          if (k < 0 || k >= long(c)) continue;
+          const double v = x[(b * c + std::size_t(k)) * inner + s];
+          sum += v * v;
+          ++terms;
+        }
+        const std::size_t i = (b * c + ch) * inner + s;
+        r.base[i] = bias + alpha / double(size) * sum;
+        r.out[i] = x[i] / std::pow(r.base[i], beta);
+        r.terms[i] = terms;
+      }
   return r;
 }
 

@@ -14,7 +14,11 @@ namespace umwelt::ops {
 
 // leaky_relu: x >= 0 ? x : alpha * x. rsqrt: 1 / sqrt(x) for x >= 0 (the
 // result for x < 0 is unspecified: GLSL leaves sqrt of a negative undefined).
-enum class UnaryOp { identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu, rsqrt };
+// sigmoid: 1 / (1 + exp(-x)); tanh; hard_sigmoid: max(0, min(1, alpha * x + beta));
+// hard_swish: x * max(0, min(1, x / 6 + 1/2)). Tolerances: docs/KERNELS.md.
+enum class UnaryOp {
+  identity, scale_shift, clamp, relu, abs, neg, square, leaky_relu, rsqrt, sigmoid, tanh, hard_sigmoid, hard_swish
+};
 // prelu: a >= 0 ? a : a * b (b: the slope, broadcast like any operand).
 enum class BinaryOp { add, sub, mul, div, max, min, prelu };
 enum class ReduceOp { sum, max, argmax };
