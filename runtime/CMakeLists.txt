@@ -69,6 +69,7 @@ umwelt_add_family(gemm
 umwelt_add_family(softmax
   ENTRY softmax PARAMS SoftmaxParams BUFFERS in out
   ENTRY softmax_wide PARAMS SoftmaxParams BUFFERS in out)
+umwelt_add_family(lrn ENTRY lrn PARAMS LrnParams BUFFERS in out)
 umwelt_add_family(occupancy_input ENTRY occupancy_input PARAMS ElementwiseParams BUFFERS out grid passes)
 umwelt_add_family(elevation INT64
   ENTRY elevation_rays PARAMS ElevationRaysParams BUFFERS pts org scan stats

@@ -11,6 +11,7 @@
 #include "umwelt/export.hpp"
 #include "umwelt/grid.hpp"
 #include "umwelt/grid_ops.hpp"
+#include "umwelt/lrn.hpp"
 #include "umwelt/nn.hpp"
 #include "umwelt/ops.hpp"
 #include "umwelt/raycast.hpp"
