@@ -25,7 +25,10 @@ add_library(umwelt SHARED
   src/nn/ops/conv.cpp
   src/nn/ops/gemm.cpp
   src/nn/ops/global_avgpool.cpp
+  src/nn/ops/lrn.cpp
+  src/nn/ops/pad.cpp
   src/nn/ops/pool.cpp
+  src/nn/ops/reduce.cpp
   src/nn/ops/softmax.cpp
   src/nn/ops/transpose.cpp
   src/nn/ops/unary.cpp)

@@ -115,7 +115,8 @@ endif()
 set_tests_properties(cli.devices_without_drivers PROPERTIES PASS_REGULAR_EXPRESSION "${why_missing}")
 
 # Network executor and ONNX import (with ONNX's own backend tests), once per backend.
-add_executable(umwelt_nn_tests nn/network_test.cpp nn/passes_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp)
+add_executable(umwelt_nn_tests nn/network_test.cpp nn/passes_test.cpp nn/onnx_conformance_test.cpp nn/import_robustness_test.cpp
+  nn/small_ops_test.cpp)
 target_link_libraries(umwelt_nn_tests PRIVATE umwelt_test_support umwelt_onnx umwelt_io onnx_proto GTest::gtest_main)
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME nn.${backend} COMMAND umwelt_nn_tests --gtest_filter=*/${backend}_*:*/${backend})

@@ -42,6 +42,12 @@ struct HostTensor {
 //   global_avgpool  [N, C, spatial...] -> [N, C, 1...]
 //   softmax         over `axis`, `log` for log_softmax
 //   transpose       output dim i is input dim perm[i]
+//   lrn             ops::lrn across channels; attributes size (required), alpha, beta, bias,
+//                   before (window channels before c; default floor((size - 1) / 2), ONNX's)
+//   pad             attributes pads (2 * rank: the begins of every axis, then the ends; < 0
+//                   crops), value, mode (0 constant, 1 edge, 2 reflect; those two: pads >= 0)
+//   reduce          attributes op (0 sum, 1 max, 2 mean), axes (empty: all), keepdims (default 1);
+//                   the reduced axes of size > 1 must be neighbours (size-1 axes between are skipped)
 // Which fields matter depends on the op. Values are f32 unless an op says
 // otherwise (e.g. indices or labels as u32); an op takes only f32 operands unless
 // it says otherwise, and Graph::add checks that.

@@ -2,6 +2,8 @@
 // A network layer op: shape inference, its batch rule and how it is encoded as
 // kernel calls. One file per op in ops/, listed once in registry.cpp; Graph and
 // Network look ops up by `Layer::op` and know nothing else about them.
+#include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -51,6 +53,29 @@ inline void need_inputs(const Layer& l, const std::vector<Shape>& in, std::size_
   if (in.size() < lo || in.size() > hi)
     fail(l.name,
          "takes " + std::to_string(lo) + " to " + std::to_string(hi) + " inputs, got " + std::to_string(in.size()));
+}
+
+// Layer::attributes[name]: its values, or `def` when the layer has none.
+inline std::vector<double> attribute_list(const Layer& l, const std::string& name, std::vector<double> def = {}) {
+  const auto it = l.attributes.find(name);
+  return it == l.attributes.end() ? def : it->second;
+}
+// A one-value attribute, or `def` when absent.
+inline double attribute(const Layer& l, const std::string& name, double def) {
+  const auto it = l.attributes.find(name);
+  if (it == l.attributes.end()) return def;
+  if (it->second.size() != 1)
+    fail(l.name, "attribute `" + name + "` takes one value, got " + std::to_string(it->second.size()));
+  return it->second[0];
+}
+// A one-value integer attribute in [lo, hi], or `def` when absent.
+inline std::int64_t int_attribute(const Layer& l, const std::string& name, std::int64_t def, std::int64_t lo,
+                                  std::int64_t hi) {
+  const double v = attribute(l, name, double(def));
+  if (!(v >= double(lo) && v <= double(hi)) || v != std::floor(v))
+    fail(l.name, "attribute `" + name + "` = " + std::to_string(v) + " is not an integer in " + std::to_string(lo) +
+                     ".." + std::to_string(hi));
+  return static_cast<std::int64_t>(v);
 }
 
 // An operand without the batch whose dim 0 would have to grow with it.

@@ -15,7 +15,10 @@
   X(avgpool)             \
   X(global_avgpool)      \
   X(softmax)             \
-  X(transpose)
+  X(transpose)           \
+  X(lrn)                 \
+  X(pad)                 \
+  X(reduce)
 
 namespace umwelt::nn {
 namespace detail {
