@@ -29,16 +29,30 @@
   X(LogSoftmax)            \
   X(Relu)                  \
   X(LeakyRelu)             \
+  X(Sigmoid)               \
+  X(Tanh)                  \
+  X(HardSigmoid)           \
+  X(HardSwish)             \
+  X(Clip)                  \
   X(Gemm)                  \
   X(MatMul)                \
   X(Add)                   \
   X(Mul)                   \
+  X(Sub)                   \
+  X(Div)                   \
+  X(Max)                   \
+  X(Min)                   \
   X(Flatten)               \
   X(Reshape)               \
   X(Identity)              \
   X(Dropout)               \
   X(BatchNormalization)    \
   X(Concat)                \
+  X(LRN)                   \
+  X(Pad)                   \
+  X(ReduceMean)            \
+  X(ReduceMax)             \
+  X(ReduceSum)             \
   X(Squeeze)               \
   X(Unsqueeze)             \
   X(Transpose)             \

@@ -25,7 +25,10 @@ const fs::path kData = "/usr/share/libonnx-testdata/data";
 const std::set<std::string> kListedOps = {
     "Conv", "MaxPool", "AveragePool", "GlobalAveragePool", "Gemm", "MatMul", "Relu", "LeakyRelu", "PRelu",
     "Flatten", "Reshape", "Softmax", "LogSoftmax", "Dropout", "BatchNormalization", "Add", "Mul", "Concat",
-    "Identity", "Constant"};
+    "Identity", "Constant",
+    // The small ops of the 2-D segmentation networks.
+    "Sigmoid", "Tanh", "HardSigmoid", "HardSwish", "Clip", "Sub", "Div", "Max", "Min", "LRN", "Pad", "ReduceMean",
+    "ReduceMax", "ReduceSum"};
 
 // Cases that use only listed ops with f32 data but need something the table
 // does not claim, and why. Each must still be rejected with a clear error.

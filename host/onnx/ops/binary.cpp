@@ -1,4 +1,4 @@
-// ONNX Add and Mul, with opset 6 legacy broadcasting.
+// ONNX Add, Sub, Mul, Div (opset 6 legacy broadcasting), Max and Min (variadic).
 // Each op's support-table row (docs/ONNX.md) is defined beside its builder.
 #include "../importer.hpp"
 
@@ -26,9 +26,31 @@ void build_binary(Importer& im, const NodeProto& n) {
   }
   // A MatMul read only by an Add of a constant gets it as its bias (nn::fuse_matmul_bias).
   Layer l = im.layer("binary");
-  l.binary = n.op_type() == "Add" ? ops::BinaryOp::add : ops::BinaryOp::mul;
+  const std::string& t = n.op_type();
+  l.binary = t == "Add"   ? ops::BinaryOp::add
+             : t == "Sub" ? ops::BinaryOp::sub
+             : t == "Mul" ? ops::BinaryOp::mul
+                          : ops::BinaryOp::div;
   l.inputs = {a, b};
   im.define(0, im.graph.add(l));
+}
+
+// Max / Min of 1..n inputs, folded left to right (NumPy broadcasting from opset
+// 8; before, the inputs share one shape). NaN in any input gives NaN.
+void build_extremum(Importer& im, const NodeProto& n) {
+  ValueId acc = im.in(0);
+  const int count = n.input_size();
+  for (int i = 1; i < count; ++i) {
+    const ValueId b = im.in(i);
+    if (im.opset < 8 && im.graph.shape(b) != im.graph.shape(acc))
+      im.fail("inputs differ in shape (broadcasting needs opset 8)");
+    Layer l = im.layer("binary");
+    if (i + 1 < count) l.name.append(1, '/').append(std::to_string(i));  // one layer per extra input
+    l.binary = n.op_type() == "Max" ? ops::BinaryOp::max : ops::BinaryOp::min;
+    l.inputs = {acc, b};
+    acc = im.graph.add(l);
+  }
+  im.define(0, acc);  // one input: the input itself, as Identity
 }
 
 }  // namespace
@@ -37,5 +59,13 @@ const OpEntry op_Add{{"Add", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; 
                      build_binary};
 const OpEntry op_Mul{{"Mul", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"},
                      build_binary};
+const OpEntry op_Sub{{"Sub", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"},
+                     build_binary};
+const OpEntry op_Div{{"Div", 6, 17, {"broadcast", "axis"}, "NumPy broadcasting; opset 6 legacy `broadcast`/`axis`"},
+                     build_binary};
+const OpEntry op_Max{{"Max", 6, 17, {}, "1 or more inputs; NumPy broadcasting from opset 8; NaN propagates"},
+                     build_extremum};
+const OpEntry op_Min{{"Min", 6, 17, {}, "1 or more inputs; NumPy broadcasting from opset 8; NaN propagates"},
+                     build_extremum};
 
 }  // namespace umwelt::onnx
