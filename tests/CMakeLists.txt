@@ -135,7 +135,7 @@ add_test(NAME cli.infer_output COMMAND /usr/bin/python3 -c
   "import numpy as np; y = np.load('${infer_dir}/y.npy'); assert y.shape == (2, 4, 5, 4) and y.dtype == np.float32, y.shape")
 add_test(NAME cli.infer_not_onnx COMMAND umwelt_cli infer ${infer_dir}/x.npy --input ${infer_dir}/x.npy)
 add_test(NAME cli.infer_unsupported COMMAND umwelt_cli infer
-  /usr/share/libonnx-testdata/data/pytorch-converted/test_Sigmoid/model.onnx --input ${infer_dir}/x.npy)
+  /usr/share/libonnx-testdata/data/pytorch-converted/test_Softplus/model.onnx --input ${infer_dir}/x.npy)
 add_test(NAME cli.infer_wrong_shape COMMAND umwelt_cli infer
   /usr/share/libonnx-testdata/data/pytorch-converted/test_MaxPool3d/model.onnx --input ${infer_dir}/x.npy)
 set_tests_properties(cli.infer_setup PROPERTIES FIXTURES_SETUP infer_dir)
@@ -146,7 +146,7 @@ set_tests_properties(cli.infer_output PROPERTIES FIXTURES_REQUIRED infer_y)
 set_tests_properties(cli.infer_not_onnx PROPERTIES FIXTURES_REQUIRED infer_x
   PASS_REGULAR_EXPRESSION "x.npy: not a valid ONNX model")
 set_tests_properties(cli.infer_unsupported PROPERTIES FIXTURES_REQUIRED infer_x
-  PASS_REGULAR_EXPRESSION "\\(Sigmoid\\): op `Sigmoid` is not supported")
+  PASS_REGULAR_EXPRESSION "\\(Softplus\\): op `Softplus` is not supported")
 set_tests_properties(cli.infer_wrong_shape PROPERTIES FIXTURES_REQUIRED infer_x ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "shape \\[2,3,7,5\\] does not match the model's \\[N,3,5,5,5\\]")
 

@@ -150,8 +150,8 @@ TEST(OnnxImport, TensorsMustAgreeWithTheirDims) {
 
 TEST(OnnxImport, UnsupportedThingsNameNodeOpAndAttribute) {
   auto m = conv_model();
-  m.mutable_graph()->mutable_node(1)->set_op_type("Sigmoid");
-  EXPECT_NE(import_error(m).find("node `relu0` (Sigmoid): op `Sigmoid` is not supported"), std::string::npos)
+  m.mutable_graph()->mutable_node(1)->set_op_type("Softsign");
+  EXPECT_NE(import_error(m).find("node `relu0` (Softsign): op `Softsign` is not supported"), std::string::npos)
       << import_error(m);
   m = conv_model();
   auto* a = m.mutable_graph()->mutable_node(0)->add_attribute();
