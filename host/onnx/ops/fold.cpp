@@ -314,7 +314,6 @@ const OpEntry op_Slice{{"Slice", 1, 17, {"starts", "ends", "axes"},
 const OpEntry op_Cast{{"Cast", 6, 17, {"to"}, "folded at load to FLOAT, INT64 or INT32; FLOAT to FLOAT at run time"},
                       build_load_only};
 const OpEntry op_ConstantOfShape{{"ConstantOfShape", 9, 17, {"value"}, "folded at load"}, build_load_only};
-const OpEntry op_Div{{"Div", 7, 17, {}, "only on values known at load (folded; integers truncate)"}, build_load_only};
 const OpEntry op_Floor{{"Floor", 6, 17, {}, "only on values known at load (folded)"}, build_load_only};
 
 }  // namespace umwelt::onnx

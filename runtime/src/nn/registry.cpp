@@ -18,7 +18,10 @@
   X(softmax)             \
   X(slice)               \
   X(transpose)           \
-  X(resize)
+  X(resize)              \
+  X(lrn)                 \
+  X(pad)                 \
+  X(reduce)
 
 namespace umwelt::nn {
 namespace detail {
