@@ -63,6 +63,10 @@ umwelt_add_family(conv3d SOURCES src/cpu/conv3d_tiled_generic.cpp
 umwelt_add_family(pool3d
   ENTRY pool3d PARAMS Pool3dParams BUFFERS in out
   ENTRY global_avgpool PARAMS GlobalPoolParams BUFFERS in out)
+umwelt_add_family(unpool
+  ENTRY maxpool_indices PARAMS MaxPoolIndicesParams BUFFERS in out idx
+  ENTRY unpool_claim PARAMS UnpoolParams BUFFERS idx claim
+  ENTRY unpool_gather PARAMS UnpoolParams BUFFERS in out)
 umwelt_add_family(gemm
   ENTRY gemm_tiled PARAMS GemmParams BUFFERS a b c out
   ENTRY gemm_small PARAMS GemmParams BUFFERS a b c out)

@@ -279,6 +279,69 @@ inline PoolRef pool3d(const std::vector<float>& x, const Dims& xs, const Dims& k
   return r;
 }
 
+struct PoolIndicesRef {
+  Dims shape;
+  std::vector<float> out;
+  std::vector<std::uint32_t> idx;
+};
+
+// Max pooling that names the maximum: taps in order (kd, kh, kw); a tap
+// replaces the running maximum when it is larger or NaN (so the first maximum
+// wins and the last NaN wins, PyTorch's CPU rule); the running index starts at
+// the window's first in-bounds tap, or 0xffffffff when it has none. Indices are
+// flat over the whole input: row-major, or per (n, c) plane d fastest
+// (column_major, ONNX storage_order 1).
+inline PoolIndicesRef maxpool_indices(const std::vector<float>& x, const Dims& xs, const Dims& k, const Dims& stride,
+                                      const Dims& pad, const Dims& pad_end, const Dims& dil, bool ceil_mode,
+                                      bool column_major = false) {
+  PoolIndicesRef r;
+  r.shape = {xs[0], xs[1], 0, 0, 0};
+  for (int a = 0; a < 3; ++a) r.shape[2 + a] = pool_out(xs[2 + a], k[a], stride[a], pad[a], pad_end[a], dil[a], ceil_mode);
+  const std::size_t n = count(r.shape), plane_size = xs[2] * xs[3] * xs[4];
+  r.out.resize(n);
+  r.idx.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Dims c = unravel(i, r.shape);
+    const std::size_t plane = (c[0] * xs[1] + c[1]) * plane_size;
+    float m = -std::numeric_limits<float>::infinity();
+    std::uint32_t best = 0xffffffffu;
+    bool any = false;
+    for (std::size_t a = 0; a < k[0]; ++a)
+      for (std::size_t b = 0; b < k[1]; ++b)
+        for (std::size_t e = 0; e < k[2]; ++e) {
+          const long pos[3] = {long(c[2] * stride[0] + a * dil[0]) - long(pad[0]),
+                               long(c[3] * stride[1] + b * dil[1]) - long(pad[1]),
+                               long(c[4] * stride[2] + e * dil[2]) - long(pad[2])};
+          bool inside = true;
+          for (int q = 0; q < 3; ++q) inside = inside && pos[q] >= 0 && pos[q] < long(xs[2 + q]);
+          if (!inside) continue;
+          const std::size_t d = std::size_t(pos[0]), h = std::size_t(pos[1]), w = std::size_t(pos[2]);
+          const std::size_t row_major = plane + (d * xs[3] + h) * xs[4] + w;
+          const std::size_t at = column_major ? plane + (w * xs[3] + h) * xs[2] + d : row_major;
+          const float v = x[row_major];
+          if (!any) best = std::uint32_t(at);  // the first tap names an all -inf window
+          any = true;
+          if (v > m || std::isnan(v)) {
+            m = v;
+            best = std::uint32_t(at);
+          }
+        }
+    r.out[i] = m;
+    r.idx[i] = best;
+  }
+  return r;
+}
+
+// Max unpooling as the sequential loop: zeros, then out[idx[j]] = x[j] for j in
+// order (the last write wins), indices >= out_count skipped.
+inline std::vector<float> max_unpool(const std::vector<float>& x, const std::vector<std::uint32_t>& idx,
+                                     std::size_t out_count) {
+  std::vector<float> out(out_count, 0.f);
+  for (std::size_t j = 0; j < x.size(); ++j)
+    if (idx[j] < out_count) out[idx[j]] = x[j];
+  return out;
+}
+
 // A strided matrix operand of a (batched) product: element (b, i, j) is
 // data[off + b * s[0] + i * s[1] + j * s[2]]; a stride 0 repeats (broadcasts).
 struct MatView {

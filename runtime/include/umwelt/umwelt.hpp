@@ -15,4 +15,5 @@
 #include "umwelt/ops.hpp"
 #include "umwelt/raycast.hpp"
 #include "umwelt/tensor.hpp"
+#include "umwelt/unpool.hpp"
 #include "umwelt/version.hpp"
