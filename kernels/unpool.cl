@@ -54,8 +54,8 @@ __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void unpool_claim(__global const uint* idx, __global uint* claim, UnpoolParams p) {
   const uint j = p.base + (uint)get_global_id(0);
   if (j >= p.items) return;
-  const uint at = idx[p.idx_off + j];
-  if (at < p.out_size) atomic_max(&claim[p.out_off + at], j + 1u);
+  const uint at = umw_unpool_target(idx[p.idx_off + j], p.idx_size, p.g_d, p.g_h, p.g_w, p.out_d, p.out_h, p.out_w);
+  if (at != UMW_NO_INDEX) atomic_max(&claim[p.out_off + at], j + 1u);
 }
 
 /* One work-item per output element, in place over the claims. */

@@ -53,8 +53,9 @@ void main() {
 void main() {
   const uint j = umw_item(p.base);
   if (j >= p.items) return;
-  const uint at = Uints(p.idx_addr).v[p.idx_off + j];
-  if (at < p.out_size) atomicMax(Uints(p.claim_addr).v[p.out_off + at], j + 1u);
+  const uint at = umw_unpool_target(Uints(p.idx_addr).v[p.idx_off + j], p.idx_size, p.g_d, p.g_h, p.g_w, p.out_d,
+                                    p.out_h, p.out_w);
+  if (at != UMW_NO_INDEX) atomicMax(Uints(p.claim_addr).v[p.out_off + at], j + 1u);
 }
 #endif
 

@@ -190,11 +190,11 @@ set_tests_properties(cli.bench PROPERTIES ENVIRONMENT "${test_env}"
   PASS_REGULAR_EXPRESSION "input \\[3,3,5,5,5\\], 4 runs.*\ncpu_0 [^\n]* [0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+\n")
 set_tests_properties(cli.bench_bad_batch PROPERTIES PASS_REGULAR_EXPRESSION "--batch `0`: expected an integer in \\[1, 1000000\\] \\(out of range\\)")
 
-# conv3d against libtorch (a peer, so its own process: the other suites do not
+# conv3d, max pooling with indices and unpooling against libtorch (a peer, so its own process: the other suites do not
 # load libtorch). Without libtorch it builds and skips, or fails under
 # UMWELT_REQUIRE_PEERS=1 (CI).
 include(${PROJECT_SOURCE_DIR}/cmake/libtorch.cmake)
-add_executable(umwelt_conformance_libtorch conformance/conv3d_libtorch_test.cpp)
+add_executable(umwelt_conformance_libtorch conformance/conv3d_libtorch_test.cpp conformance/unpool_libtorch_test.cpp)
 target_link_libraries(umwelt_conformance_libtorch PRIVATE umwelt_test_support umwelt_libtorch GTest::gtest_main)
 foreach(backend IN LISTS compiled_backends)
   add_test(NAME conformance_libtorch.${backend} COMMAND umwelt_conformance_libtorch --gtest_filter=*/${backend}_*:*/${backend})

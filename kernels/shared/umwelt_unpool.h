@@ -30,13 +30,33 @@ UMW_FN uint umw_pool_index(uint order, uint plane, uint id, uint ih, uint iw, ui
   return plane + (id * h + ih) * w + iw;
 }
 
-/* unpool_claim (items = input count): claim[idx[j]] = max(claim, j + 1) over
- * the j with idx[j] < out_size, with 32-bit integer atomics, so the last
- * input that names an output wins whatever order items run in.
+/* unpool_claim (items = input count): claim[t(idx[j])] = max(claim, j + 1)
+ * with 32-bit integer atomics, so the last input that names an output wins
+ * whatever order items run in. Indices count in an index grid [NC, g_d, g_h,
+ * g_w] (idx_size elements) placed at the origin of out [NC, out_d, out_h,
+ * out_w]; t maps a grid index to out's (the identity when the two agree);
+ * indices past the grid, or whose position lies outside out, are skipped.
  * unpool_gather (items = out_size): out[o] = claim[o] ? in[claim[o] - 1] : 0.
  * `claim` is out's own storage read as u32 (zeroed first by the host). */
-#define UMW_FIELDS_UnpoolParams(U, I, F) U(base) U(items) U(out_size) U(in_off) U(idx_off) U(out_off)
+#define UMW_FIELDS_UnpoolParams(U, I, F)                                                                         \
+  U(base) U(items) U(out_size) U(idx_size) U(g_d) U(g_h) U(g_w) U(out_d) U(out_h) U(out_w) U(in_off) U(idx_off) \
+  U(out_off)
 UMW_PARAMS(UnpoolParams)
+
+/* Out's index of grid index `at`, or UMW_NO_INDEX when it names nothing in out. */
+UMW_FN uint umw_unpool_target(uint at, uint idx_size, uint g_d, uint g_h, uint g_w, uint out_d, uint out_h,
+                              uint out_w) {
+  if (at >= idx_size) return UMW_NO_INDEX;
+  if (g_d == out_d && g_h == out_h && g_w == out_w) return at;
+  const uint w = at % g_w;
+  uint r = at / g_w;
+  const uint h = r % g_h;
+  r = r / g_h;
+  const uint d = r % g_d;
+  const uint nc = r / g_d;
+  if (d >= out_d || h >= out_h || w >= out_w) return UMW_NO_INDEX;
+  return ((nc * out_d + d) * out_h + h) * out_w + w;
+}
 
 #if defined(__cplusplus)
 }  // namespace umwelt::abi

@@ -2,6 +2,8 @@
 // rules the kernels follow: kernels/shared/umwelt_unpool.h, docs/KERNELS.md.
 #include "umwelt/unpool.hpp"
 
+#include <algorithm>
+
 #include "ops_support.hpp"
 #include "umwelt_unpool.h"
 
@@ -82,7 +84,8 @@ Shape max_unpool3d_output_shape(const Shape& input, const Pool3dOptions& o) {
   return out;
 }
 
-Event max_unpool3d(Context& ctx, const Tensor& input, const Tensor& indices, const Tensor& out) {
+Event max_unpool3d(Context& ctx, const Tensor& input, const Tensor& indices, const Tensor& out,
+                   const Shape& index_shape) {
   const std::string name = "max_unpool3d";
   check_view(ctx, input, DType::f32, name, "input");
   check_view(ctx, indices, DType::u32, name, "indices");
@@ -97,8 +100,25 @@ Event max_unpool3d(Context& ctx, const Tensor& input, const Tensor& indices, con
   if (overlap(out, indices)) fail(name, "out " + out.describe() + " overlaps indices " + indices.describe());
   // j + 1 must fit a u32 claim.
   if (input.numel() >= UMW_NO_INDEX) fail(name, "input " + input.describe() + " has too many elements to claim with u32");
+  // The grid the indices count in, as [N*C, d, h, w] like out.
+  const Shape& grid = index_shape.empty() ? out.shape() : index_shape;
+  if (grid.size() != out.rank() || grid[0] != out.shape()[0] || grid[1] != out.shape()[1] ||
+      std::find(grid.begin(), grid.end(), std::size_t(0)) != grid.end())
+    fail(name, "index_shape " + to_string(grid) + " must have out's rank, its [N, C] and no zero dim");
+  auto spatial = [&](const Shape& s, std::size_t from_end) {
+    return from_end < s.size() - 2 ? s[s.size() - 1 - from_end] : std::size_t(1);
+  };
+  if (out.rank() > 5) fail(name, "out " + out.describe() + " has more than 3 spatial dims");
   abi::UnpoolParams p{};
   p.out_size = u32(out.numel(), name, "output count");
+  p.idx_size = u32(std::size_t(grid[0]) * grid[1] * spatial(grid, 0) * spatial(grid, 1) * spatial(grid, 2), name,
+                   "index grid size");
+  p.g_w = u32(spatial(grid, 0), name, "index grid width");
+  p.g_h = u32(spatial(grid, 1), name, "index grid height");
+  p.g_d = u32(spatial(grid, 2), name, "index grid depth");
+  p.out_w = u32(spatial(out.shape(), 0), name, "output width");
+  p.out_h = u32(spatial(out.shape(), 1), name, "output height");
+  p.out_d = u32(spatial(out.shape(), 2), name, "output depth");
   p.in_off = u32(input.offset(), name, "offset");
   p.idx_off = u32(indices.offset(), name, "offset");
   p.out_off = u32(out.offset(), name, "offset");

@@ -158,6 +158,21 @@ TEST_P(Unpool, UnpoolRandomIndicesOutOfRangeAndOutputShape) {
   idx[4] = 0xffffffffu;
   idx[5] = std::uint32_t(m - 1);
   check_unpool(random_floats(n, 6), idx, in_shape, out_shape, "random indices with collisions");
+  // Indices counting in a grid other than out's, at out's origin (ONNX MaxUnpool
+  // with an output_shape): out wider along w (zero-padded), shorter along h (cropped).
+  {
+    const Shape grid{2, 3, 1, 10, 12}, out{2, 3, 1, 8, 15};
+    std::uniform_int_distribution<std::uint32_t> any(0, std::uint32_t(naive::count(grid) + 20));
+    for (auto& i : idx) i = any(rng);
+    const auto x = random_floats(n, 8);
+    Tensor tx = ctx().tensor(DType::f32, in_shape), ti = ctx().tensor(DType::u32, in_shape);
+    Tensor to = ctx().tensor(DType::f32, out);
+    tx.upload(x);
+    ti.upload(idx);
+    ops::max_unpool3d(ctx(), tx, ti, to, grid);
+    EXPECT_TRUE(all_same(to.download<float>(), naive::max_unpool(x, idx, grid, out))) << "index grid at out's origin";
+    expect_invalid([&] { ops::max_unpool3d(ctx(), tx, ti, to, {2, 4, 1, 10, 12}); }, "index_shape");
+  }
   // The default output shape: (in - 1) * stride - pads + kernel (ONNX / PyTorch).
   ops::Pool3dOptions o;
   o.kernel = {1, 2, 3};

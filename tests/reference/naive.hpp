@@ -342,6 +342,25 @@ inline std::vector<float> max_unpool(const std::vector<float>& x, const std::vec
   return out;
 }
 
+// The same with indices that count in `grid` (same rank as `out`), placed at
+// out's origin: an index past the grid or whose position lies outside out is skipped.
+inline std::vector<float> max_unpool(const std::vector<float>& x, const std::vector<std::uint32_t>& idx,
+                                     const Dims& grid, const Dims& out_shape) {
+  std::vector<float> out(count(out_shape), 0.f);
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    if (idx[j] >= count(grid)) continue;
+    const Dims c = unravel(idx[j], grid);
+    std::size_t at = 0;
+    bool inside = true;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      inside = inside && c[k] < out_shape[k];
+      at = at * out_shape[k] + c[k];
+    }
+    if (inside) out[at] = x[j];
+  }
+  return out;
+}
+
 // A strided matrix operand of a (batched) product: element (b, i, j) is
 // data[off + b * s[0] + i * s[1] + j * s[2]]; a stride 0 repeats (broadcasts).
 struct MatView {

@@ -39,6 +39,12 @@ UMWELT_API Shape max_unpool3d_output_shape(const Shape& input, const Pool3dOptio
 // the same leading two dims (N, C); all contiguous, `out` overlapping neither.
 // When several j name one element the last (largest j) wins, as a sequential
 // loop would; indices >= out.numel() are skipped. Deterministic on every backend.
-UMWELT_API Event max_unpool3d(Context& ctx, const Tensor& input, const Tensor& indices, const Tensor& out);
+// `index_shape` (default: out's shape): the shape the indices count in, of out's
+// rank and [N, C], placed at out's origin (ONNX MaxUnpool with an output_shape:
+// indices of the default unpooled shape, the result zero-padded at the end of
+// each axis); indices past it, or whose position lies outside out, are skipped.
+// At most 3 spatial dims.
+UMWELT_API Event max_unpool3d(Context& ctx, const Tensor& input, const Tensor& indices, const Tensor& out,
+                              const Shape& index_shape = {});
 
 }  // namespace umwelt::ops

@@ -82,8 +82,10 @@ void unpool_claim(const CpuCall& c) {
   std::uint32_t* claim = buffer<std::uint32_t>(c, 1) + p.out_off;
   parallel_range(c.begin, c.end, kGrainElements, [&](std::uint32_t b, std::uint32_t e) {
     for (std::uint32_t j = b; j < e; ++j) {
-      if (idx[j] >= p.out_size) continue;  // out of range: skipped
-      std::atomic_ref<std::uint32_t> cell(claim[idx[j]]);
+      const std::uint32_t at =
+          abi::umw_unpool_target(idx[j], p.idx_size, p.g_d, p.g_h, p.g_w, p.out_d, p.out_h, p.out_w);
+      if (at == UMW_NO_INDEX) continue;  // out of range: skipped
+      std::atomic_ref<std::uint32_t> cell(claim[at]);
       std::uint32_t seen = cell.load(std::memory_order_relaxed);
       while (seen < j + 1 && !cell.compare_exchange_weak(seen, j + 1, std::memory_order_relaxed)) {
       }
