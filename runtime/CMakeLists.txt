@@ -28,7 +28,8 @@ add_library(umwelt SHARED
   src/nn/ops/pool.cpp
   src/nn/ops/softmax.cpp
   src/nn/ops/transpose.cpp
-  src/nn/ops/unary.cpp)
+  src/nn/ops/unary.cpp
+  src/nn/ops/unpool.cpp)
 add_library(umwelt::umwelt ALIAS umwelt)
 # Hidden by default: the ABI is what the public headers mark UMWELT_API (umwelt/export.hpp).
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -396,7 +396,168 @@ TEST_P(NetworkTest, DeviceRunErrorsNameTheTensorAndTheCause) {
   expect_invalid({{"x", x}, {"k", k}}, {{"sum", x}}, {"network output `sum`", "overlaps input `x`"});
 }
 
+// maxpool_indices -> max_unpool (the pooling's own indices) and argmax: u32
+// values inside the graph, a u32 output read through the device run.
+TEST_P(NetworkTest, IndexOpsRoundTripThroughU32Values) {
+  Graph g;
+  const auto x = g.input("x", {1, 2, 4, 6});
+  Layer mp;
+  mp.op = "maxpool";
+  mp.name = "mp";
+  mp.inputs = {x};
+  mp.pool.kernel = {1, 2, 2};
+  mp.pool.stride = {1, 2, 2};
+  const auto y = g.add(mp);
+  Layer mi = mp;
+  mi.op = "maxpool_indices";
+  mi.name = "mi";
+  const auto idx = g.add(mi);
+  EXPECT_EQ(g.dtype(idx), DType::u32);
+  Layer up;
+  up.op = "max_unpool";
+  up.name = "up";
+  up.inputs = {y, idx};
+  up.pool = mp.pool;
+  const auto back = g.add(up);
+  EXPECT_EQ(g.shape(back), (Shape{1, 2, 4, 6}));
+  EXPECT_EQ(g.dtype(back), DType::f32);
+  Layer am;
+  am.op = "argmax";
+  am.name = "am";
+  am.inputs = {x};
+  am.axis = 3;
+  am.attributes["keepdims"] = {0};
+  const auto best = g.add(am);
+  EXPECT_EQ(g.shape(best), (Shape{1, 2, 4}));
+  g.output(back, "back");
+  g.output(idx, "idx");
+  g.output(best, "best");
+  EXPECT_FALSE(g.batch_separable());  // flat indices count the batch
+  nn::Network net(ctx(), std::move(g));
+  std::vector<float> xv = random_floats(48, 11, -3.f, 3.f);
+  Tensor tx = ctx().tensor(DType::f32, {1, 2, 4, 6});
+  tx.upload(xv);
+  std::map<std::string, Tensor> outs;
+  net.run({{"x", tx}}, outs);
+  const auto got_idx = outs.at("idx").download<std::uint32_t>();
+  const auto got_back = outs.at("back").download<float>();
+  const auto got_best = outs.at("best").download<std::uint32_t>();
+  ASSERT_EQ(got_idx.size(), 12u);
+  // Each index is its window's maximum, inside that window; unpooling puts it back there.
+  std::vector<float> want_back(48, 0.f);
+  for (std::size_t c = 0; c < 2; ++c)
+    for (std::size_t oh = 0; oh < 2; ++oh)
+      for (std::size_t ow = 0; ow < 3; ++ow) {
+        std::size_t arg = 0;
+        float m = -INFINITY;
+        for (std::size_t kh = 0; kh < 2; ++kh)
+          for (std::size_t kw = 0; kw < 2; ++kw) {
+            const std::size_t at = c * 24 + (2 * oh + kh) * 6 + 2 * ow + kw;
+            if (xv[at] > m) m = xv[at], arg = at;
+          }
+        EXPECT_EQ(got_idx[(c * 2 + oh) * 3 + ow], arg);
+        want_back[arg] = m;
+      }
+  EXPECT_TRUE(all_same(got_back, want_back));
+  for (std::size_t r = 0; r < 8; ++r)
+    EXPECT_EQ(got_best[r], std::max_element(xv.begin() + 6 * r, xv.begin() + 6 * r + 6) - (xv.begin() + 6 * r));
+  // Host runs return f32 only: the u32 output is refused, naming it.
+  try {
+    net.run(std::vector<HostTensor>{{{1, 2, 4, 6}, xv}});
+    ADD_FAILURE() << "a host run returned a u32 output";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("network output `idx`"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("is u32; host runs return f32 only"), std::string::npos) << e.what();
+  }
+}
+
+// A u32 graph input feeds max_unpool through the device run; host runs refuse it.
+TEST_P(NetworkTest, U32GraphInputsRunOnDeviceTensors) {
+  Graph g;
+  const auto v = g.input("v", {1, 1, 2});
+  const auto i = g.input("i", {1, 1, 2}, DType::u32);
+  Layer up;
+  up.op = "max_unpool";
+  up.name = "up";
+  up.inputs = {v, i};
+  up.pool.kernel = {1, 1, 2};
+  up.pool.stride = {1, 1, 2};
+  up.attributes["output_shape"] = {1, 1, 5};
+  g.output(g.add(up), "y");
+  nn::Network net(ctx(), std::move(g));
+  Tensor tv = ctx().tensor(DType::f32, {1, 1, 2}), ti = ctx().tensor(DType::u32, {1, 1, 2});
+  tv.upload(std::vector<float>{1.5f, -2.f});
+  ti.upload(std::vector<std::uint32_t>{3, 9});  // 9 is past the 5 outputs: skipped
+  std::map<std::string, Tensor> outs;
+  net.run({{"v", tv}, {"i", ti}}, outs);
+  EXPECT_TRUE(all_same(outs.at("y").download<float>(), {0.f, 0.f, 0.f, 1.5f, 0.f}));
+  // An f32 tensor for the u32 input is refused, naming it.
+  std::map<std::string, Tensor> outs2;
+  try {
+    net.run({{"v", tv}, {"i", tv}}, outs2);
+    ADD_FAILURE() << "an f32 tensor was taken for a u32 input";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("network input `i`"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("must be u32"), std::string::npos) << e.what();
+  }
+  try {
+    net.run(std::vector<HostTensor>{{{1, 1, 2}, {1.f, 2.f}}, {{1, 1, 2}, {0.f, 1.f}}});
+    ADD_FAILURE() << "a host run took a u32 input";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is u32; host runs take f32 only"), std::string::npos) << e.what();
+  }
+}
+
 UMWELT_INSTANTIATE_BACKENDS(NetworkTest);
+
+// An f32-only op given a u32 operand: refused at Graph::add, naming the layer,
+// the operand and both types; the index ops refuse the wrong operand types too.
+TEST(Graph, U32OperandsOfF32OnlyOpsAreRejected) {
+  Graph g;
+  const auto x = g.input("x", {1, 2, 4, 4});
+  Layer mi;
+  mi.op = "maxpool_indices";
+  mi.name = "mi";
+  mi.inputs = {x};
+  mi.pool.kernel = {1, 2, 2};
+  const auto idx = g.add(mi);
+  Layer relu;
+  relu.op = "unary";
+  relu.name = "relu";
+  relu.unary = ops::UnaryOp::relu;
+  relu.inputs = {idx};
+  try {
+    g.add(relu);
+    ADD_FAILURE() << "relu took a u32 operand";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::invalid_argument);
+    EXPECT_NE(std::string(e.what()).find("layer `relu`: operand 0 is u32; `unary` takes f32 there"), std::string::npos)
+        << e.what();
+  }
+  Layer up;
+  up.op = "max_unpool";
+  up.name = "up";
+  up.pool.kernel = {1, 2, 2};
+  up.inputs = {x, x};  // indices as f32
+  try {
+    g.add(up);
+    ADD_FAILURE() << "max_unpool took f32 indices";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("operand 1 is f32; `max_unpool` takes u32 there"), std::string::npos)
+        << e.what();
+  }
+  Layer am;
+  am.op = "argmax";
+  am.name = "am";
+  am.inputs = {idx};
+  am.axis = 1;
+  try {
+    g.add(am);
+    ADD_FAILURE() << "argmax took a u32 operand";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("operand 0 is u32; `argmax` takes f32"), std::string::npos) << e.what();
+  }
+}
 
 TEST(Graph, LayersNameARegisteredOp) {
   const std::vector<std::string> ops = nn::registered_ops();

@@ -39,6 +39,13 @@ struct HostTensor {
 //                   statistics folded into a per-channel scale and shift); out has x's shape
 //   concat          along `axis`
 //   maxpool, avgpool  `pool`
+//   maxpool_indices x -> u32 flat input index of each window's maximum (`pool`;
+//                   attribute `column_major` 1: ONNX storage_order 1)
+//   max_unpool      x f32, indices u32 (of the default unpooled shape, from `pool`)
+//                   -> zeros with x at the indices; attribute `output_shape` (the
+//                   full shape) zero-pads that at the end of each axis (ONNX)
+//   argmax          x -> u32 index of the first maximum along `axis` (attribute
+//                   `keepdims`, default 1)
 //   global_avgpool  [N, C, spatial...] -> [N, C, 1...]
 //   softmax         over `axis`, `log` for log_softmax
 //   transpose       output dim i is input dim perm[i]
@@ -75,7 +82,8 @@ UMWELT_API std::vector<std::string> registered_ops();
 // output names are each unique.
 class UMWELT_API Graph {
  public:
-  ValueId input(const std::string& name, Shape shape);
+  // `dtype`: f32, or u32 / i32 for an input of indices or labels (device runs only).
+  ValueId input(const std::string& name, Shape shape, DType dtype = DType::f32);
   ValueId constant(const std::string& name, HostTensor value);
   // Same elements as `source`, another shape (no copy).
   ValueId reshape(ValueId source, Shape shape);
@@ -103,7 +111,7 @@ class UMWELT_API Graph {
     int producer = -1;       // layer index, -1 for inputs and constants
     int constant = -1;       // index into constants_
     bool batched = false;    // dim 0 is the batch dimension
-    DType dtype = DType::f32;  // inputs and constants are f32; a layer's output as its op says
+    DType dtype = DType::f32;  // constants are f32; an input as declared; a layer's output as its op says
   };
   const std::vector<Value>& values() const { return values_; }
   const std::vector<Layer>& layers() const { return layers_; }
@@ -183,10 +191,11 @@ class UMWELT_API Network {
  public:
   Network(Context& ctx, Graph graph);
 
-  // On the device. `inputs` names every graph input with a contiguous f32 tensor
-  // of this context, of the graph's shape (dim 0 of the first one: the batch N).
-  // For each graph output `name`: when `outputs[name]` holds a tensor (contiguous
-  // f32 of this context, the output's shape at batch N, not overlapping an input or
+  // On the device. `inputs` names every graph input with a contiguous tensor of
+  // this context, of the input's dtype (f32 unless declared otherwise) and the
+  // graph's shape (dim 0 of the first one: the batch N). For each graph output
+  // `name`: when `outputs[name]` holds a tensor (contiguous, of the output's dtype
+  // and this context, the output's shape at batch N, not overlapping an input or
   // another output) the result is written there; otherwise a new tensor is
   // allocated and stored in `outputs[name]` — the caller's, valid as long as it is
   // held (later runs do not touch it). Inputs and outputs are copied to and from the
@@ -199,7 +208,7 @@ class UMWELT_API Network {
   Event run(const std::map<std::string, Tensor>& inputs, std::map<std::string, Tensor>& outputs);
 
   // On the host: `inputs` one per graph input, in order; returns the outputs in
-  // graph order. Uploads straight into the arena and downloads straight from it
+  // graph order. Every input and output must be f32 (u32 ones: use the device run). Uploads straight into the arena and downloads straight from it
   // (blocking), and otherwise runs exactly as the device overload.
   std::vector<HostTensor> run(const std::vector<HostTensor>& inputs);
 

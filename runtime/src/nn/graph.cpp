@@ -21,13 +21,14 @@ ValueId Graph::new_value(const std::string& name, Shape shape) {
   return values_.size() - 1;
 }
 
-ValueId Graph::input(const std::string& name, Shape shape) {
+ValueId Graph::input(const std::string& name, Shape shape, DType dtype) {
   if (!layers_.empty()) fail(name, "inputs must be declared before the first layer");
   if (checked_numel(shape) == 0) fail(name, "input shape " + to_string(shape) + " has a zero dimension");
   for (ValueId v : inputs_)
     if (values_[v].name == name) fail(name, "a graph input of this name exists already");
   const ValueId id = new_value(name, std::move(shape));
   values_[id].batched = inputs_.empty() && !values_[id].shape.empty();  // the first input carries the batch
+  values_[id].dtype = dtype;
   inputs_.push_back(id);
   return id;
 }

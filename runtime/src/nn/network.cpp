@@ -200,6 +200,9 @@ std::vector<HostTensor> Network::run(const std::vector<HostTensor>& inputs) {
   std::size_t batch = graph_.declared_batch();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const std::string what = "network input " + std::to_string(i) + " `" + graph_.values()[ids[i]].name + "`";
+    if (graph_.dtype(ids[i]) != DType::f32)
+      fail(what, "is " + std::string(to_string(graph_.dtype(ids[i]))) +
+                     "; host runs take f32 only: run the network on device tensors (Network::run(inputs, outputs))");
     const std::size_t b = check_input_shape(i, inputs[i].shape, what);
     if (i == 0) batch = b;
     if (inputs[i].data.size() != checked_numel(inputs[i].shape))
@@ -286,7 +289,7 @@ Event Network::run(const std::map<std::string, Tensor>& inputs, std::map<std::st
     const std::string what = "network input `" + name + "`";
     const auto it = inputs.find(name);
     if (it == inputs.end()) fail(what, "is missing (the model's inputs: " + input_names() + ")");
-    check_tensor(it->second, what, DType::f32);
+    check_tensor(it->second, what, graph_.dtype(ids[i]));
     const std::size_t b = check_input_shape(i, it->second.shape(), what);
     if (i == 0) batch = b;
     in[i] = it->second;

@@ -13,6 +13,9 @@
   X(concat)              \
   X(maxpool)             \
   X(avgpool)             \
+  X(maxpool_indices)     \
+  X(max_unpool)          \
+  X(argmax)              \
   X(global_avgpool)      \
   X(softmax)             \
   X(transpose)
