@@ -3,6 +3,6 @@
 # One file per op family in ops/, each with its support-table rows (listed in importer.hpp).
 add_library(umwelt_onnx SHARED onnx_import.cpp tensor_proto.cpp
   ops/activation.cpp ops/batch_norm.cpp ops/binary.cpp ops/concat.cpp ops/constant.cpp ops/conv.cpp ops/gemm.cpp
-  ops/pool.cpp ops/shape.cpp ops/softmax.cpp ops/transpose.cpp)
+  ops/pool.cpp ops/reduce.cpp ops/shape.cpp ops/softmax.cpp ops/transpose.cpp)
 umwelt_component(umwelt_onnx onnx)
 target_link_libraries(umwelt_onnx PUBLIC umwelt::umwelt PRIVATE onnx_proto protobuf::libprotobuf umwelt_warnings)

@@ -22,11 +22,13 @@
 #define UMWELT_ONNX_OPS(X) \
   X(Conv)                  \
   X(MaxPool)               \
+  X(MaxUnpool)             \
   X(AveragePool)           \
   X(GlobalAveragePool)     \
   X(PRelu)                 \
   X(Softmax)               \
   X(LogSoftmax)            \
+  X(ArgMax)                \
   X(Relu)                  \
   X(LeakyRelu)             \
   X(Gemm)                  \

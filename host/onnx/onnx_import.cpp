@@ -27,11 +27,19 @@ const std::vector<const OpEntry*>& op_entries() {
   return table;
 }
 
+// The graph's element type of an ONNX one: FLOAT is f32; INT64 (indices) is u32
+// inside the graph (every index a kernel makes or takes is below 2^32).
+DType to_dtype(const ::onnx::TypeProto& type, const std::string& name, const Importer& im) {
+  if (!type.has_tensor_type()) im.fail("graph value `" + name + "` is not a tensor");
+  const int t = type.tensor_type().elem_type();
+  if (t == ::onnx::TensorProto_DataType_FLOAT) return DType::f32;
+  if (t == ::onnx::TensorProto_DataType_INT64) return DType::u32;
+  im.fail("graph value `" + name + "` has dtype " + dtype_name(t) + "; only FLOAT and INT64 (as u32) are supported");
+}
+
 Shape to_shape(const ::onnx::TypeProto& type, const std::string& name, std::size_t batch, const Importer& im) {
   if (!type.has_tensor_type()) im.fail("graph value `" + name + "` is not a tensor");
   const auto& t = type.tensor_type();
-  if (t.elem_type() != ::onnx::TensorProto_DataType_FLOAT)
-    im.fail("graph value `" + name + "` has dtype " + dtype_name(t.elem_type()) + "; only FLOAT is supported");
   if (!t.has_shape()) im.fail("graph value `" + name + "` has no shape");
   Shape s;
   for (int d = 0; d < t.shape().dim_size(); ++d) {
@@ -63,7 +71,19 @@ void Importer::run(const ::onnx::ModelProto& model) {
   for (const auto& t : g.initializer()) consts_[t.name()] = decode(t, what_ + ": initializer `" + t.name() + "`");
   for (const auto& i : g.input()) {
     if (consts_.count(i.name())) continue;  // an initializer listed as input (IR < 4)
-    env_[i.name()] = graph.input(i.name(), to_shape(i.type(), i.name(), options_.batch, *this));
+    if (auto c = options_.constant_inputs.find(i.name()); c != options_.constant_inputs.end()) {
+      // Fixed by the caller: an INT64 constant, as an initializer would be.
+      if (!i.type().has_tensor_type() || i.type().tensor_type().elem_type() != ::onnx::TensorProto_DataType_INT64)
+        fail("graph input `" + i.name() + "` is given as a constant but is not INT64");
+      DecodedTensor d;
+      d.dtype = ::onnx::TensorProto_DataType_INT64;
+      d.shape = {c->second.size()};
+      d.i64 = c->second;
+      consts_[i.name()] = std::move(d);
+      continue;
+    }
+    env_[i.name()] = graph.input(i.name(), to_shape(i.type(), i.name(), options_.batch, *this),
+                                 to_dtype(i.type(), i.name(), *this));
   }
   for (const auto& n : g.node()) {
     node_ = &n;
@@ -99,6 +119,11 @@ void Importer::run(const ::onnx::ModelProto& model) {
     } else {
       fail("graph output `" + o.name() + "` is not produced as a FLOAT tensor by any node");
     }
+    // INT64 outputs (indices) are the graph's u32 values; FLOAT ones f32.
+    const DType declared_type = to_dtype(o.type(), o.name(), *this);
+    if (declared_type != graph.dtype(v))
+      fail("graph output `" + o.name() + "` is declared " +
+           dtype_name(o.type().tensor_type().elem_type()) + " but computes " + std::string(to_string(graph.dtype(v))));
     // A declared static shape must agree with the inferred one.
     if (o.type().has_tensor_type() && o.type().tensor_type().has_shape()) {
       const auto& ds = o.type().tensor_type().shape();

@@ -136,4 +136,18 @@ nn::HostTensor load_tensor(const std::string& path) {
   return parse_tensor(bytes.data(), bytes.size(), path);
 }
 
+IntTensor parse_int_tensor(const void* data, std::size_t bytes, const std::string& what) {
+  ::onnx::TensorProto t;
+  if (bytes > static_cast<std::size_t>(std::numeric_limits<int>::max()) || !t.ParseFromArray(data, static_cast<int>(bytes)))
+    fail(what, "not a valid serialized onnx.TensorProto");
+  DecodedTensor d = decode(t, what);
+  if (d.dtype == ::onnx::TensorProto_DataType_FLOAT) fail(what, "has dtype FLOAT, not an integer type");
+  return {d.shape, std::move(d.i64)};
+}
+
+IntTensor load_int_tensor(const std::string& path) {
+  const std::string bytes = read_file(path);
+  return parse_int_tensor(bytes.data(), bytes.size(), path);
+}
+
 }  // namespace umwelt::onnx

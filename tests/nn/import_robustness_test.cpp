@@ -168,8 +168,15 @@ TEST(OnnxImport, UnsupportedThingsNameNodeOpAndAttribute) {
   EXPECT_NE(import_error(m).find("attribute `frobnicate` is not supported"), std::string::npos) << import_error(m);
   m = conv_model();
   m.mutable_graph()->mutable_input(0)->mutable_type()->mutable_tensor_type()->set_elem_type(
+      ::onnx::TensorProto_DataType_INT32);
+  EXPECT_NE(import_error(m).find("dtype INT32; only FLOAT and INT64 (as u32) are supported"), std::string::npos)
+      << import_error(m);
+  // INT64 is a u32 value, which Conv does not take.
+  m = conv_model();
+  m.mutable_graph()->mutable_input(0)->mutable_type()->mutable_tensor_type()->set_elem_type(
       ::onnx::TensorProto_DataType_INT64);
-  EXPECT_NE(import_error(m).find("dtype INT64"), std::string::npos) << import_error(m);
+  EXPECT_NE(import_error(m).find("(Conv): layer `conv0`: operand 0 is u32; `conv` takes f32 there"), std::string::npos)
+      << import_error(m);
   m = conv_model();
   m.mutable_opset_import(0)->set_version(18);
   EXPECT_NE(import_error(m).find("opset 18"), std::string::npos) << import_error(m);

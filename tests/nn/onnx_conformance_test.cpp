@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -36,6 +37,23 @@ const std::map<std::string, std::string> kKnownUnclaimed = {
     {"test_dropout_default_mask_ratio", "mask output"},
     {"test_dropout_random_old", "training (is_test 0)"},
 };
+
+// Cases whose graph inputs named here carry a shape the graph needs as a
+// constant: the test binds them to their test-data values at import
+// (ImportOptions::constant_inputs); the other inputs are fed as usual.
+const std::map<std::string, std::vector<std::string>> kConstantInputs = {
+    {"test_maxunpool_export_with_output_shape", {"output_shape"}},
+};
+
+// Cases of the integer ops (u32 inside the graph, INT64 in the files) that must
+// be claimed and pass; select_last_index = 1 must be rejected.
+const std::vector<std::string> kIntegerCases = {
+    "test_maxpool_with_argmax_2d_precomputed_pads",  "test_maxpool_with_argmax_2d_precomputed_strides",
+    "test_maxunpool_export_with_output_shape",       "test_maxunpool_export_without_output_shape",
+    "test_argmax_default_axis_example",              "test_argmax_default_axis_random",
+    "test_argmax_keepdims_example",                  "test_argmax_keepdims_random",
+    "test_argmax_negative_axis_keepdims_example",    "test_argmax_negative_axis_keepdims_random",
+    "test_argmax_no_keepdims_example",               "test_argmax_no_keepdims_random"};
 
 struct Case {
   fs::path dir;
@@ -98,7 +116,71 @@ std::string compare(const nn::HostTensor& got, const nn::HostTensor& want) {
   return "";
 }
 
-class OnnxConformance : public BackendTest {};
+// The graph input names of a model file in order, initializers excluded.
+std::vector<std::string> model_inputs(const fs::path& model) {
+  std::ifstream f(model, std::ios::binary);
+  ::onnx::ModelProto m;
+  std::vector<std::string> out;
+  if (!m.ParseFromIstream(&f)) return out;
+  std::set<std::string> inits;
+  for (const auto& t : m.graph().initializer()) inits.insert(t.name());
+  for (const auto& v : m.graph().input())
+    if (!inits.count(v.name())) out.push_back(v.name());
+  return out;
+}
+
+// Integer outputs against the INT64 expected values: equal.
+std::string compare_ints(const std::vector<std::uint32_t>& got, const Shape& shape, const onnx::IntTensor& want) {
+  if (shape != want.shape) return "shape " + to_string(shape) + " != expected " + to_string(want.shape);
+  for (std::size_t i = 0; i < got.size(); ++i)
+    if (std::int64_t(got[i]) != want.data[i])
+      return "element " + std::to_string(i) + ": " + std::to_string(got[i]) + " != expected " +
+             std::to_string(want.data[i]);
+  return "";
+}
+
+class OnnxConformance : public BackendTest {
+ protected:
+  // One test data set through the device run (Network::run on tensors), for
+  // graphs with integer inputs or outputs: u32 inputs uploaded from the INT64
+  // files, u32 outputs downloaded and compared with them exactly.
+  std::vector<std::string> run_on_device(nn::Network& net, const std::vector<fs::path>& in_files,
+                                         const std::vector<fs::path>& out_files) {
+    const nn::Graph& g = net.graph();
+    std::map<std::string, Tensor> inputs, outputs;
+    std::vector<std::string> diffs;
+    if (in_files.size() != g.inputs().size()) return {"test data has " + std::to_string(in_files.size()) + " inputs"};
+    for (std::size_t i = 0; i < g.inputs().size(); ++i) {
+      const nn::ValueId v = g.inputs()[i];
+      Tensor t;
+      if (g.dtype(v) == DType::u32) {
+        const onnx::IntTensor x = onnx::load_int_tensor(in_files[i].string());
+        std::vector<std::uint32_t> u(x.data.begin(), x.data.end());
+        t = ctx().tensor(DType::u32, x.shape);
+        t.upload(u);
+      } else {
+        const nn::HostTensor x = onnx::load_tensor(in_files[i].string());
+        t = ctx().tensor(DType::f32, x.shape);
+        t.upload(x.data);
+      }
+      inputs[g.values()[v].name] = t;
+    }
+    net.run(inputs, outputs);
+    if (out_files.size() != g.outputs().size()) return {"test data has " + std::to_string(out_files.size()) + " outputs"};
+    for (std::size_t o = 0; o < g.outputs().size(); ++o) {
+      const auto& [v, name] = g.outputs()[o];
+      const Tensor& t = outputs.at(name);
+      std::string diff;
+      if (g.dtype(v) == DType::u32) {
+        diff = compare_ints(t.download<std::uint32_t>(), t.shape(), onnx::load_int_tensor(out_files[o].string()));
+      } else {
+        diff = compare({t.shape(), t.download<float>()}, onnx::load_tensor(out_files[o].string()));
+      }
+      diffs.push_back(diff);
+    }
+    return diffs;
+  }
+};
 
 TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
   const auto cases = all_cases();
@@ -107,8 +189,21 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
   std::set<std::string> claimed;
   for (const Case& c : cases) {
     onnx::Model model;
+    const std::string base = c.dir.filename().string();
+    // Inputs bound as constants, from the first test data set; their files are not fed.
+    std::set<std::size_t> bound;
+    onnx::ImportOptions options;
+    if (auto b = kConstantInputs.find(base); b != kConstantInputs.end()) {
+      const auto names = model_inputs(c.dir / "model.onnx");
+      const auto files = sorted_files(c.dir / "test_data_set_0", "input_");
+      for (std::size_t i = 0; i < names.size() && i < files.size(); ++i)
+        if (std::find(b->second.begin(), b->second.end(), names[i]) != b->second.end()) {
+          options.constant_inputs[names[i]] = onnx::load_int_tensor(files[i].string()).data;
+          bound.insert(i);
+        }
+    }
     try {
-      model = onnx::load_model((c.dir / "model.onnx").string());
+      model = onnx::load_model((c.dir / "model.onnx").string(), options);
     } catch (const Error& e) {
       ++rejected;
       const std::string msg = e.what();
@@ -125,9 +220,26 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
       bool ok = true;
       for (const auto& e : fs::directory_iterator(c.dir)) {
         if (!e.is_directory() || e.path().filename().string().rfind("test_data_set_", 0) != 0) continue;
+        std::vector<fs::path> in_files;
+        const auto all_in = sorted_files(e.path(), "input_");
+        for (std::size_t i = 0; i < all_in.size(); ++i)
+          if (!bound.count(i)) in_files.push_back(all_in[i]);
+        const auto out_files = sorted_files(e.path(), "output_");
+        bool integer = false;
+        for (nn::ValueId v : net.graph().inputs()) integer = integer || net.graph().dtype(v) != DType::f32;
+        for (const auto& o : net.graph().outputs()) integer = integer || net.graph().dtype(o.first) != DType::f32;
+        if (integer) {
+          const auto diffs = run_on_device(net, in_files, out_files);
+          for (std::size_t o = 0; o < diffs.size(); ++o)
+            if (!diffs[o].empty()) {
+              ok = false;
+              ADD_FAILURE() << c.name << " " << e.path().filename().string() << " output " << o << ": " << diffs[o];
+            }
+          continue;
+        }
         std::vector<nn::HostTensor> inputs, want;
-        for (const auto& p : sorted_files(e.path(), "input_")) inputs.push_back(onnx::load_tensor(p.string()));
-        for (const auto& p : sorted_files(e.path(), "output_")) want.push_back(onnx::load_tensor(p.string()));
+        for (const auto& p : in_files) inputs.push_back(onnx::load_tensor(p.string()));
+        for (const auto& p : out_files) want.push_back(onnx::load_tensor(p.string()));
         const auto got = net.run(inputs);
         ASSERT_EQ(got.size(), want.size()) << c.name;
         for (std::size_t o = 0; o < got.size(); ++o) {
@@ -153,6 +265,11 @@ TEST_P(OnnxConformance, TestdataCasesPassOrAreRejected) {
                            "test_logsoftmax_default_axis", "test_PReLU_3d", "test_globalaveragepool", "test_matmul_4d",
                            "test_transpose_default", "test_Linear_no_bias"})
     EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
+  for (const std::string& must : kIntegerCases) EXPECT_TRUE(claimed.count(must)) << must << " must be claimed";
+  for (const std::string& name : kIntegerCases) {
+    if (name.rfind("test_argmax_", 0) != 0) continue;
+    EXPECT_FALSE(claimed.count(name + "_select_last_index")) << name << "_select_last_index must be rejected";
+  }
 }
 
 UMWELT_INSTANTIATE_BACKENDS(OnnxConformance);

@@ -4,6 +4,7 @@
 // docs/ONNX.md); anything outside it is an Error(invalid_argument) naming the
 // node, its op and the attribute or input at fault.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,10 @@ constexpr int kMaxOpset = 17;
 
 struct ImportOptions {
   std::size_t batch = 1;  // used for a symbolic (named) first input dimension
+  // Graph inputs fixed at import as 1-D INT64 constants (a shape input such as
+  // MaxUnpool's output_shape, which the graph needs before it runs): they are not
+  // inputs of the imported graph.
+  std::map<std::string, std::vector<std::int64_t>> constant_inputs;
 };
 
 struct Model {
@@ -41,5 +46,14 @@ UMWELT_API Model load_model(const std::string& path, const ImportOptions& option
 // A serialized onnx.TensorProto (the test_data_set_*/*.pb files) as f32.
 UMWELT_API nn::HostTensor parse_tensor(const void* data, std::size_t bytes, const std::string& what);
 UMWELT_API nn::HostTensor load_tensor(const std::string& path);
+
+// An integer tensor (INT64, or INT32 / BOOL widened), C order: the expected
+// indices of the test data and integer inputs.
+struct IntTensor {
+  Shape shape;
+  std::vector<std::int64_t> data;
+};
+UMWELT_API IntTensor parse_int_tensor(const void* data, std::size_t bytes, const std::string& what);
+UMWELT_API IntTensor load_int_tensor(const std::string& path);
 
 }  // namespace umwelt::onnx
