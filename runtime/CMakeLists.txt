@@ -34,7 +34,8 @@ add_library(umwelt SHARED
   src/nn/ops/softmax.cpp
   src/nn/ops/slice.cpp
   src/nn/ops/transpose.cpp
-  src/nn/ops/unary.cpp)
+  src/nn/ops/unary.cpp
+  src/nn/ops/unpool.cpp)
 add_library(umwelt::umwelt ALIAS umwelt)
 # Hidden by default: the ABI is what the public headers mark UMWELT_API (umwelt/export.hpp).
 set_target_properties(umwelt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
@@ -70,6 +71,10 @@ umwelt_add_family(conv_transpose ENTRY conv_transpose PARAMS ConvTransposeParams
 umwelt_add_family(pool3d
   ENTRY pool3d PARAMS Pool3dParams BUFFERS in out
   ENTRY global_avgpool PARAMS GlobalPoolParams BUFFERS in out)
+umwelt_add_family(unpool
+  ENTRY maxpool_indices PARAMS MaxPoolIndicesParams BUFFERS in out idx
+  ENTRY unpool_claim PARAMS UnpoolParams BUFFERS idx claim
+  ENTRY unpool_gather PARAMS UnpoolParams BUFFERS in out)
 umwelt_add_family(gemm
   ENTRY gemm_tiled PARAMS GemmParams BUFFERS a b c out
   ENTRY gemm_small PARAMS GemmParams BUFFERS a b c out)

@@ -23,11 +23,13 @@
   X(Conv)                  \
   X(ConvTranspose)         \
   X(MaxPool)               \
+  X(MaxUnpool)             \
   X(AveragePool)           \
   X(GlobalAveragePool)     \
   X(PRelu)                 \
   X(Softmax)               \
   X(LogSoftmax)            \
+  X(ArgMax)                \
   X(Relu)                  \
   X(LeakyRelu)             \
   X(Sigmoid)               \

@@ -19,4 +19,5 @@
 #include "umwelt/raycast.hpp"
 #include "umwelt/resize.hpp"
 #include "umwelt/tensor.hpp"
+#include "umwelt/unpool.hpp"
 #include "umwelt/version.hpp"
