@@ -625,6 +625,8 @@ inline ResizeRef resize(const std::vector<float>& x, const Dims& xs, const Dims&
     r.out[i] = v;
     r.bound[i] = mag * (2 * (delta[0] + delta[1] + delta[2]) + 16 * eps);
   }
+  return r;
+}
 
 // Local response normalisation across the channels of a contiguous
 // [N, C, inner] tensor, in double: out = x / (bias + alpha / size * S)^beta with
