@@ -91,6 +91,29 @@ class DarkFcn(nn.Module):
 
 
 # ---- cnns-fcn (Figure 5.15, left) ----------------------------------------------------
+class _Lrn(torch.autograd.Function):
+    """Local response normalisation exported as ONNX's LRN (tracing F.local_response_norm
+    would record its decomposition: pads, an average pool, reshapes)."""
+
+    @staticmethod
+    def forward(ctx, x, size, alpha, beta, k):
+        return F.local_response_norm(x, size, alpha, beta, k)
+
+    @staticmethod
+    def symbolic(g, x, size, alpha, beta, k):
+        return g.op("LRN", x, size_i=size, alpha_f=alpha, beta_f=beta, bias_f=k)
+
+
+class Lrn(nn.Module):
+    def __init__(self, size, alpha, beta, k):
+        super().__init__()
+        self.args = (size, alpha, beta, k)
+
+    def forward(self, x):
+        return _Lrn.apply(x, *self.args)
+
+
+
 class CnnsFcn(nn.Module):
     """VGG-CNN-S convolutionalised (Chatfield et al.): conv1 7/2, LRN, pool1 2/2, conv2 5,
     pool2 2/2, conv3-5 3, pool5 3/3, convfc6 6x6 x 4096, convfc7 1x1 x 4096, ninfc7, and
@@ -102,7 +125,7 @@ class CnnsFcn(nn.Module):
     def __init__(self, classes=8):
         super().__init__()
         self.conv1 = nn.Sequential(nn.Conv2d(3, 96, 7, 2), nn.ReLU())
-        self.norm1 = nn.LocalResponseNorm(5, alpha=5e-4, beta=0.75, k=2.0)
+        self.norm1 = Lrn(5, 5e-4, 0.75, 2.0)
         self.pool1 = nn.MaxPool2d(2, 2)
         self.conv2 = nn.Sequential(nn.Conv2d(96, 256, 5, 1, 2), nn.ReLU(), nn.MaxPool2d(2, 2))
         self.conv3_5 = nn.Sequential(*[m for c in (256, 512, 512) for m in (nn.Conv2d(c, 512, 3, 1, 1), nn.ReLU())])
@@ -279,7 +302,7 @@ def build(name):
 
 def images(name, seed):
     """A batch of camera-like inputs, normalised: smooth colour gradients, a few
-    rectangles and noise, about zero mean and unit variance per channel."""
+    rectangles and noise, about zero mean and unit variance per channel, quantised."""
     _, h, w, batch = MODELS[name]
     rng = np.random.default_rng(seed)
     y, x = np.meshgrid(np.linspace(0, 1, h), np.linspace(0, 1, w), indexing="ij")
@@ -293,7 +316,9 @@ def images(name, seed):
                 img[y0:y0 + rng.integers(4, h // 3), x0:x0 + rng.integers(4, w // 3)] += rng.uniform(-1, 1)
             img += rng.normal(0, 0.1, img.shape)
             out[n, c] = (img - img.mean()) / (img.std() + 1e-6)
-    return out
+    # Quantised like an 8-bit camera's pixels (steps of 1/64): equal pixels tie exactly,
+    # distinct ones differ far beyond rounding, so the first max pools pick one element.
+    return np.round(out * 64) / 64
 
 
 # ---- export ---------------------------------------------------------------------------

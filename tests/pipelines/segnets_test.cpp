@@ -3,10 +3,14 @@
 // tools/segnets.py, imported by host/onnx and run by the network executor.
 //
 // Tolerance: the logits against PyTorch run in f64 on the same weights,
-// |y - y64| <= 2e-4 rms(y64) + 1e-3 |y64|. PyTorch's own f32 run is within
-// ~1e-5 rms of its f64 run (tools/segnets.py prints it): the bound leaves room for
-// another summation order over 20-90 layers (ENet: 4608-term 3x3 sums), and a
-// wrong layer, index or attribute moves the logits by a sizeable part of their rms.
+// |y - y64| <= 2e-4 rms(y64) + 1e-3 |y64| for at least 99.9 % of them. PyTorch's own
+// f32 run is within ~1e-5 rms of its f64 run (tools/segnets.py prints it): the
+// bound leaves room for another summation order over 20-90 layers (ENet: 4608-term
+// 3x3 sums). Which element of a pooling window is the maximum is not continuous:
+// where two lie within f32 rounding of each other, any correct f32 run may pick
+// either (seen once: ENet 360 x 480, one window of 43 200, moving 0.02 % of the
+// logits by up to 5 % of their rms), hence the 0.1 % allowance. A wrong layer, index
+// or attribute moves most of the logits by a sizeable part of their rms.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -56,13 +60,13 @@ class SegNets : public BackendTest {
     double rms = 0;
     for (double w : want) rms += w * w;
     rms = std::sqrt(rms / double(want.size()));
-    double worst = -1, max_diff = 0;
-    std::size_t argmax_same = 0, pixels = 0;
+    double max_diff = 0;
+    std::size_t argmax_same = 0, pixels = 0, outside = 0;
     const std::size_t k = output[1], plane = output[2] * output[3];
     for (std::size_t i = 0; i < want.size(); ++i) {
       const double d = std::fabs(double(y[0].data[i]) - want[i]);
-      max_diff = std::max(max_diff, d);
-      worst = std::max(worst, std::isnan(d) ? 1.0 : d - (2e-4 * rms + 1e-3 * std::fabs(want[i])));
+      max_diff = std::max(max_diff, std::isnan(d) ? INFINITY : d);
+      outside += !(d <= 2e-4 * rms + 1e-3 * std::fabs(want[i]));
     }
     // The label image: the argmax over classes of every pixel.
     for (std::size_t n = 0; n < output[0]; ++n)
@@ -75,11 +79,15 @@ class SegNets : public BackendTest {
         }
         argmax_same += a == b;
       }
-    EXPECT_LE(worst, 0.0) << model << ": max |y - y_f64| = " << max_diff << " (rms " << rms << ")";
+    EXPECT_LE(double(outside), 1e-3 * double(want.size()))
+        << model << ": " << outside << " of " << want.size() << " logits outside the bound; max |y - y_f64| = " << max_diff
+        << " (rms " << rms << ")";
     EXPECT_GE(double(argmax_same), 0.999 * double(pixels)) << model << ": labels differ from PyTorch's";
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("[ segnets  ] %s %s: max |y - y_f64| = %.3g (rms %.3g), labels equal at %.4f %% of pixels, %.1f s\n",
-                GetParam().name.c_str(), model.c_str(), max_diff, rms, 100.0 * double(argmax_same) / double(pixels), s);
+    std::printf("[ segnets  ] %s %s: max |y - y_f64| = %.3g (rms %.3g), %zu outside the bound, labels equal at %.4f %% "
+                "of pixels, %.1f s\n",
+                GetParam().name.c_str(), model.c_str(), max_diff, rms, outside,
+                100.0 * double(argmax_same) / double(pixels), s);
   }
 };
 

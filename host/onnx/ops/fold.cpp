@@ -1,5 +1,5 @@
 // Shape arithmetic folded at load: Shape, Gather, Slice, Squeeze, Unsqueeze,
-// Concat, Cast, ConstantOfShape and Add/Mul/Div/Floor evaluated on the host
+// Concat, Cast, ConstantOfShape, Add/Mul/Div/Floor and integer Reshape/Transpose evaluated on the host
 // when their inputs are known at load (shapes are static, dim 0 of an input is
 // ImportOptions::batch), so what PyTorch emits around `F.interpolate(size=...)`
 // and `x.view(x.size(0), -1)` becomes Resize's sizes and Reshape's shape.
@@ -132,7 +132,7 @@ Val slice(Importer& im, Val x) {
 }
 
 const std::set<std::string> kFoldable = {"Shape", "Gather", "Slice", "Squeeze", "Unsqueeze", "Concat", "Cast",
-                                         "ConstantOfShape", "Add", "Mul", "Div", "Floor"};
+                                         "ConstantOfShape", "Add", "Mul", "Div", "Floor", "Reshape", "Transpose"};
 
 }  // namespace
 
@@ -163,6 +163,9 @@ bool fold_at_load(Importer& im, const NodeProto& n) {
     if (n.input(i).empty()) continue;
     const DecodedTensor* t = im.load_constant(i);
     if (!t) return false;
+    // Reshape and Transpose of weights stay their builders' business (views, or a
+    // fold there); here only the integer tensors of shape arithmetic.
+    if (i == 0 && (op == "Reshape" || op == "Transpose") && t->dtype == kFloat) return false;
     in.push_back(from(*t));
   }
   if (in.empty()) return false;
@@ -240,6 +243,50 @@ bool fold_at_load(Importer& im, const NodeProto& n) {
       out.is_float = v.is_float;
     }
     out.v.assign(numel(out.shape), value);
+  } else if (op == "Reshape") {
+    // PyTorch's F.pad computes its pads this way (ConstantOfShape, Concat, Reshape,
+    // Slice, Transpose, Reshape, Cast).
+    out = in.at(0);
+    const std::vector<std::int64_t> dims = ints(in.at(1));
+    Shape s;
+    std::size_t known = 1;
+    int infer = -1;
+    for (std::size_t d = 0; d < dims.size(); ++d) {
+      std::int64_t v = dims[d];
+      if (v == 0 && im.attr_int("allowzero", 0) == 0) v = d < in[0].shape.size() ? std::int64_t(in[0].shape[d]) : 0;
+      if (v == -1) {
+        if (infer >= 0) im.fail("more than one -1 in the shape");
+        infer = int(d);
+        s.push_back(1);
+        continue;
+      }
+      if (v < 0) im.fail("shape value " + std::to_string(v) + " is not supported");
+      s.push_back(std::size_t(v));
+      known *= std::size_t(v);
+    }
+    if (infer >= 0) s[std::size_t(infer)] = known ? out.v.size() / known : 0;
+    if (numel(s) != out.v.size()) im.fail("cannot reshape " + to_string(out.shape) + " to " + to_string(s));
+    out.shape = s;
+  } else if (op == "Transpose") {
+    const Val& x = in.at(0);
+    const std::size_t r = x.shape.size();
+    std::vector<std::int64_t> perm = im.attr_ints("perm");
+    if (perm.empty())
+      for (std::size_t d = 0; d < r; ++d) perm.push_back(std::int64_t(r - 1 - d));
+    if (perm.size() != r) im.fail("attribute `perm` does not match the rank");
+    out.is_float = x.is_float;
+    for (std::int64_t p : perm) out.shape.push_back(x.shape.at(std::size_t(p)));
+    std::vector<std::size_t> stride(r, 1);
+    for (std::size_t d = r; d-- > 1;) stride[d - 1] = stride[d] * x.shape[d];
+    out.v.resize(x.v.size());
+    for (std::size_t i = 0; i < out.v.size(); ++i) {
+      std::size_t rest = i, at = 0;
+      for (std::size_t d = r; d-- > 0;) {
+        at += rest % out.shape[d] * stride[std::size_t(perm[d])];
+        rest /= out.shape[d];
+      }
+      out.v[i] = x.v[at];
+    }
   } else if (op == "Floor") {
     out = in.at(0);
     for (double& d : out.v) d = std::floor(d);
