@@ -19,6 +19,10 @@ target_include_directories(umwelt_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 # `umwelt simulate aerial|lz`: the scene/sensor simulator (host/sim).
 target_sources(umwelt_cli PRIVATE commands/simulate.cpp)
 target_link_libraries(umwelt_cli PRIVATE umwelt_sim)
+# `umwelt segment MODEL IMAGE`: a segmentation network on a camera image (pictures through host/sim).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+target_sources(umwelt_cli PRIVATE commands/segment.cpp)
+target_link_libraries(umwelt_cli PRIVATE opencv_imgproc)
 # `umwelt map RECORDING`: rays of a recording into a scrolling VoxelGrid + VDB store (pipelines/maps).
 if(TARGET umwelt_maps)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)

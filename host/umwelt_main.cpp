@@ -19,6 +19,8 @@ commands:
   demo [--size N]  run the same kernels on every backend and check that they agree
   infer MODEL.onnx --input x.npy [--output y.npy] [--backend B]
                    run an ONNX model on a tensor; print the output shape, a summary and the time
+  segment MODEL.onnx IMAGE [--out DIR] [--labels A,B,...] [--backend B]
+                   semantic segmentation of a camera image: DIR/labels.png, DIR/segmentation.png
   bench MODEL.onnx --batch N [--runs R] [--backend B]
                    latency percentiles of an ONNX model at batch N on every backend (or B)
   simulate aerial|lz|trail|scout [--seed N] [--config FILE.json] [--out DIR] [--scans|--patches|--frames N]
@@ -70,6 +72,7 @@ int main(int argc, char** argv) {
     if (cmd == "demo") return umwelt::cli::demo(args);
     if (cmd == "infer") return umwelt::cli::infer(args);
     if (cmd == "bench") return umwelt::cli::bench(args);
+    if (cmd == "segment") return umwelt::cli::segment(args);
 #if UMWELT_HAVE_MAPS
     if (cmd == "map") return umwelt::cli::map(args);
     if (cmd == "lz") return umwelt::cli::lz(args);

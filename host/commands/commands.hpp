@@ -8,6 +8,7 @@ int info(const std::vector<std::string>& args);
 int devices(const std::vector<std::string>& args);
 int demo(const std::vector<std::string>& args);
 int infer(const std::vector<std::string>& args);
+int segment(const std::vector<std::string>& args);
 int bench(const std::vector<std::string>& args);
 int simulate(const std::vector<std::string>& args);
 int map(const std::vector<std::string>& args);

@@ -24,3 +24,27 @@ foreach(model IN LISTS _segnets)
                          LABELS "pipelines;peer")
   endforeach()
 endforeach()
+
+# `umwelt segment` on a camera image of the trail simulator (any of the models: a
+# network of seeded random weights labels noise, but every step runs): the label
+# image and the picture are written, and bad input is refused naming the cause.
+list(GET _segnets 0 _segment_model)
+set(_segment_dir ${CMAKE_CURRENT_BINARY_DIR}/cli-segment)
+add_test(NAME cli.segment_image COMMAND umwelt_cli simulate trail --seed 3 --frames 1 --out ${_segment_dir}/trail)
+set_tests_properties(cli.segment_image PROPERTIES FIXTURES_SETUP segment_image TIMEOUT 300 LABELS cli)
+add_test(NAME cli.segment COMMAND umwelt_cli segment ${UMWELT_SEGNETS_DIR}/${_segment_model}.opset13.onnx
+         ${_segment_dir}/trail/images/000000.png --out ${_segment_dir} --backend cpu)
+set_tests_properties(cli.segment PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED segment_image TIMEOUT 300
+  LABELS cli PASS_REGULAR_EXPRESSION "640 x 480 -> input [0-9]+ x [0-9]+ -> labels .*wrote .*labels.png and .*segmentation.png")
+add_test(NAME cli.segment_not_an_image COMMAND umwelt_cli segment ${UMWELT_SEGNETS_DIR}/${_segment_model}.opset13.onnx
+         ${UMWELT_SEGNETS_DIR}/manifest.json --out ${_segment_dir})
+set_tests_properties(cli.segment_not_an_image PROPERTIES TIMEOUT 60 LABELS cli
+  PASS_REGULAR_EXPRESSION "manifest.json: not an image OpenCV can read")
+add_test(NAME cli.segment_not_a_segmenter COMMAND umwelt_cli segment ${UMWELT_VOXNET_DIR}/voxnet.opset13.onnx
+         ${_segment_dir}/trail/images/000000.png --out ${_segment_dir})
+set_tests_properties(cli.segment_not_a_segmenter PROPERTIES FIXTURES_REQUIRED "segment_image;voxnet_models" TIMEOUT 60
+  LABELS cli PASS_REGULAR_EXPRESSION "voxnet.opset13.onnx: input \\[1,1,32,32,32\\] is not one RGB image \\[1, 3, H, W\\]")
+add_test(NAME cli.segment_bad_labels COMMAND umwelt_cli segment ${UMWELT_SEGNETS_DIR}/${_segment_model}.opset13.onnx
+         ${_segment_dir}/trail/images/000000.png --labels a,b --out ${_segment_dir})
+set_tests_properties(cli.segment_bad_labels PROPERTIES FIXTURES_REQUIRED segment_image TIMEOUT 120 LABELS cli
+  PASS_REGULAR_EXPRESSION "--labels names 2 classes; the model has [0-9]+")
