@@ -186,12 +186,11 @@ TEST(OnnxImport, UnsupportedThingsNameNodeOpAndAttribute) {
 }
 
 TEST(OnnxImport, ShapeArithmeticOnRunTimeValuesIsRefused) {
-  // Div and Gather fold only on values known at load; on the conv's output they
+  // Floor and Gather fold only on values known at load; on the conv's output they
   // are refused, naming the node; Resize needs its scales at load.
   auto m = conv_model();
-  m.mutable_graph()->mutable_node(1)->set_op_type("Div");
-  m.mutable_graph()->mutable_node(1)->add_input("c");
-  EXPECT_NE(import_error(m).find("node `relu0` (Div): is supported only on values known at load"), std::string::npos)
+  m.mutable_graph()->mutable_node(1)->set_op_type("Floor");
+  EXPECT_NE(import_error(m).find("node `relu0` (Floor): is supported only on values known at load"), std::string::npos)
       << import_error(m);
   m = conv_model();
   auto* r = m.mutable_graph()->mutable_node(1);
