@@ -1,9 +1,15 @@
 # The 2D segmentation networks (tools/segnets.py: ENet, dark-fcn, cnns-fcn, ScoutNet)
-# as ONNX with PyTorch references, generated into the build tree, each model run on
-# every backend against PyTorch (segnets.<model>.<backend>). UMWELT_SEGNETS picks
-# the models (CI's sanitized and cpu-only builds take a subset to keep to time).
+# as ONNX with PyTorch references, generated into the build tree, each model run
+# against PyTorch (segnets.<model>.<backend>). UMWELT_SEGNETS picks the models (CI's
+# sanitized and cpu-only builds take a subset to keep to time); every one runs on
+# cpu, and those of UMWELT_SEGNETS_DEVICE on the device backends too: each network
+# at one size (lavapipe takes ~70 s for dark-fcn at 300 x 300; ENet 512 and dark-fcn
+# 448 are the same layers at another size).
 set(UMWELT_SEGNETS "enet,enet360,darkfcn,darkfcn448,cnnsfcn,scoutnet" CACHE STRING
     "comma-separated models of tools/segnets.py whose tests are built")
+set(UMWELT_SEGNETS_DEVICE "enet360,darkfcn,cnnsfcn,scoutnet" CACHE STRING
+    "the models of UMWELT_SEGNETS that also run on the opencl and vulkan backends")
+string(REPLACE "," ";" _segnets_device "${UMWELT_SEGNETS_DEVICE}")
 set(UMWELT_SEGNETS_DIR ${CMAKE_BINARY_DIR}/segnets)
 string(REPLACE "," ";" _segnets "${UMWELT_SEGNETS}")
 add_custom_command(OUTPUT ${UMWELT_SEGNETS_DIR}/manifest.json
@@ -18,6 +24,9 @@ target_compile_definitions(umwelt_segnets_tests PRIVATE UMWELT_SEGNETS_DIR="${UM
 add_dependencies(umwelt_segnets_tests umwelt_segnets_models)
 foreach(model IN LISTS _segnets)
   foreach(backend IN LISTS compiled_backends)
+    if(NOT backend STREQUAL "cpu" AND NOT model IN_LIST _segnets_device)
+      continue()
+    endif()
     add_test(NAME segnets.${model}.${backend} COMMAND umwelt_segnets_tests
              --gtest_filter=*SegNets.${model}/${backend}_*:*SegNets.${model}/${backend})
     set_tests_properties(segnets.${model}.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 900
