@@ -61,3 +61,16 @@ if(TARGET umwelt_lz AND TARGET umwelt_voxnet_models)
                              UMWELT_BENCH_VENV="${CMAKE_BINARY_DIR}/bench-venv")
   add_dependencies(umwelt_bench_lz umwelt_voxnet_models)
 endif()
+
+# The 2D segmentation networks (tools/segnets.py) per backend against PyTorch, ONNX Runtime
+# (optional: bench/setup-peers) and OpenCV DNN.
+if(TARGET umwelt_segnets_models)
+  find_package(OpenCV REQUIRED COMPONENTS core dnn)
+  add_executable(umwelt_bench_segnets segnets_bench.cpp)
+  target_link_libraries(umwelt_bench_segnets PRIVATE umwelt::umwelt umwelt_onnx opencv_core opencv_dnn umwelt_warnings)
+  target_include_directories(umwelt_bench_segnets SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(umwelt_bench_segnets PRIVATE UMWELT_SEGNETS_DIR="${CMAKE_BINARY_DIR}/segnets"
+                             UMWELT_PYTHON="${UMWELT_PYTHON}" UMWELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             UMWELT_BENCH_VENV="${CMAKE_BINARY_DIR}/bench-venv")
+  add_dependencies(umwelt_bench_segnets umwelt_segnets_models)
+endif()

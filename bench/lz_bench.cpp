@@ -51,25 +51,6 @@ void scan(int k, std::vector<double>& pts, std::vector<double>& org) {
   }
 }
 
-// A peer's median ms at batch 100 (the faster mode) from its JSON lines, or -1; its config line.
-double run_peer(const std::string& cmd, std::string& config) {
-  std::fprintf(stderr, "lz bench: running the peer: %s\n", cmd.c_str());
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return -1;
-  double best = -1;
-  char buf[8192];
-  while (std::fgets(buf, sizeof buf, p)) {
-    const std::string line = buf;
-    if (line.find("\"type\": \"config\"") != std::string::npos) config = line.substr(0, line.size() - 1);
-    if (line.find("\"type\": \"skip\"") != std::string::npos) config = line.substr(0, line.size() - 1);
-    if (line.find("\"type\": \"best\"") == std::string::npos) continue;
-    const auto at = line.find("\"median_ms\": ");
-    if (at != std::string::npos) best = std::atof(line.c_str() + at + 13);
-  }
-  pclose(p);
-  return best;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -84,12 +65,12 @@ int main(int argc, char** argv) {
   std::string torch_config, ort_config;
   double torch_ms = -1, ort_ms = -1;
   if (!std::getenv("UMWELT_BENCH_NO_PEER")) {
-    torch_ms = run_peer(std::string(UMWELT_PYTHON) + " " + UMWELT_SOURCE_DIR + "/tools/bench_torch.py --models " + arch +
+    torch_ms = bench::run_peer(std::string(UMWELT_PYTHON) + " " + UMWELT_SOURCE_DIR + "/tools/bench_torch.py --models " + arch +
                             " --batches 100 --threads " + std::to_string(threads) + " 2>/dev/null",
                         torch_config);
     const std::string venv_python = std::string(UMWELT_BENCH_VENV) + "/bin/python";
     if (access(venv_python.c_str(), X_OK) == 0)
-      ort_ms = run_peer(venv_python + " " + UMWELT_SOURCE_DIR + "/tools/bench_onnx.py " + model + " --batch 100 --threads " +
+      ort_ms = bench::run_peer(venv_python + " " + UMWELT_SOURCE_DIR + "/tools/bench_onnx.py " + model + " --batch 100 --threads " +
                             std::to_string(threads) + " 2>/dev/null",
                         ort_config);
     else

@@ -2,6 +2,7 @@
 // What every benchmark program shares: the devices to run on, one Context per
 // device for the whole run, medians, and the thread count of umwelt and peer.
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -59,6 +60,27 @@ inline double median(std::vector<double> v) {
 inline int threads_from_env(int fallback = 0) {
   if (const char* e = std::getenv("UMWELT_THREADS"); e && std::atoi(e) > 0) return std::atoi(e);
   return fallback > 0 ? fallback : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// Runs a peer script that speaks the JSON lines of tools/bench_torch.py /
+// bench_onnx.py: returns the median ms of its (last) "best" line, or -1, and its
+// "config" (or "skip") line in `config`.
+inline double run_peer(const std::string& cmd, std::string& config) {
+  std::fprintf(stderr, "bench: running the peer: %s\n", cmd.c_str());
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  double best = -1;
+  char buf[8192];
+  while (std::fgets(buf, sizeof buf, p)) {
+    const std::string line = buf;
+    if (line.find("\"type\": \"config\"") != std::string::npos) config = line.substr(0, line.size() - 1);
+    if (line.find("\"type\": \"skip\"") != std::string::npos) config = line.substr(0, line.size() - 1);
+    if (line.find("\"type\": \"best\"") == std::string::npos) continue;
+    const auto at = line.find("\"median_ms\": ");
+    if (at != std::string::npos) best = std::atof(line.c_str() + at + 13);
+  }
+  pclose(p);
+  return best;
 }
 
 }  // namespace umwelt::bench

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """The PyTorch peer for whole networks: forward latency of VoxNet, VoxNet-LZ1 and
-VoxNet-LZ2 (tools/voxnet.py, same weights) at batch 1 and 100, eager and TorchScript
-(freeze + optimize_for_inference), on a pinned configuration:
+VoxNet-LZ2 (tools/voxnet.py, same weights) at batch 1 and 100, or of the 2D networks of
+tools/segnets.py (`--models darkfcn,enet,...`, at their own input and batch), eager and
+TorchScript (freeze + optimize_for_inference), on a pinned configuration:
 
 - N threads (default 2), OpenBLAS as the BLAS (Debian's torch loads the reference BLAS
   by default), OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE unset — for this process only;
@@ -101,6 +102,7 @@ def main():
 
     import torch
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import segnets
     import voxnet
 
     torch.set_num_threads(args.threads)
@@ -116,13 +118,17 @@ def main():
               "multi-threaded timings are noisy (OpenMP barriers wait for preempted threads)", file=sys.stderr)
     rows = []
     for name in args.models.split(","):
-        eager = voxnet.build(name)
+        seg = name in segnets.MODELS
+        eager = segnets.build(name) if seg else voxnet.build(name)
         with torch.no_grad():
-            example = torch.from_numpy(voxnet.occupancy_grids(1, 0))
-            scripted = torch.jit.optimize_for_inference(torch.jit.freeze(torch.jit.script(eager)))
+            example = torch.from_numpy(segnets.images(name, 0) if seg else voxnet.occupancy_grids(1, 0))
+            # The 2D networks return pooling indices between blocks: traced, not scripted.
+            graph = torch.jit.trace(eager, example) if seg else torch.jit.script(eager)
+            scripted = torch.jit.optimize_for_inference(torch.jit.freeze(graph))
         fns = {"eager": eager, "torchscript": scripted}
-        for batch in (int(b) for b in args.batches.split(",")):
-            x = torch.from_numpy(voxnet.occupancy_grids(batch, 1000 + batch))
+        batches = [segnets.MODELS[name][3]] if seg else [int(b) for b in args.batches.split(",")]
+        for batch in batches:
+            x = torch.from_numpy(segnets.images(name, 1000) if seg else voxnet.occupancy_grids(batch, 1000 + batch))
             best = None
             for mode in args.modes.split(","):
                 times, faults = time_forwards(fns[mode], x, args.runs, args.warmup)
