@@ -107,16 +107,23 @@ std::vector<std::int64_t> input_or_attr(Importer& im, int input, const char* att
   return im.attr_ints(attr);
 }
 
-Val slice(Importer& im, Val x) {
+// One axis of a Slice: its clamped begin and end (ONNX's rules) and the step.
+struct SliceAxis {
+  std::size_t axis;
+  std::int64_t begin, end, step;
+};
+std::vector<SliceAxis> slice_axes(Importer& im, const Shape& shape) {
   const auto starts = input_or_attr(im, 1, "starts"), ends = input_or_attr(im, 2, "ends");
   auto axes = input_or_attr(im, 3, "axes");
   const auto steps = im.opset >= 10 && im.has_input(4) ? im.int_constant(4) : std::vector<std::int64_t>{};
   if (starts.size() != ends.size()) im.fail("starts and ends differ in length");
   if (axes.empty())
     for (std::size_t i = 0; i < starts.size(); ++i) axes.push_back(std::int64_t(i));
+  if (axes.size() != starts.size()) im.fail("axes and starts differ in length");
+  std::vector<SliceAxis> out;
   for (std::size_t i = 0; i < starts.size(); ++i) {
-    const std::size_t a = norm_axis(im, axes.at(i), x.shape.size());
-    const std::int64_t n = std::int64_t(x.shape[a]), step = steps.empty() ? 1 : steps.at(i);
+    const std::size_t a = norm_axis(im, axes[i], shape.size());
+    const std::int64_t n = std::int64_t(shape[a]), step = steps.empty() ? 1 : steps.at(i);
     if (step == 0) im.fail("a slice step is 0");
     auto clampi = [&](std::int64_t v, std::int64_t lo, std::int64_t hi) {
       if (v < 0) v += n;
@@ -124,9 +131,16 @@ Val slice(Importer& im, Val x) {
     };
     const std::int64_t b = step > 0 ? clampi(starts[i], 0, n) : clampi(starts[i], -1, n - 1);
     const std::int64_t e = step > 0 ? clampi(ends[i], 0, n) : clampi(ends[i], -1, n - 1);
+    out.push_back({a, b, e, step});
+  }
+  return out;
+}
+
+Val slice(Importer& im, Val x) {
+  for (const SliceAxis& s : slice_axes(im, x.shape)) {
     std::vector<std::size_t> idx;
-    for (std::int64_t k = b; step > 0 ? k < e : k > e; k += step) idx.push_back(std::size_t(k));
-    x = take(x, a, idx, {idx.size()});
+    for (std::int64_t k = s.begin; s.step > 0 ? k < s.end : k > s.end; k += s.step) idx.push_back(std::size_t(k));
+    x = take(x, s.axis, idx, {idx.size()});
   }
   return x;
 }
@@ -330,22 +344,12 @@ void build_slice(Importer& im, const NodeProto& n) {
   if (!im.graph_value(0)) return build_load_only(im, n);
   const ValueId x = im.in(0);
   const Shape s = im.graph.shape(x);
-  const auto starts = input_or_attr(im, 1, "starts"), ends = input_or_attr(im, 2, "ends");
-  auto axes = input_or_attr(im, 3, "axes");
-  const auto steps = im.opset >= 10 && im.has_input(4) ? im.int_constant(4) : std::vector<std::int64_t>{};
-  if (starts.size() != ends.size()) im.fail("starts and ends differ in length");
-  if (axes.empty())
-    for (std::size_t i = 0; i < starts.size(); ++i) axes.push_back(std::int64_t(i));
-  if (axes.size() != starts.size()) im.fail("axes and starts differ in length");
   std::vector<double> begin(s.size(), 0.0), end(s.begin(), s.end());
-  for (std::size_t i = 0; i < starts.size(); ++i) {
-    if (!steps.empty() && steps.at(i) != 1)
-      im.fail("a Slice of run-time data with step " + std::to_string(steps[i]) + " is not supported (steps must be 1)");
-    const std::size_t a = norm_axis(im, axes[i], s.size());
-    const std::int64_t len = std::int64_t(s[a]);
-    auto clampi = [&](std::int64_t v) { return std::clamp<std::int64_t>(v < 0 ? v + len : v, 0, len); };
-    begin[a] = double(clampi(starts[i]));
-    end[a] = double(clampi(ends[i]));
+  for (const SliceAxis& a : slice_axes(im, s)) {
+    if (a.step != 1)
+      im.fail("a Slice of run-time data with step " + std::to_string(a.step) + " is not supported (steps must be 1)");
+    begin[a.axis] = double(a.begin);
+    end[a.axis] = double(a.end);
   }
   Layer l = im.layer("slice");
   l.inputs = {x};
