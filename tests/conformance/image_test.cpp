@@ -28,7 +28,9 @@ class Image : public BackendTest {
  protected:
   // Runs one case from a tensor that holds the image after `pad_bytes` of other data.
   void check(const naive::ImageCase& c, std::uint32_t pad_bytes = 0) {
-    const auto bytes = random_bytes(std::size_t(c.stride) * c.height, c.width * 7 + c.out_w);
+    // The image's bytes end with its last pixel: the last row has no padding after it.
+    const auto bytes = random_bytes(std::size_t(c.stride) * (c.height - 1) + std::size_t(c.width) * c.channels,
+                                    c.width * 7 + c.out_w);
     ops::ImageLayout l{c.width, c.height, c.channels, c.stride, pad_bytes};
     std::vector<std::uint32_t> words(ops::image_words(l), 0xdeadbeefu);
     std::memcpy(reinterpret_cast<std::uint8_t*>(words.data()) + pad_bytes, bytes.data(), bytes.size());
