@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "umwelt/error.hpp"
 #include "umwelt/ops.hpp"
@@ -11,10 +12,12 @@
 namespace umwelt::maps {
 namespace {
 
-std::vector<ChannelSpec> height_channels() {
+std::vector<ChannelSpec> height_channels(std::vector<ChannelSpec> extra) {
   constexpr float inf = std::numeric_limits<float>::infinity();
-  return {{"min_z", DType::f32, std::bit_cast<std::uint32_t>(inf)},
-          {"max_z", DType::f32, std::bit_cast<std::uint32_t>(-inf)}};
+  std::vector<ChannelSpec> c{{"min_z", DType::f32, std::bit_cast<std::uint32_t>(inf)},
+                             {"max_z", DType::f32, std::bit_cast<std::uint32_t>(-inf)}};
+  c.insert(c.end(), extra.begin(), extra.end());
+  return c;
 }
 
 // The centre cell's corner at z = 0, so that heights stay world z.
@@ -26,8 +29,9 @@ WorldPoint default_origin(const WorldPoint& center, float resolution) {
 }  // namespace
 
 ElevationMap::ElevationMap(Context& ctx, const WorldPoint& center, float resolution, std::uint32_t cells_x,
-                           std::uint32_t cells_y, const std::optional<WorldPoint>& world_origin)
-    : grid_(ctx, center, resolution, {cells_x, cells_y, 1u}, height_channels(),
+                           std::uint32_t cells_y, const std::optional<WorldPoint>& world_origin,
+                           std::vector<ChannelSpec> extra)
+    : grid_(ctx, center, resolution, {cells_x, cells_y, 1u}, height_channels(std::move(extra)),
             world_origin ? *world_origin : default_origin(center, resolution)) {
   scan_ = ctx.tensor(DType::i32, {ops::kElevationScanChannels, grid_.geometry().storage_size()});
   stats_ = ctx.tensor(DType::u32, {ops::kElevationStats});

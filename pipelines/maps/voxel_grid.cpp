@@ -117,9 +117,12 @@ void VoxelGrid::init(std::vector<ChannelSpec> channels) {
   for (std::size_t i = 0; i < channels.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (channels[i].name == channels[j].name) fail("channel `" + channels[i].name + "` named twice");
+  for (const ChannelSpec& s : channels)
+    if (s.components == 0 || s.components > 1024) fail("channel `" + s.name + "` needs 1..1024 components");
   specs_ = std::move(channels);
   for (const ChannelSpec& s : specs_) {
-    tensors_.push_back(ctx_->tensor(s.dtype, {geom_.storage_size()}));
+    tensors_.push_back(s.components == 1 ? ctx_->tensor(s.dtype, {geom_.storage_size()})
+                                         : ctx_->tensor(s.dtype, {s.components, geom_.storage_size()}));
     ops::fill_bits(*ctx_, tensors_.back(), s.empty_bits);
   }
 }
@@ -153,6 +156,15 @@ bool VoxelGrid::has_channel(const std::string& name) const {
 }
 
 const Tensor& VoxelGrid::channel(const std::string& name) const { return tensors_[find(name)]; }
+
+Tensor VoxelGrid::component(const std::string& name, std::uint32_t c) const {
+  const std::size_t i = find(name);
+  if (c >= specs_[i].components)
+    fail("channel `" + name + "` has " + std::to_string(specs_[i].components) + " components, not " +
+         std::to_string(c + 1));
+  if (specs_[i].components == 1) return tensors_[i];
+  return tensors_[i].slice(0, c, c + 1).reshape({geom_.storage_size()});
+}
 
 void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
   const std::int32_t d[3] = {dx, dy, dz};
@@ -190,7 +202,8 @@ void VoxelGrid::scroll(std::int32_t dx, std::int32_t dy, std::int32_t dz) {
       const ops::GridCoord lo = to_roi(b.lo, origin_);
       const ops::GridCoord hi{lo[0] + static_cast<std::int32_t>(b.size[0]), lo[1] + static_cast<std::int32_t>(b.size[1]),
                               lo[2] + static_cast<std::int32_t>(b.size[2])};
-      ops::grid_fill(*ctx_, geom_, tensors_[i], lo, hi, specs_[i].empty_bits);
+      for (std::uint32_t c = 0; c < specs_[i].components; ++c)
+        ops::grid_fill(*ctx_, geom_, component(specs_[i].name, c), lo, hi, specs_[i].empty_bits);
     }
   }
   if (!store_) return;
@@ -224,31 +237,34 @@ bool VoxelGrid::scroll_to(const WorldPoint& position, std::uint32_t slack) {
   return moved;
 }
 
-Tensor VoxelGrid::read_tensor(const std::string& name, const VoxelBox& box) const {
+Tensor VoxelGrid::read_tensor(const std::string& name, const VoxelBox& box, std::uint32_t c) const {
   const std::size_t i = find(name);
+  const Tensor channel = component(name, c);
   Tensor out = ctx_->tensor(specs_[i].dtype, {box.size[2], box.size[1], box.size[0]});
-  if (!box.empty()) ops::grid_read(*ctx_, geom_, tensors_[i], to_roi(box.lo, origin_), out);
+  if (!box.empty()) ops::grid_read(*ctx_, geom_, channel, to_roi(box.lo, origin_), out);
   return out;
 }
 
-DenseBlock VoxelGrid::read(const std::string& name, const VoxelBox& box) const {
+DenseBlock VoxelGrid::read(const std::string& name, const VoxelBox& box, std::uint32_t c) const {
   DenseBlock b;
   b.box = box;
   b.dtype = specs_[find(name)].dtype;
+  component(name, c);  // checks c
   if (box.empty()) return b;
-  const Tensor t = read_tensor(name, box);
+  const Tensor t = read_tensor(name, box, c);
   b.bits = t.buffer().download_as<std::uint32_t>(t.offset(), t.numel());
   return b;
 }
 
-void VoxelGrid::write(const std::string& name, const DenseBlock& block) {
+void VoxelGrid::write(const std::string& name, const DenseBlock& block, std::uint32_t c) {
   const std::size_t i = find(name);
+  const Tensor channel = component(name, c);
   if (block.dtype != specs_[i].dtype) fail("block dtype differs from channel `" + name + "`");
   if (block.bits.size() != block.box.count()) fail("block size does not match its box");
   if (box_intersection(block.box, roi()).empty()) return;
   Tensor in = ctx_->tensor(specs_[i].dtype, {block.box.size[2], block.box.size[1], block.box.size[0]});
   in.buffer().upload(block.bits.data(), block.bits.size() * 4, in.offset() * 4);
-  ops::grid_write(*ctx_, geom_, tensors_[i], to_roi(block.box.lo, origin_), in);
+  ops::grid_write(*ctx_, geom_, channel, to_roi(block.box.lo, origin_), in);
 }
 
 void VoxelGrid::clear() {
@@ -257,8 +273,10 @@ void VoxelGrid::clear() {
 
 void VoxelGrid::set_store(VdbStore* store) {
   if (store)
-    for (const ChannelSpec& s : specs_)
+    for (const ChannelSpec& s : specs_) {
       if (s.empty_bits != 0u) fail("channel `" + s.name + "` has a nonzero empty value; the VDB store keeps zero-background channels only");
+      if (s.components != 1u) fail("channel `" + s.name + "` has several components; the VDB store keeps single-component channels only");
+    }
   store_ = store;
 }
 
@@ -269,7 +287,9 @@ std::uint64_t VoxelGrid::bytes() const {
 }
 
 std::uint64_t VoxelGrid::bytes_for(const GridGeometry& geometry, const std::vector<ChannelSpec>& channels) {
-  return std::uint64_t{geometry.storage_size()} * 4u * channels.size();
+  std::uint64_t components = 0;
+  for (const ChannelSpec& s : channels) components += s.components;
+  return std::uint64_t{geometry.storage_size()} * 4u * components;
 }
 
 void VoxelGrid::spill() {

@@ -356,6 +356,42 @@ TEST_P(Maps, ScrollingWhileInsertingEqualsAFreshGridOfTheFinalRoi) {
   EXPECT_EQ(moving.scans(), std::size(moves));
 }
 
+// A channel of several components (a semantic map's class sums) scrolls as
+// that many channels: each keeps its overlap and clears what entered to the
+// channel's empty value; components never mix.
+TEST_P(Maps, MultiComponentChannelsScrollPerComponent) {
+  std::mt19937 rng(9);
+  const std::uint32_t empty = 0x7f7f7f7fu;
+  VoxelGrid g(ctx(), {0.f, 0.f, 0.f}, 0.25f, {19, 13, 1}, {{"sums", DType::u32, empty, 3}, {"one", DType::u32}},
+              maps::WorldPoint{0, 0, 0});
+  EXPECT_EQ(g.channel("sums").numel(), 3 * g.geometry().storage_size());
+  EXPECT_EQ(g.bytes(), std::uint64_t{4} * 4 * g.geometry().storage_size());
+  const VoxelBox r0 = g.roi();
+  std::vector<std::vector<std::uint32_t>> bits;
+  for (std::uint32_t c = 0; c < 3; ++c) {
+    bits.push_back(random_bits(r0.count(), rng));
+    g.write("sums", block(r0, DType::u32, bits[c]), c);
+  }
+  for (std::uint32_t c = 0; c < 3; ++c) EXPECT_TRUE(all_equal(g.read("sums", r0, c).bits, bits[c])) << c;
+  g.scroll(4, -3, 0);
+  const VoxelBox r1 = g.roi();
+  for (std::uint32_t c = 0; c < 3; ++c) {
+    const auto now = g.read("sums", r1, c).bits;
+    std::size_t i = 0;
+    for (std::int64_t y = r1.lo[1]; y < r1.hi(1); ++y)
+      for (std::int64_t x = r1.lo[0]; x < r1.hi(0); ++x, ++i) {
+        const std::uint32_t want = r0.contains(x, y, 0) ? bits[c][r0.offset(x, y, 0)] : empty;
+        ASSERT_EQ(now[i], want) << "component " << c << " voxel " << x << "," << y;
+      }
+  }
+  EXPECT_THROW(g.read("sums", r1, 3), Error);
+  EXPECT_THROW(g.component("one", 1), Error);
+  EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 1.f, {4, 4, 1}, {{"none", DType::u32, 0u, 0}}), Error);
+  maps::VdbStore store(0.25f);
+  VoxelGrid zero_empty(ctx(), {0.f, 0.f, 0.f}, 0.25f, {4, 4, 1}, {{"sums", DType::u32, 0u, 2}});
+  EXPECT_THROW(zero_empty.set_store(&store), Error);
+}
+
 TEST_P(Maps, RejectsBadArguments) {
   EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 0.f, {4, 4, 4}), Error);
   EXPECT_THROW(VoxelGrid(ctx(), {0.f, 0.f, 0.f}, 1.f, {4, 0, 4}), Error);

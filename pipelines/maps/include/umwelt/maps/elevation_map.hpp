@@ -25,8 +25,10 @@ class UMWELT_API ElevationMap {
   // The world origin (the grid's, see VoxelGrid) is the centre cell's corner
   // at z = 0 unless one is given; heights are z above its z, so world z by
   // default (float has a 1 mm step up to 8 km: heights need no shift).
+  // `extra` channels ride on the same grid and scroll with the heights (a
+  // semantic map's class sums); their names must differ from min_z / max_z.
   ElevationMap(Context& ctx, const WorldPoint& center, float resolution, std::uint32_t cells_x, std::uint32_t cells_y,
-               const std::optional<WorldPoint>& world_origin = std::nullopt);
+               const std::optional<WorldPoint>& world_origin = std::nullopt, std::vector<ChannelSpec> extra = {});
 
   const VoxelGrid& grid() const { return grid_; }
   const GridGeometry& geometry() const { return grid_.geometry(); }

@@ -33,6 +33,10 @@ struct ChannelSpec {
   // map's heights use +inf / -inf (unknown). The VDB store keeps only
   // channels whose empty value is 0.
   std::uint32_t empty_bits = 0;
+  // Values per voxel: a channel of n components is one [n, storage_size()]
+  // tensor (e.g. a semantic map's K class sums), component c at c * storage_size().
+  // The VDB store keeps single-component channels only.
+  std::uint32_t components = 1;
 };
 
 // hits (u32), passes (u32), optionally log_odds (f32) and marks (u32, the
@@ -70,8 +74,11 @@ class UMWELT_API VoxelGrid {
   VoxelBox roi() const;
   const std::vector<ChannelSpec>& channels() const { return specs_; }
   bool has_channel(const std::string& name) const;
-  // The channel's storage (GridGeometry::storage_size() elements), for kernels.
+  // The channel's storage (GridGeometry::storage_size() elements per
+  // component, [components, storage_size()] when more than one), for kernels.
   const Tensor& channel(const std::string& name) const;
+  // One component of a channel: a view of storage_size() elements.
+  Tensor component(const std::string& name, std::uint32_t component) const;
 
   // Moves the ROI by whole voxels. Kept voxels stay where they are in memory
   // (only ring and roi_min change); voxels that entered are cleared (grid_fill
@@ -84,11 +91,12 @@ class UMWELT_API VoxelGrid {
   // grid). Returns whether the ROI moved.
   bool scroll_to(const WorldPoint& position, std::uint32_t slack = 0);
 
-  // Dense copy of global box `box` (zeros outside the ROI): host or device.
-  DenseBlock read(const std::string& channel, const VoxelBox& box) const;
-  Tensor read_tensor(const std::string& channel, const VoxelBox& box) const;  // [D, H, W], the channel's dtype
+  // Dense copy of global box `box` (zeros outside the ROI) of one component: host or device.
+  DenseBlock read(const std::string& channel, const VoxelBox& box, std::uint32_t component = 0) const;
+  Tensor read_tensor(const std::string& channel, const VoxelBox& box,
+                     std::uint32_t component = 0) const;  // [D, H, W], the channel's dtype
   // Writes the block's voxels that lie inside the ROI (the rest is ignored).
-  void write(const std::string& channel, const DenseBlock& block);
+  void write(const std::string& channel, const DenseBlock& block, std::uint32_t component = 0);
   void clear();  // every channel to its empty value (nothing is written to the store)
 
   // Device bytes of the channels, and what a grid of this geometry would need.
