@@ -348,7 +348,8 @@ if(TARGET umwelt_maps)
   set_tests_properties(maps.vdb PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 300 LABELS maps)
 endif()
 # The scene/sensor simulator (host/sim) and recordings (umwelt/io/recording.hpp).
-add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp sim/write_test.cpp sim/lz_test.cpp)
+add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp sim/write_test.cpp sim/lz_test.cpp
+                                sim/trail_drive_test.cpp)
 target_include_directories(umwelt_sim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/write_faults.hpp
 target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io opencv_core opencv_imgcodecs GTest::gtest_main umwelt_warnings)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # the picture test reads the PNGs back

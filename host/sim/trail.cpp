@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "camera.hpp"
 #include "umwelt/error.hpp"
@@ -116,12 +117,57 @@ io::Pose TrailSim::pose_at(double t) const {
   return p;
 }
 
-TrailFrame TrailSim::frame(int index, bool with_image) {
+io::Pose TrailSim::pose_from(double x, double y, double yaw) const {
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(yaw))
+    throw Error(ErrorCode::invalid_argument, "trail: pose_from: x, y and yaw must be finite");
+  check_on_terrain(x, y, "pose_from");
+  io::Pose p;
+  p.x = x, p.y = y;
+  p.z = scene_->terrain.height(x, y) + cfg_.lidar_height;
+  p.qz = std::sin(yaw / 2), p.qw = std::cos(yaw / 2);
+  return p;
+}
+
+void TrailSim::check_on_terrain(double x, double y, const char* what) const {
+  const HeightField& hf = scene_->terrain;
+  const double x1 = hf.x0 + (hf.nx - 1) * hf.cell, y1 = hf.y0 + (hf.ny - 1) * hf.cell;
+  if (!(x >= hf.x0 && x <= x1 && y >= hf.y0 && y <= y1))
+    throw Error(ErrorCode::invalid_argument, std::string("trail: ") + what + ": (" + std::to_string(x) + ", " +
+                                                 std::to_string(y) + ") is off the scene's terrain [" +
+                                                 std::to_string(hf.x0) + ", " + std::to_string(x1) + "] x [" +
+                                                 std::to_string(hf.y0) + ", " + std::to_string(y1) + "]");
+}
+
+std::uint32_t TrailSim::surface_at(double x, double y) const {
+  if (!std::isfinite(x) || !std::isfinite(y)) throw Error(ErrorCode::invalid_argument, "trail: surface_at: x and y must be finite");
+  return scene_->surface_at(x, y);
+}
+
+bool TrailSim::on_trail(double x, double y) const { return std::abs(y - centre_y(x)) <= cfg_.trail_half_width; }
+
+double TrailSim::trail_length() const {
+  const HeightField& hf = scene_->terrain;
+  return hf.x0 + (hf.nx - 1) * hf.cell;
+}
+
+TrailFrame TrailSim::frame(int index, bool with_image) { return sense(pose_at(index * cfg_.frame_seconds), index, with_image); }
+
+TrailFrame TrailSim::sense(const io::Pose& lidar_pose, int index, bool with_image) {
+  const io::Pose& p = lidar_pose;
+  for (const double v : {p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw})
+    if (!std::isfinite(v)) throw Error(ErrorCode::invalid_argument, "trail: sense: the lidar pose has a NaN or infinite component");
+  // The vehicle stays level on the ground: a tilted or non-unit quaternion is a caller's mistake.
+  if (std::abs(p.qx) > 1e-9 || std::abs(p.qy) > 1e-9 || std::abs(p.qz * p.qz + p.qw * p.qw - 1) > 1e-6)
+    throw Error(ErrorCode::invalid_argument, "trail: sense: the lidar pose must be a unit rotation about z (qx = qy = 0)");
+  if (index < 0) throw Error(ErrorCode::invalid_argument, "trail: sense: frame index " + std::to_string(index) + " < 0");
+  check_on_terrain(lidar_pose.x, lidar_pose.y, "sense");
   Rng rng(mix_seed(seed_, 0x7f000000ull + std::uint64_t(index)));
   const TrailConfig& c = cfg_;
   TrailFrame f;
   const double t0 = index * c.frame_seconds;
-  f.pose = pose_at(t0);
+  f.pose = lidar_pose;
+  f.pose.t = t0;
+  f.pose.z = scene_->terrain.height(lidar_pose.x, lidar_pose.y) + c.lidar_height;  // as pose_at: ground-following
   const double yaw = 2 * std::atan2(f.pose.qz, f.pose.qw), cy = std::cos(yaw), sy = std::sin(yaw);
   PulseOptions po;
   po.max_returns = 1;
@@ -151,13 +197,16 @@ TrailFrame TrailSim::frame(int index, bool with_image) {
       pc.label.push_back(ret[0].label);
     }
   }
-  if (with_image) render(t0, f);
+  if (with_image) render_at(f.pose, t0, f);
   return f;
 }
 
-void TrailSim::render(double t, TrailFrame& f) {
+void TrailSim::render(double t, TrailFrame& f) { render_at(pose_at(t), t, f); }
+
+// The camera rides with the lidar: 0.3 m ahead of it, camera_height above the ground.
+// The lighting and texture noise depend on the time t only, not on the pose.
+void TrailSim::render_at(const io::Pose& p, double t, TrailFrame& f) {
   const TrailConfig& c = cfg_;
-  const io::Pose p = pose_at(t);
   Rng rng(mix_seed(seed_, 0x1ea0000ull + std::uint64_t(std::llround(t * 1000))));
   Camera cam;
   cam.width = c.image_width, cam.height = c.image_height, cam.hfov_deg = c.camera_hfov_deg;

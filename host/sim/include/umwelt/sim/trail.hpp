@@ -57,15 +57,37 @@ class UMWELT_API TrailSim {
  public:
   TrailSim(const TrailConfig& config, std::uint64_t seed, int frames);
   // Frame `index`: the lidar revolution; with `render`, the camera image at its start.
+  // The vehicle follows the trail's centre: this is sense(pose_at(index * frame_seconds), index).
   TrailFrame frame(int index, bool render = true);
+  // The driving API: frame `index` (its time index * frame_seconds and its noise) sensed from
+  // any lidar pose. Only x, y and the heading are used: the pose must be a rotation about z
+  // (qx = qy = 0, unit quaternion); z follows the ground (terrain height + lidar_height), as
+  // in pose_at. During the revolution the vehicle moves along its heading at config().speed,
+  // as frame() does. The returned frame's pose is the lidar pose with that z and t. A pose
+  // with NaN/inf, tilted or off the scene's terrain, or a negative index: invalid_argument.
+  TrailFrame sense(const io::Pose& lidar_pose, int index, bool render = true);
   // Renders only the camera image (and labels) at time t into `frame`.
   void render(double t, TrailFrame& frame);
   io::Pose pose_at(double t) const;  // the lidar's pose
+  io::Pose start_pose() const { return pose_at(0); }  // the trail's beginning (x = 0)
+  // The lidar pose at world (x, y) heading `yaw` (radians, 0 = +x): z follows the ground,
+  // t = 0. Non-finite input or a point off the terrain: invalid_argument.
+  io::Pose pose_from(double x, double y, double yaw) const;
+  // The terrain's surface class at (x, y) (the nearest terrain sample): smooth_trail,
+  // rough_trail, puddle or grass; what the camera labels where it sees bare ground.
+  std::uint32_t surface_at(double x, double y) const;
+  bool on_trail(double x, double y) const;  // |y - the trail's centre at x| <= trail_half_width
+  // The x where the scene (terrain, vegetation) ends; the trail starts at x = 0, so this is
+  // how far a drive can go. The sensors look ahead (lidar up to lidar_range_max, the
+  // planner's arcs 20 m): a drive should stop that far before it.
+  double trail_length() const;
   Scene& scene() { return *scene_; }
   const TrailConfig& config() const { return cfg_; }
 
  private:
   double centre_y(double x) const;
+  void check_on_terrain(double x, double y, const char* what) const;
+  void render_at(const io::Pose& lidar_pose, double t, TrailFrame& frame);
   TrailConfig cfg_;
   std::uint64_t seed_;
   std::unique_ptr<Scene> scene_;
