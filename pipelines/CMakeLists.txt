@@ -2,3 +2,4 @@
 add_subdirectory(voxnet)
 add_subdirectory(maps)
 add_subdirectory(lz)
+add_subdirectory(trail)

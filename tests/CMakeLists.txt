@@ -490,6 +490,11 @@ endif()
 set_tests_properties(package.exports_runtime package.exports_onnx package.exports_io package.exports_voxnet
                      package.exports_sim PROPERTIES LABELS package)
 
+# The trail pipeline (pipelines/trail, issue 14): one file per part, tests/trail/*.cmake.
+file(GLOB trail_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/trail/*.cmake)
+foreach(part IN LISTS trail_test_parts)
+  include(${part})
+endforeach()
 # Landing-zone detection (pipelines/lz, tools/lz_train.py): one file per part, tests/lz/*.cmake.
 file(GLOB lz_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lz/*.cmake)
 foreach(part IN LISTS lz_test_parts)
