@@ -74,3 +74,9 @@ if(TARGET umwelt_segnets_models)
                              UMWELT_BENCH_VENV="${CMAKE_BINARY_DIR}/bench-venv")
   add_dependencies(umwelt_bench_segnets umwelt_segnets_models)
 endif()
+
+# The reactive arc planner (pipelines/trail) over a 400 x 400 label map against a plain loop.
+if(TARGET umwelt_trail)
+  add_executable(umwelt_bench_trail_planner trail_planner_bench.cpp)
+  target_link_libraries(umwelt_bench_trail_planner PRIVATE umwelt_trail umwelt::umwelt benchmark::benchmark umwelt_warnings)
+endif()
