@@ -6,3 +6,10 @@ if(TARGET umwelt_trail)
   add_test(NAME trail.planner COMMAND umwelt_trail_planner_tests)
   set_tests_properties(trail.planner PROPERTIES TIMEOUT 60 LABELS pipelines)
 endif()
+# What libumwelt_trail exports: the API its headers mark UMWELT_API.
+if(TARGET umwelt_trail)
+  add_test(NAME package.exports_trail COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:umwelt_trail>
+    "-DINTERNAL=::detail::" "-DREQUIRE=umwelt::trail::ArcPlanner::plan("
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_exports.cmake)
+  set_tests_properties(package.exports_trail PROPERTIES LABELS package)
+endif()
