@@ -348,7 +348,8 @@ if(TARGET umwelt_maps)
   set_tests_properties(maps.vdb PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 300 LABELS maps)
 endif()
 # The scene/sensor simulator (host/sim) and recordings (umwelt/io/recording.hpp).
-add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp sim/write_test.cpp sim/lz_test.cpp)
+add_executable(umwelt_sim_tests sim/sim_test.cpp sim/recording_test.cpp sim/write_test.cpp sim/lz_test.cpp
+                                sim/trail_drive_test.cpp)
 target_include_directories(umwelt_sim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/write_faults.hpp
 target_link_libraries(umwelt_sim_tests PRIVATE umwelt_sim umwelt_io opencv_core opencv_imgcodecs GTest::gtest_main umwelt_warnings)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)  # the picture test reads the PNGs back
@@ -489,6 +490,11 @@ endif()
 set_tests_properties(package.exports_runtime package.exports_onnx package.exports_io package.exports_voxnet
                      package.exports_sim PROPERTIES LABELS package)
 
+# The trail pipeline (pipelines/trail, issue 14): one file per part, tests/trail/*.cmake.
+file(GLOB trail_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/trail/*.cmake)
+foreach(part IN LISTS trail_test_parts)
+  include(${part})
+endforeach()
 # Landing-zone detection (pipelines/lz, tools/lz_train.py): one file per part, tests/lz/*.cmake.
 file(GLOB lz_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lz/*.cmake)
 foreach(part IN LISTS lz_test_parts)
