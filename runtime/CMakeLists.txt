@@ -98,6 +98,10 @@ umwelt_add_family(raycast INT64
   ENTRY point_count PARAMS RayParams BUFFERS pts a stats
   ENTRY scan_logodds PARAMS ScanLogoddsParams BUFFERS marks touched stats logodds)
 umwelt_add_family(image ENTRY image_input PARAMS ImageInputParams BUFFERS src out)
+umwelt_add_family(label INT64
+  ENTRY label_project PARAMS LabelProjectParams BUFFERS maxz pix cam frame stats
+  ENTRY label_project_ids PARAMS LabelProjectParams BUFFERS maxz pix cam frame stats
+  ENTRY label_merge PARAMS LabelMergeParams BUFFERS frame sums counts labels)
 umwelt_build_families(umwelt)
 
 # Per-ISA micro-kernels (runtime dispatch in src/cpu/conv3d.cpp): one portable
@@ -105,6 +109,8 @@ umwelt_build_families(umwelt)
 # The elevation merge converts heights with a multiply and an add that must
 # round separately, as on the devices.
 set_source_files_properties(src/cpu/elevation.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# So do the label family's ray end points and merge (docs/LABELS.md).
+set_source_files_properties(src/cpu/label.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_source_files_properties(src/cpu/conv3d_tiled_generic.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   target_sources(umwelt PRIVATE src/cpu/conv3d_tiled_avx512.cpp src/cpu/conv3d_tiled_avx2.cpp)

@@ -13,6 +13,7 @@
 #include "umwelt/grid.hpp"
 #include "umwelt/grid_ops.hpp"
 #include "umwelt/image.hpp"
+#include "umwelt/label_projection.hpp"
 #include "umwelt/lrn.hpp"
 #include "umwelt/nn.hpp"
 #include "umwelt/ops.hpp"
