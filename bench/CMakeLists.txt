@@ -42,6 +42,9 @@ endif()
 include(${PROJECT_SOURCE_DIR}/cmake/octomap.cmake)
 add_executable(umwelt_bench_raycast raycast_bench.cpp)
 target_link_libraries(umwelt_bench_raycast PRIVATE umwelt::umwelt benchmark::benchmark umwelt_octomap umwelt_warnings)
+# Label projection (issue 14) per backend against a plain one-thread loop.
+add_executable(umwelt_bench_label_projection label_projection_bench.cpp)
+target_link_libraries(umwelt_bench_label_projection PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)
 # A frame loop (upload a scan, ray_count, download the stats): blocking against overlapped transfers.
 add_executable(umwelt_bench_frame_loop frame_loop_bench.cpp)
 target_link_libraries(umwelt_bench_frame_loop PRIVATE umwelt::umwelt benchmark::benchmark umwelt_warnings)
