@@ -262,6 +262,7 @@ if(_py_torch_rc EQUAL 0)
                          FIXTURES_REQUIRED voxnet_models LABELS "pipelines;peer")
   endforeach()
   include(pipelines/segnets.cmake)
+  include(pipelines/trail_training.cmake)
 elseif("$ENV{UMWELT_REQUIRE_PEERS}" STREQUAL "1")
   message(FATAL_ERROR "UMWELT_REQUIRE_PEERS=1 but ${UMWELT_PYTHON} cannot import torch, onnx and numpy "
                       "(install python3-torch python3-onnx python3-numpy)")
