@@ -5,7 +5,7 @@ images, exports them as ONNX for umwelt and evaluates them beside thesis Table 5
     /usr/bin/python3 tools/trail_train.py all --umwelt build/host/umwelt --out DIR [--profile ci|demo|full] [--fresh]
     /usr/bin/python3 tools/trail_train.py data --umwelt BIN --out DIR [--train-seeds 1,2] [--validation-seeds 101] ...
     /usr/bin/python3 tools/trail_train.py train --data DIR --model darkfcn|cnnsfcn --out MODELDIR [--size 300] ...
-    /usr/bin/python3 tools/trail_train.py export --model darkfcn --out MODELDIR   (train exports too)
+    /usr/bin/python3 tools/trail_train.py export --data DIR --model darkfcn --out MODELDIR   (train exports too)
     /usr/bin/python3 tools/trail_train.py eval --data DIR --model darkfcn --out MODELDIR
     /usr/bin/python3 tools/trail_train.py check --out MODELDIR [--min-miou 0.3] ...
 
@@ -17,7 +17,6 @@ input_std per channel in 0..255 units; the output is class logits; output pixel 
 the frame, (x0, y0, x1, y1) = `output_box`. Nothing written is committed.
 """
 import argparse
-import hashlib
 import json
 import os
 import subprocess

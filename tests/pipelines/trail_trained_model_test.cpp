@@ -75,8 +75,9 @@ class TrailTrained : public BackendTest {
         << meta.at("output_box");
 
     const nn::HostTensor x = read(name + ".reference.input.npy");
-    const std::size_t frames = x.shape[0], h = x.shape[2], w = x.shape[3];
     ASSERT_EQ(x.shape.size(), 4u);
+    ASSERT_EQ(x.shape[1], 3u);
+    const std::size_t frames = x.shape[0], h = x.shape[2], w = x.shape[3];
     nn::Network net(ctx(), std::move(m.graph));
 
     // The input from the PNGs by the metadata's convention, on the device.
