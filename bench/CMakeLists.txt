@@ -83,3 +83,11 @@ if(TARGET umwelt_trail)
   add_executable(umwelt_bench_trail_planner trail_planner_bench.cpp)
   target_link_libraries(umwelt_bench_trail_planner PRIVATE umwelt_trail umwelt::umwelt benchmark::benchmark umwelt_warnings)
 endif()
+
+# The trail pipeline (pipelines/trail) per frame and step on each backend, oracle labels and dark-fcn.
+if(TARGET umwelt_trail AND TARGET umwelt_segnets_models)
+  add_executable(umwelt_bench_trail trail_bench.cpp)
+  target_link_libraries(umwelt_bench_trail PRIVATE umwelt::umwelt umwelt_onnx umwelt_sim umwelt_trail umwelt_warnings)
+  target_compile_definitions(umwelt_bench_trail PRIVATE UMWELT_SEGNETS_DIR="${CMAKE_BINARY_DIR}/segnets")
+  add_dependencies(umwelt_bench_trail umwelt_segnets_models)
+endif()

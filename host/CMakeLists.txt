@@ -32,6 +32,9 @@ if(TARGET umwelt_maps)
   # `umwelt lz ...`: landing-zone datasets, baselines, evaluation (pipelines/lz).
   target_sources(umwelt_cli PRIVATE commands/lz.cpp commands/map_lz.cpp)
   target_link_libraries(umwelt_cli PRIVATE umwelt_lz)
+  # `umwelt map trail` and `umwelt drive trail`: the semantic trail map and planner (pipelines/trail).
+  target_sources(umwelt_cli PRIVATE commands/trail.cpp)
+  target_link_libraries(umwelt_cli PRIVATE umwelt_trail)
 endif()
 # `umwelt lz baselines` and `umwelt lz evaluate`: the baselines of thesis 4.4.2 and the ROC/AUC evaluation.
 if(TARGET umwelt_lz_baselines)

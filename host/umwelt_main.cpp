@@ -37,6 +37,11 @@ commands:
   map lz RECORDING --model MODEL.onnx [--out DIR] [--backend B] [--area X0,Y0,SIZE]
                    landing-zone safety of a 10 x 10 m area's 1 x 1 m patches after every scan;
                    write DIR/lz_heatmap.png and DIR/lz_patches.csv (docs/LZ.md)
+  map trail RECORDING [--model MODEL.onnx] [--out DIR] [--backend B] [--stride N]
+                   the 2.5-D semantic trail map (lidar elevation + projected camera labels) and
+                   the arc planner, frame by frame; write DIR/trail_map.png, DIR/trail_plan.csv
+  drive trail [--seed N] [--runs R] [--seconds S] [--model MODEL.onnx] [--out DIR] [--frames]
+                   drive the simulated ATV with the trail pipeline in the loop (docs/TRAIL.md)
 
 options:
   --help           this text
@@ -76,6 +81,7 @@ int main(int argc, char** argv) {
 #if UMWELT_HAVE_MAPS
     if (cmd == "map") return umwelt::cli::map(args);
     if (cmd == "lz") return umwelt::cli::lz(args);
+    if (cmd == "drive") return umwelt::cli::drive(args);
 #else
     if (cmd == "map") throw umwelt::Error(umwelt::ErrorCode::invalid_argument, "this build has no maps (OpenVDB was not found)");
 #endif

@@ -14,7 +14,7 @@ Input convention (written into every exported model's metadata, docs/SEGMENTATIO
 with bilinear interpolation (half-pixel centres, no antialiasing), then (pixel - input_mean) /
 input_std per channel in 0..255 units; the output is class logits; output pixel (i, j) of an
 [h, w] output looks at the point x0 + (j + 0.5) (x1 - x0) / w, y0 + (i + 0.5) (y1 - y0) / h of
-the frame, (x0, y0, x1, y1) = `output_box`. Nothing written is committed.
+the frame, (x0, y0, x1, y1) = `output_box` times the frame's width and height. Nothing written is committed.
 """
 import argparse
 import json
@@ -308,9 +308,12 @@ def export(model, name, size, path):
 
 
 def metadata(box):
+    """The input convention as ONNX metadata props; output_box as fractions of the frame
+    (box is in frame pixels), so that it holds for a camera of any size."""
     fmt = lambda v: ",".join(f"{x:.9g}" for x in v)  # noqa: E731
+    fractions = (box[0] / FRAME_W, box[1] / FRAME_H, box[2] / FRAME_W, box[3] / FRAME_H)
     return {"labels": segnets.TRAIL, "input_order": "rgb", "input_mean": fmt(MEAN), "input_std": fmt(STD),
-            "input_resize": "linear", "output": "logits", "output_box": fmt(box)}
+            "input_resize": "linear", "output": "logits", "output_box": fmt(fractions)}
 
 
 def train(args):

@@ -14,6 +14,8 @@ int simulate(const std::vector<std::string>& args);
 int map(const std::vector<std::string>& args);
 int lz(const std::vector<std::string>& args);
 int map_lz(const std::vector<std::string>& args);  // `umwelt map lz ...`
+int map_trail(const std::vector<std::string>& args);  // `umwelt map trail ...`
+int drive(const std::vector<std::string>& args);      // `umwelt drive trail ...`
 int lz_baselines(const std::vector<std::string>& args);  // `umwelt lz baselines`
 int lz_evaluate(const std::vector<std::string>& args);   // `umwelt lz evaluate`
 }  // namespace umwelt::cli

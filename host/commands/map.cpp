@@ -99,6 +99,7 @@ Picture draw_picture(const maps::VdbStore& store, float res) {
 
 int map(const std::vector<std::string>& args) {
   if (!args.empty() && args[0] == "lz") return map_lz({args.begin() + 1, args.end()});
+  if (!args.empty() && args[0] == "trail") return map_trail({args.begin() + 1, args.end()});
   std::string dir, out, backend;  // empty: UMWELT_BACKEND, else auto
   float res = 0.25f, max_range = 0.f;
   std::array<std::uint32_t, 3> size{400, 240, 160};

@@ -145,6 +145,11 @@ std::uint32_t TrailSim::surface_at(double x, double y) const {
 
 bool TrailSim::on_trail(double x, double y) const { return std::abs(y - centre_y(x)) <= cfg_.trail_half_width; }
 
+std::array<double, 2> TrailSim::trail_edges(double x) const {
+  const double c = centre_y(x);
+  return {c - cfg_.trail_half_width, c + cfg_.trail_half_width};
+}
+
 double TrailSim::trail_length() const {
   const HeightField& hf = scene_->terrain;
   return hf.x0 + (hf.nx - 1) * hf.cell;

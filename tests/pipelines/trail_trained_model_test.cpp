@@ -71,7 +71,7 @@ class TrailTrained : public BackendTest {
     ASSERT_EQ(mean.size(), 3u);
     ASSERT_EQ(stdev.size(), 3u);
     ASSERT_EQ(box.size(), 4u);
-    EXPECT_TRUE(0 <= box[0] && box[0] < box[2] && box[2] <= 640 && 0 <= box[1] && box[1] < box[3] && box[3] <= 480)
+    EXPECT_TRUE(0 <= box[0] && box[0] < box[2] && box[2] <= 1 && 0 <= box[1] && box[1] < box[3] && box[3] <= 1)
         << meta.at("output_box");
 
     const nn::HostTensor x = read(name + ".reference.input.npy");

@@ -77,6 +77,9 @@ class UMWELT_API TrailSim {
   // rough_trail, puddle or grass; what the camera labels where it sees bare ground.
   std::uint32_t surface_at(double x, double y) const;
   bool on_trail(double x, double y) const;  // |y - the trail's centre at x| <= trail_half_width
+  // The trail's two edges at x: {centre - trail_half_width, centre + trail_half_width} (the
+  // lines a drive picture draws).
+  std::array<double, 2> trail_edges(double x) const;
   // The x where the scene (terrain, vegetation) ends; the trail starts at x = 0, so this is
   // how far a drive can go. The sensors look ahead (lidar up to lidar_range_max, the
   // planner's arcs 20 m): a drive should stop that far before it.
