@@ -40,7 +40,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 constexpr const char* kMapTrailUsage =
     "usage: umwelt map trail RECORDING [--model MODEL.onnx] [--out DIR] [--backend B] [--stride N]\n"
-    "                        [--max-depth M] [--confidence P]\n"
+    "                        [--max-depth M] [--confidence P] [--arc-length L]\n"
     "  maps a trail drive frame by frame: lidar into the 2.5-D elevation map, each camera image\n"
     "  segmented by MODEL (else the recording's label images, the oracle) and projected onto it,\n"
     "  the reactive planner run on the result; writes DIR/trail_map.png and DIR/trail_plan.csv\n"
@@ -48,7 +48,8 @@ constexpr const char* kMapTrailUsage =
 
 constexpr const char* kDriveUsage =
     "usage: umwelt drive trail [--seed N] [--runs R] [--seconds S] [--model MODEL.onnx] [--out DIR]\n"
-    "                          [--backend B] [--frames] [--config FILE.json]\n"
+    "                          [--backend B] [--frames] [--config FILE.json] [--stride N] [--max-depth M]\n"
+    "                          [--confidence P] [--arc-length L]\n"
     "  drives the simulated ATV with the trail pipeline in the loop from the trail's start for S\n"
     "  seconds (default 20), R runs from seed N on (default 1 from 1); labels from MODEL, else the\n"
     "  simulator's label images (the oracle). Writes DIR/drive_<seed>.png (map, path, trail),\n"
@@ -197,6 +198,7 @@ bool common_option(const char* usage, const std::vector<std::string>& args, std:
   else if (a == "--stride") c.options.map.projection.stride = std::uint32_t(parse_count(a, value(), 1, 64));
   else if (a == "--max-depth") c.options.map.projection.max_depth = float(parse_real(a, value(), 1, 1000));
   else if (a == "--confidence") c.options.oracle_confidence = float(parse_real(a, value(), 0.2, 0.999));
+  else if (a == "--arc-length") c.options.planner.length = parse_real(a, value(), 1, 100);
   else return false;
   return true;
 }
