@@ -1,13 +1,16 @@
 # The semantic elevation map and the trail pipeline on every backend
 # (tests/trail/semantic_map_test.cpp, pipeline_test.cpp): a camera over a
-# lidar-mapped floor, the simulator's first frames with oracle labels, bad frames.
+# lidar-mapped floor, the simulator's first frames with oracle labels, bad frames; the
+# network's input convention from ONNX metadata (segmenter_test.cpp).
 if(TARGET umwelt_trail)
-  add_executable(umwelt_trail_tests trail/semantic_map_test.cpp trail/pipeline_test.cpp)
+  add_executable(umwelt_trail_tests trail/semantic_map_test.cpp trail/pipeline_test.cpp trail/segmenter_test.cpp)
   target_link_libraries(umwelt_trail_tests PRIVATE umwelt_test_support umwelt_trail umwelt_sim GTest::gtest_main)
   foreach(backend IN LISTS compiled_backends)
     add_test(NAME trail.${backend} COMMAND umwelt_trail_tests --gtest_filter=*/${backend}_*:*/${backend})
     set_tests_properties(trail.${backend} PROPERTIES ENVIRONMENT "${test_env}" TIMEOUT 600 LABELS pipelines)
   endforeach()
+  add_test(NAME trail.segmenter_input COMMAND umwelt_trail_tests --gtest_filter=SegmenterInput.*)
+  set_tests_properties(trail.segmenter_input PROPERTIES ENVIRONMENT "${test_env}" LABELS pipelines)
 endif()
 
 # The commands (host/commands/trail.cpp). `umwelt map trail` on the simulator's 2-frame
