@@ -372,7 +372,7 @@ int drive(const std::vector<std::string>& args) {
     std::vector<PathPoint> path{{pose.x, pose.y}};
     std::string csv = "frame,t,x,y,yaw_deg,yaw_rate_deg,score,on_trail,surface,total_ms\n";
     double driven = 0, left_at = -1;
-    int on_trail_frames = 0, k = 0;
+    int on_trail_frames = 0, sensed = 0, k = 0;
     const std::string frames_dir = (fs::path(c.out) / ("frames_" + std::to_string(s))).string();
     if (frames_out) fs::create_directories(frames_dir);
     for (; k < frames; ++k) {
@@ -388,6 +388,7 @@ int drive(const std::vector<std::string>& args) {
       steps.add(r);
       const bool on = sim.on_trail(pose.x, pose.y);
       const std::uint32_t surface = sim.surface_at(pose.x, pose.y);
+      ++sensed;
       on_trail_frames += surface == sim::smooth_trail || surface == sim::rough_trail || surface == sim::puddle;
       if (!on && left_at < 0) left_at = driven;
       char line[256];
@@ -417,7 +418,7 @@ int drive(const std::vector<std::string>& args) {
     }
     const double before = left_at < 0 ? driven : left_at;
     before_leaving.push_back(before);
-    on_surface.push_back(double(on_trail_frames) / double(std::max(k, 1)));
+    on_surface.push_back(double(on_trail_frames) / double(std::max(sensed, 1)));
     // The trail's edges over the map, sampled every metre.
     std::vector<std::vector<PathPoint>> edges(2);
     const maps::VoxelBox roi = pipe.map().roi();

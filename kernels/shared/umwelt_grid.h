@@ -11,8 +11,8 @@
  * one 2 KiB brick per channel for several steps.
  *
  * ---- Grid geometry in kernel parameters -----------------------------------
- * One encoding, UMW_GRID_FIELDS, in GridBoxParams, RayParams and
- * ElevationRaysParams: per axis one word dims | ring << 16. The host checks
+ * One encoding, UMW_GRID_FIELDS, in GridBoxParams, RayParams,
+ * ElevationRaysParams and LabelProjectParams: per axis one word dims | ring << 16. The host checks
  * every geometry with one function and one set of limits (runtime/src/grid.cpp,
  * docs/RAYCAST.md): dims 1..UMW_GRID_MAX_DIM, ring < dims, storage < 2^32.
  * Bricks and the 2-D layout follow from dims.

@@ -156,7 +156,7 @@ UMW_FN float umw_label_accumulate(float sum, int f) {
  * ids' fixed-point log-probabilities of their class and of every other;
  * frame: classes + 1 channels of chan cells at frame_off. */
 #define UMW_FIELDS_LabelProjectParams(U, I, F)                                                                 \
-  U(base) U(items) U(maxz_off) U(pix_off) U(frame_off) U(chan) U(stats_off) U(grid_x) U(grid_y) U(classes) \
+  U(base) U(items) U(maxz_off) U(pix_off) U(frame_off) U(chan) U(stats_off) UMW_GRID_FIELDS(U) U(classes) \
   U(width) U(plane) U(stride) U(cols) I(lp_hit) I(lp_miss) F(roi_x) F(roi_y) F(roi_z) F(inv_res) F(zscale)
 UMW_PARAMS(LabelProjectParams)
 /* label_merge: one item per storage cell (chan of them). */

@@ -93,6 +93,7 @@ abi::LabelProjectParams common(Context& ctx, const GridGeometry& g, const Tensor
   p.stats_off = u32(stats.offset(), name, "offset");
   p.grid_x = words.x;
   p.grid_y = words.y;
+  p.grid_z = words.z;  // the one grid encoding (umwelt_grid.h); the 2-D walk does not read it
   p.classes = static_cast<std::uint32_t>(k);
   p.width = static_cast<std::uint32_t>(w);
   p.plane = static_cast<std::uint32_t>(w * h);

@@ -41,7 +41,7 @@ TEST_P(AbiProbe, EveryFieldArrivesFromItsCppOffset) {
 }
 
 TEST_P(AbiProbe, OneGridGeometryEncoding) {
-  // GridBoxParams, RayParams and ElevationRaysParams carry the geometry as the
+  // GridBoxParams, RayParams, ElevationRaysParams and LabelProjectParams carry the geometry as the
   // same three consecutive words (UMW_GRID_FIELDS, kernels/shared/umwelt_grid.h).
   std::set<std::string> with_grid;
   for (const AbiLayout& l : ops::abi_layouts()) {
@@ -56,7 +56,8 @@ TEST_P(AbiProbe, OneGridGeometryEncoding) {
     EXPECT_EQ(at("grid_z")->offset, at("grid_x")->offset + 8) << l.name;
     for (const AbiField& f : l.fields) EXPECT_TRUE(f.name.find("dim") == std::string::npos) << l.name << "." << f.name;
   }
-  EXPECT_EQ(with_grid, (std::set<std::string>{"ElevationRaysParams", "GridBoxParams", "RayParams"}));
+  EXPECT_EQ(with_grid,
+            (std::set<std::string>{"ElevationRaysParams", "GridBoxParams", "LabelProjectParams", "RayParams"}));
 }
 
 TEST_P(AbiProbe, RefusesUnknownStructsAndWrongSizes) {
