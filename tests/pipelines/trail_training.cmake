@@ -31,11 +31,12 @@ foreach(backend IN LISTS compiled_backends)
 endforeach()
 
 # The closed loop with the trained network: 1 s of `umwelt drive trail` segmenting every
-# camera image with the CI model (its 128 x 128 input, made from the 640 x 480 frame by the
+# camera image with the CI model (named trail.train* so that the builds that skip the
+# training, .ci/run, skip it too) (its 128 x 128 input, made from the 640 x 480 frame by the
 # metadata's convention).
 if(TARGET umwelt_trail)
-  add_test(NAME trail.cli_drive_model COMMAND umwelt_cli drive trail --seed 4 --seconds 1 --backend cpu
+  add_test(NAME trail.trained_drive COMMAND umwelt_cli drive trail --seed 4 --seconds 1 --backend cpu
            --model ${UMWELT_TRAIL_TRAIN_DIR}/models/darkfcn.onnx --out ${CMAKE_CURRENT_BINARY_DIR}/trail-cli/drive-model)
-  set_tests_properties(trail.cli_drive_model PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED trail_trained
+  set_tests_properties(trail.trained_drive PROPERTIES ENVIRONMENT "${test_env}" FIXTURES_REQUIRED trail_trained
     LABELS "pipelines;peer" PASS_REGULAR_EXPRESSION "labels from .*darkfcn.onnx.*seed 4: [0-9.]+ m driven.*segmentation [0-9.]+")
 endif()
