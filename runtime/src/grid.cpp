@@ -39,5 +39,14 @@ GridWords check_grid(const GridGeometry& g, const std::string& op) {
           abi::umw_grid_encode(g.dims[2], g.ring[2])};
 }
 
+GridWords check_grid_2d(const GridGeometry& g, const std::string& op, std::size_t channels) {
+  if (g.dims[2] != 1) fail(op, "the grid must be 2-D (dims[2] == 1), got dims[2] = " + std::to_string(g.dims[2]));
+  if (g.ring[2] != 0) fail(op, "ring[2] of a 2-D grid must be 0");
+  const GridWords w = check_grid(g, op);
+  if (g.storage_size() * channels > std::numeric_limits<std::uint32_t>::max())
+    fail(op, "grid of " + std::to_string(g.storage_size()) + " cells exceeds what a kernel indexes");
+  return w;
+}
+
 }  // namespace ops::support
 }  // namespace umwelt

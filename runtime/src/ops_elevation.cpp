@@ -17,12 +17,7 @@ using namespace support;
 
 // The grid check every grid op makes, and what a 2-D elevation grid adds.
 GridWords check_geometry(const GridGeometry& g, const std::string& name) {
-  if (g.dims[2] != 1) fail(name, "the grid must be 2-D (dims[2] == 1), got dims[2] = " + std::to_string(g.dims[2]));
-  if (g.ring[2] != 0) fail(name, "ring[2] of a 2-D grid must be 0");
-  const GridWords w = check_grid(g, name);
-  if (g.storage_size() * kElevationScanChannels > std::numeric_limits<std::uint32_t>::max())
-    fail(name, "grid of " + std::to_string(g.storage_size()) + " cells exceeds what a kernel indexes");
-  return w;
+  return check_grid_2d(g, name, kElevationScanChannels);
 }
 
 void check_map(Context& ctx, const GridGeometry& g, const Tensor& t, const std::string& name, const char* what) {

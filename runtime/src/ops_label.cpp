@@ -14,13 +14,9 @@ namespace {
 namespace abi = umwelt::abi;
 using namespace support;
 
+// The frame sums: up to kLabelMaxClasses + 1 planes of the grid's storage.
 GridWords check_geometry(const GridGeometry& g, const std::string& name) {
-  if (g.dims[2] != 1) fail(name, "the grid must be 2-D (dims[2] == 1), got dims[2] = " + std::to_string(g.dims[2]));
-  if (g.ring[2] != 0) fail(name, "ring[2] of a 2-D grid must be 0");
-  const GridWords w = check_grid(g, name);
-  if (g.storage_size() * (kLabelMaxClasses + 1) > std::numeric_limits<std::uint32_t>::max())
-    fail(name, "grid of " + std::to_string(g.storage_size()) + " cells exceeds what a kernel indexes");
-  return w;
+  return check_grid_2d(g, name, kLabelMaxClasses + 1);
 }
 
 void check_classes(std::size_t k, const std::string& name, const char* what) {

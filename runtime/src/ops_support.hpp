@@ -50,6 +50,9 @@ struct GridWords {
   std::uint32_t x, y, z;
 };
 GridWords check_grid(const GridGeometry& g, const std::string& op);
+// check_grid for the 2-D map families (elevation, label): dims[2] == 1, ring[2] == 0,
+// and `channels` planes of the storage still indexable with 32 bits.
+GridWords check_grid_2d(const GridGeometry& g, const std::string& op, std::size_t channels);
 
 // Enqueues `entry` over `items` invocations, split so no dispatch exceeds the
 // device's work-group count limit. P starts with base, items.
