@@ -7,8 +7,10 @@
 //   - a plain single-threaded loop in double: per pixel a simple 2-D DDA from
 //     the camera cell, stopping at the first cell whose max_z lies above the
 //     ray, adding the K log-probabilities to a float map.
-// Prints ms per image, Mpixels/s and the ratio (plain loop time / ours).
-// Issue 14's goal: <= 2 ms per image on cpu and >= 2x the plain loop.
+// Every pixel, and the documented sub-grid of every 4th pixel per row and
+// column (LabelProjectionOptions::stride = 4, 160 x 120 rays).
+// Prints ms per image, Mpixels/s and the ratio (plain loop time / ours, at the
+// same stride). Issue 14's goal: <= 2 ms per image on cpu and >= 2x the plain loop.
 //
 //   build/bench/umwelt_bench_label_projection                 # every backend
 //   UMWELT_BENCH_BACKENDS=cpu build/bench/umwelt_bench_label_projection
@@ -34,6 +36,7 @@ constexpr float kRoi[3] = {-50.f, -50.f, -5.f};  // the camera sits near the cen
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kHfovDeg = 70, kPitchDeg = 8, kCamHeight = 1.5;
 constexpr float kMaxDepth = 40.f;
+constexpr std::uint32_t kStrides[] = {1, 4};  // every pixel; the 160 x 120 sub-grid
 
 // Ground height at world (x, y): a gentle slope with long bumps.
 double ground(double x, double y) { return 0.03 * x - 0.02 * y + 0.2 * std::sin(x / 7) * std::cos(y / 9); }
@@ -150,15 +153,19 @@ struct PlainMap {
   }
 };
 
-void bench_plain(benchmark::State& state) {
+std::string row(const std::string& name, std::uint32_t stride) {
+  return name + (stride == 1 ? "" : ", stride " + std::to_string(stride));
+}
+
+void bench_plain(benchmark::State& state, std::uint32_t stride) {
   const Scene& s = scene();
   PlainMap map;
-  Result& r = results()["plain loop (1 thread, double)"];
+  Result& r = results()[row("plain loop (1 thread, double)", stride)];
   for (auto _ : state) {
     const auto t0 = Clock::now();
     std::size_t landed = 0;
-    for (std::uint32_t v = 0; v < kH; ++v)
-      for (std::uint32_t u = 0; u < kW; ++u) landed += map.pixel(s, u, v);
+    for (std::uint32_t v = 0; v < kH; v += stride)
+      for (std::uint32_t u = 0; u < kW; u += stride) landed += map.pixel(s, u, v);
     r.seconds.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
     r.landed = double(landed);
     benchmark::DoNotOptimize(map.sums.data());
@@ -166,7 +173,7 @@ void bench_plain(benchmark::State& state) {
 }
 
 // ---- umwelt -----------------------------------------------------------------
-void bench_umwelt(benchmark::State& state, const umwelt::bench::Device* dev) {
+void bench_umwelt(benchmark::State& state, const umwelt::bench::Device* dev, std::uint32_t stride) {
   using namespace umwelt;
   Context& ctx = umwelt::bench::context(*dev);
   const Scene& s = scene();
@@ -182,12 +189,12 @@ void bench_umwelt(benchmark::State& state, const umwelt::bench::Device* dev) {
   ops::fill(ctx, sums, 0.f);
   ops::fill(ctx, counts, 0u);
   ctx.finish();
-  Result& r = results()[dev->label + " label_project + label_merge"];
+  Result& r = results()[row(dev->label + " label_project + label_merge", stride)];
   for (auto _ : state) {
     ops::fill(ctx, stats, 0u);
     ctx.finish();
     const auto t0 = Clock::now();
-    ops::label_project(ctx, g, max_z, logp, s.cam, frame, stats, {kMaxDepth, 1});
+    ops::label_project(ctx, g, max_z, logp, s.cam, frame, stats, {kMaxDepth, stride});
     ops::label_merge(ctx, g, frame, sums, counts, labels);
     ctx.finish();
     r.seconds.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
@@ -206,14 +213,20 @@ int main(int argc, char** argv) {
   for (const auto& d : devices)
     if (!only || std::string(only).find(d.options.backend) != std::string::npos) chosen.push_back(&d);
 
-  benchmark::RegisterBenchmark("plain_loop", bench_plain)->Iterations(5)->Unit(benchmark::kMillisecond)->UseRealTime();
-  for (const auto* d : chosen) {
-    // lavapipe is far slower than native: fewer iterations keep the run short.
-    const int iters = d->info.software && d->options.backend == "vulkan" ? 3 : 10;
-    benchmark::RegisterBenchmark((d->label + "/project_merge").c_str(), bench_umwelt, d)
-        ->Iterations(iters)
+  for (const std::uint32_t stride : kStrides) {
+    const std::string tag = "/stride" + std::to_string(stride);
+    benchmark::RegisterBenchmark(("plain_loop" + tag).c_str(), bench_plain, stride)
+        ->Iterations(5)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+    for (const auto* d : chosen) {
+      // lavapipe is far slower than native: fewer iterations keep the run short.
+      const int iters = d->info.software && d->options.backend == "vulkan" ? 3 : 10;
+      benchmark::RegisterBenchmark((d->label + "/project_merge" + tag).c_str(), bench_umwelt, d, stride)
+          ->Iterations(iters)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
   }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
@@ -225,15 +238,22 @@ int main(int argc, char** argv) {
               "avx2 %s, avx512f %s); medians; issue 14 goal: <= 2 ms per image on cpu and >= 2x the plain loop\n",
               umwelt::bench::cpu_name().c_str(), threads, __builtin_cpu_supports("avx2") ? "yes" : "no",
               __builtin_cpu_supports("avx512f") ? "yes" : "no");
-  const double plain = median(results()["plain loop (1 thread, double)"].seconds);
-  std::printf("%-44s %5s %10s %12s %10s %10s\n", "", "runs", "ms/image", "Mpixels/s", "landed", "x plain");
-  for (const auto& [name, r] : results()) {
-    const double t = median(r.seconds);
-    if (t <= 0) continue;
-    std::printf("%-44s %5zu %10.2f %12.2f %10.0f %10.2f\n", name.c_str(), r.seconds.size(), t * 1e3,
-                double(kW) * kH / t / 1e6, r.landed, plain > 0 ? plain / t : 0.0);
+  std::printf("%-54s %5s %10s %12s %10s %10s\n", "", "runs", "ms/image", "Mpixels/s", "landed", "x plain");
+  for (const std::uint32_t stride : kStrides) {
+    const std::string suffix = row("", stride);
+    const double plain = median(results()[row("plain loop (1 thread, double)", stride)].seconds);
+    const double rays = double((kW + stride - 1) / stride) * double((kH + stride - 1) / stride);
+    for (const auto& [name, r] : results()) {
+      const double t = median(r.seconds);
+      const bool same_stride = stride == 1 ? name.find(", stride") == std::string::npos
+                                           : name.size() >= suffix.size() && name.ends_with(suffix);
+      if (t <= 0 || !same_stride) continue;
+      std::printf("%-54s %5zu %10.2f %12.2f %10.0f %10.2f\n", name.c_str(), r.seconds.size(), t * 1e3, rays / t / 1e6,
+                  r.landed, plain > 0 ? plain / t : 0.0);
+    }
   }
-  std::printf("(x plain: the plain loop's time per image / this one's; landed: pixels whose ray met the surface.)\n");
+  std::printf("(x plain: the plain loop's time per image at the same stride / this one's; Mpixels/s: rays "
+              "projected; landed: pixels whose ray met the surface.)\n");
   benchmark::Shutdown();
   return 0;
 }

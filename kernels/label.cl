@@ -59,6 +59,16 @@ void label_project_ids(__global const float* maxz, __global const uint* ids, __g
 }
 
 __kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
+void label_blocks(__global const float* maxz, __global float* cam, LabelBlocksParams p) {
+  const uint i = p.base + (uint)get_global_id(0);
+  if (i >= p.items) return;
+  uint word[1];
+  word[0] = 0u;
+  const float m = umw_label_blocks_item(maxz, p.maxz_off, cam, p.level, i, p.grid_x, p.grid_y, word);
+  cam[word[0]] = m;
+}
+
+__kernel __attribute__((reqd_work_group_size(UMW_WG, 1, 1)))
 void label_merge(__global int* frame, __global float* sums, __global uint* counts, __global uint* labels,
                  LabelMergeParams p) {
   const uint i = p.base + (uint)get_global_id(0);

@@ -99,6 +99,7 @@ umwelt_add_family(raycast INT64
   ENTRY scan_logodds PARAMS ScanLogoddsParams BUFFERS marks touched stats logodds)
 umwelt_add_family(image ENTRY image_input PARAMS ImageInputParams BUFFERS src out)
 umwelt_add_family(label INT64
+  ENTRY label_blocks PARAMS LabelBlocksParams BUFFERS maxz cam
   ENTRY label_project PARAMS LabelProjectParams BUFFERS maxz pix cam frame stats
   ENTRY label_project_ids PARAMS LabelProjectParams BUFFERS maxz pix cam frame stats
   ENTRY label_merge PARAMS LabelMergeParams BUFFERS frame sums counts labels)

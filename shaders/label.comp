@@ -67,6 +67,18 @@ void main() {
 }
 #endif
 
+#if defined(UMW_ENTRY_label_blocks)
+void main() {
+  const uint i = umw_item(p.base);
+  if (i >= p.items) return;
+  uint word[1];
+  word[0] = 0u;
+  const float m =
+      umw_label_blocks_item(Floats(p.maxz_addr), p.maxz_off, Floats(p.cam_addr), p.level, i, p.grid_x, p.grid_y, word);
+  Floats(p.cam_addr).v[word[0]] = m;
+}
+#endif
+
 #if defined(UMW_ENTRY_label_merge)
 void main() {
   const uint i = umw_item(p.base);

@@ -107,8 +107,21 @@ abi::LabelProjectParams common(Context& ctx, const GridGeometry& g, const Tensor
 Event run(Context& ctx, const char* entry, const Tensor& max_z, const Tensor& pix, const Tensor& frame,
           const Tensor& stats, abi::LabelProjectParams p, const std::vector<float>& cam_words) {
   if (p.items == 0) return Event();
-  Tensor cam = ctx.tensor(DType::f32, {cam_words.size()});
-  cam.upload(cam_words);  // blocking: the buffer stays alive with the dispatch
+  // The camera words, then the max height per brick and per super-block of the map
+  // (label_blocks), which let the walk pass over whole blocks (umwelt_label.h).
+  const std::uint32_t dimx = abi::umw_grid_dim(p.grid_x), dimy = abi::umw_grid_dim(p.grid_y);
+  const std::uint32_t bricks = abi::umw_grid_bricks(dimx) * abi::umw_grid_bricks(dimy),
+                      supers = abi::umw_label_supers(dimx) * abi::umw_label_supers(dimy);
+  Tensor cam = ctx.tensor(DType::f32, {cam_words.size() + bricks + supers});
+  cam.slice(0, 0, cam_words.size()).upload(cam_words);  // blocking: the buffer stays alive with the dispatches
+  abi::LabelBlocksParams b{};
+  b.maxz_off = p.maxz_off;
+  b.grid_x = p.grid_x;
+  b.grid_y = p.grid_y;
+  b.grid_z = p.grid_z;
+  launch(ctx, "label_blocks", {&max_z.buffer(), &cam.buffer()}, b, bricks);
+  b.level = 1;
+  launch(ctx, "label_blocks", {&max_z.buffer(), &cam.buffer()}, b, supers);
   return launch(ctx, entry, {&max_z.buffer(), &pix.buffer(), &cam.buffer(), &frame.buffer(), &stats.buffer()}, p,
                 p.items);
 }

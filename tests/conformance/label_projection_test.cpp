@@ -197,6 +197,97 @@ TEST_P(LabelProjection, RaysFromOutsideUpwardsAndBeyondTheRoi) {
   }
 }
 
+TEST_P(LabelProjection, WalksOverWholeBlocksAsTheOracleWalksCells) {
+  // The walk passes over bricks (8 x 8 cells) and super-blocks (64 x 64) whose
+  // max lies below the ray (umwelt_label.h): maps of several super-blocks with
+  // dims cut mid-brick and mid-super-block, rings that put the storage's wrap
+  // inside the ROI, whole unknown and NaN regions, low ground with walls and
+  // one tall spike; per map a random pose, a high camera looking across the
+  // wrap, and a low camera looking up at a wall (rays that enter a block below
+  // its max and leave it above): every frame equals the cell-by-cell oracle's.
+  std::uint32_t totals[3] = {0, 0, 0};
+  for (std::uint32_t seed = 21; seed <= 24; ++seed) {
+    std::mt19937 rng(seed);
+    const std::uint32_t nx = 8 * (18 + rng() % 8) + 3, ny = 8 * (16 + rng() % 8) + 5;  // not multiples of 8
+    Scene s = grid({-20.f, -15.f, -2.f}, 0.25f, nx, ny, nx / 2 + rng() % 9, ny / 3 + rng() % 9);
+    std::uniform_real_distribution<float> noise(-0.03f, 0.03f);
+    const std::uint32_t hole_x = rng() % nx, hole_y = rng() % ny, wall = 100 + rng() % 20;
+    for (std::uint32_t y = 0; y < ny; ++y)
+      for (std::uint32_t x = 0; x < nx; ++x) {
+        const std::uint32_t dx = x > hole_x ? x - hole_x : hole_x - x, dy = y > hole_y ? y - hole_y : hole_y - y;
+        if (dx < 30 && dy < 25) continue;  // a large unknown region: whole bricks and more
+        float z = -1.f + 0.01f * float(x % 97) + noise(rng);
+        if (x == wall && y % 50 < 40) z += 2.5f;  // walls across x
+        if (x == 77 && y == 55) z += 6.f;         // one tall spike raises one super-block
+        if (y % 41 == 7 && x % 13 < 3) z = kNaN;  // NaN cells never meet the surface
+        s.max_z[s.ref.index(x, y)] = z;
+      }
+    const float w = float(nx) * s.geo.resolution, h = float(ny) * s.geo.resolution;
+    const float x0 = s.geo.roi_min[0], y0 = s.geo.roi_min[1], wall_x = x0 + float(wall) * s.geo.resolution;
+    std::uniform_real_distribution<float> ux(x0 - 5.f, x0 + w + 5.f), uy(y0 - 5.f, y0 + h + 5.f);
+    std::uniform_real_distribution<double> yaw(-std::numbers::pi, std::numbers::pi), pitch(-0.2, 0.6);
+    const Pose poses[] = {
+        pose(ux(rng), uy(rng), 0.5f + float(rng() % 40) * 0.1f, yaw(rng), pitch(rng), 0.05, 30, 30, 32, 24),
+        pose(x0 + 1.f, y0 + 2.f + float(rng() % 8), 8.f + float(rng() % 8), 0.5 + 0.1 * double(rng() % 4), 0.25,
+             0.0, 30, 30, 32, 24),
+        pose(wall_x - 6.f - float(rng() % 6), y0 + 3.f + float(rng() % 5), 0.2f, 0.05 * double(rng() % 3), -0.15,
+             0.0, 40, 40, 32, 24)};
+    const std::size_t k = 3;
+    const std::vector<float> lp = random_logp(k, seed);
+    const float depth = 60.f;
+    for (std::size_t i = 0; i < 3; ++i) {
+      Device d = device(s, k);
+      ops::label_project(ctx(), s.geo, d.max_z, upload_f32(lp, {k, kH, kW}), poses[i].cam, d.frame, d.stats,
+                         {depth, 1});
+      naive::LabelFrame want(k, s.ref.storage());
+      naive::label_project_logp(s.ref, s.max_z, poses[i].ref, depth, lp, kW, kH, 1, want);
+      EXPECT_TRUE(all_equal(d.frame.download<std::int32_t>(), want.sums)) << "seed " << seed << " pose " << i;
+      EXPECT_TRUE(all_equal(d.stats.download<std::uint32_t>(), stats_of(want))) << "seed " << seed << " pose " << i;
+      for (int j = 0; j < 3; ++j) totals[j] += want.stats[j];
+    }
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_GT(totals[i], 0u) << "stat " << i;  // landed, met nothing, bad
+}
+
+TEST_P(LabelProjection, RaysThroughBlockCornersTieAsTheWalker) {
+  // A camera on a cell corner looking along +x, 1.5 m up, with pixel column 0
+  // at 45 degrees (direction (1, 1, -v / 8) exactly): those rays cross x and y
+  // cell boundaries at the same parameter at every corner, where the walker
+  // steps y first, and the ring puts block corners on them (physical x - y
+  // = 0 mod 64 along the ray). The ground is low except in the cells a ray
+  // enters by a tied y step at a block corner (physical x = 7 mod 8, y = 8
+  // mod 16): a ray passes over a low brick and meets the next brick's high
+  // cell at the corner itself (a cell it crosses with zero length), which the
+  // walker visits only because y steps first; the storage's x wrap (dims 203,
+  // cut mid-brick) lies ahead too.
+  Scene s = grid({0.f, 0.f, -1.f}, 0.25f, 203, 181, 101, 41);
+  for (std::uint32_t y = 0; y < 181; ++y)
+    for (std::uint32_t x = 0; x < 203; ++x) {
+      const std::uint32_t px = (x + 101) % 203, py = (y + 41) % 181;
+      s.max_z[s.ref.index(x, y)] = px % 8 == 7 && py % 16 == 8 ? -0.5f : -1.f;
+    }
+  ops::PinholeCamera cam;
+  cam.fx = cam.fy = 8.f;
+  cam.cx = 8.5f;  // u = 0: (0.5 - 8.5) / 8 = -1
+  cam.cy = 0.5f;  // v: (v + 0.5 - 0.5) / 8 = v / 8
+  // right = -y, down = -z, forward = +x; the camera at ROI cell corner (80, 12)
+  cam.world_from_camera = {0, 0, 1, 20.f, -1, 0, 0, 3.f, 0, -1, 0, 1.5f};
+  naive::LabelCamera ref;
+  ref.fx = ref.fy = 8.f;
+  ref.cx = 8.5f;
+  ref.cy = 0.5f;
+  ref.m = cam.world_from_camera;
+  const std::size_t k = 2, w = 16, hgt = 48;
+  std::vector<float> lp(k * w * hgt, -0.7f);
+  Device d = device(s, k);
+  ops::label_project(ctx(), s.geo, d.max_z, upload_f32(lp, {k, hgt, w}), cam, d.frame, d.stats, {40.f, 1});
+  naive::LabelFrame want(k, s.ref.storage());
+  naive::label_project_logp(s.ref, s.max_z, ref, 40.f, lp, w, hgt, 1, want);
+  EXPECT_TRUE(all_equal(d.frame.download<std::int32_t>(), want.sums));
+  EXPECT_TRUE(all_equal(d.stats.download<std::uint32_t>(), stats_of(want)));
+  EXPECT_GT(want.stats[0], hgt * w / 2);
+}
+
 TEST_P(LabelProjection, LabelImagesMatchTheOracle) {
   for (std::uint32_t seed = 11; seed <= 13; ++seed) {
     const Scene s = random_scene(seed);

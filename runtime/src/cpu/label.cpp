@@ -69,6 +69,19 @@ void label_project_ids(const CpuCall& c) {
       });
 }
 
+void label_blocks(const CpuCall& c) {
+  const auto& p = params<abi::LabelBlocksParams>(c);
+  const float* maxz = buffer<const float>(c, 0);
+  float* cam = buffer<float>(c, 1);
+  parallel_range(c.begin, c.end, kGrainElements / 64, [&](std::uint32_t b, std::uint32_t e) {
+    for (std::uint32_t i = b; i < e; ++i) {
+      std::uint32_t word[1] = {0};
+      const float m = abi::umw_label_blocks_item(maxz, p.maxz_off, cam, p.level, i, p.grid_x, p.grid_y, word);
+      cam[word[0]] = m;
+    }
+  });
+}
+
 void label_merge(const CpuCall& c) {
   const auto& p = params<abi::LabelMergeParams>(c);
   int* frame = buffer<int>(c, 0) + p.frame_off;
