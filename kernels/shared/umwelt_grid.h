@@ -12,9 +12,10 @@
  *
  * ---- Grid geometry in kernel parameters -----------------------------------
  * One encoding, UMW_GRID_FIELDS, in GridBoxParams, RayParams,
- * ElevationRaysParams and LabelProjectParams: per axis one word dims | ring << 16. The host checks
- * every geometry with one function and one set of limits (runtime/src/grid.cpp,
- * docs/RAYCAST.md): dims 1..UMW_GRID_MAX_DIM, ring < dims, storage < 2^32.
+ * ElevationRaysParams, LabelProjectParams and LabelBlocksParams: per axis one
+ * word dims | ring << 16. The host checks every geometry with one function
+ * and one set of limits (runtime/src/grid.cpp, docs/RAYCAST.md): dims
+ * 1..UMW_GRID_MAX_DIM, ring < dims, storage < 2^32.
  * Bricks and the 2-D layout follow from dims.
  */
 #ifndef UMWELT_GRID_H

@@ -41,8 +41,8 @@ TEST_P(AbiProbe, EveryFieldArrivesFromItsCppOffset) {
 }
 
 TEST_P(AbiProbe, OneGridGeometryEncoding) {
-  // GridBoxParams, RayParams, ElevationRaysParams and LabelProjectParams carry the geometry as the
-  // same three consecutive words (UMW_GRID_FIELDS, kernels/shared/umwelt_grid.h).
+  // GridBoxParams, RayParams, ElevationRaysParams, LabelProjectParams and LabelBlocksParams carry the
+  // geometry as the same three consecutive words (UMW_GRID_FIELDS, kernels/shared/umwelt_grid.h).
   std::set<std::string> with_grid;
   for (const AbiLayout& l : ops::abi_layouts()) {
     const auto at = [&](const char* f) {
@@ -57,7 +57,8 @@ TEST_P(AbiProbe, OneGridGeometryEncoding) {
     for (const AbiField& f : l.fields) EXPECT_TRUE(f.name.find("dim") == std::string::npos) << l.name << "." << f.name;
   }
   EXPECT_EQ(with_grid,
-            (std::set<std::string>{"ElevationRaysParams", "GridBoxParams", "LabelProjectParams", "RayParams"}));
+            (std::set<std::string>{"ElevationRaysParams", "GridBoxParams", "LabelBlocksParams", "LabelProjectParams",
+                                   "RayParams"}));
 }
 
 TEST_P(AbiProbe, RefusesUnknownStructsAndWrongSizes) {
