@@ -1,14 +1,23 @@
-// CPU implementation of conv_transpose: the devices' gather, a whole output row
-// at a time. Along w the outputs of one row split into `stride` residue
-// classes; the outputs ow = r + stride*j of class r take the same taps kw, and
-// tap kw reads input iw = j + q (q fixed per class and tap), so each (channel,
-// kd, kh, kw) term is one dense multiply-add over a contiguous run of inputs
-// into a contiguous run of accumulators. Every output still sums its terms in
-// the devices' order c, kd, kh, kw.
+// CPU implementation of conv_transpose.
+//
+// 2-D, dilation 1 (every network's decoder layer): split by output phase. The
+// outputs (oh, ow) = (rh + sh*jh, rw + sw*jw) of phase (rh, rw) take the same
+// taps, kh = kh0 + th*sh and kw = kw0 + tw*sw, which read input (jh + qh - th,
+// jw + qw - tw): per phase and group a regular convolution, computed as one
+// GEMM (out channels x phase outputs x channels*taps) with the input gathered
+// straight into the GEMM's packed panels, then written to its strided outputs.
+//
+// Otherwise the devices' gather, a whole output row at a time. Along w the
+// outputs of one row split into `stride` residue classes; the outputs
+// ow = r + stride*j of class r take the same taps kw, and tap kw reads input
+// iw = j + q (q fixed per class and tap), so each (channel, kd, kh, kw) term is
+// one dense multiply-add over a contiguous run of inputs into a contiguous run
+// of accumulators, in the devices' order c, kd, kh, kw.
 #include <algorithm>
 #include <cstdint>
 #include <vector>
 
+#include "gemm.hpp"
 #include "parallel.hpp"
 #include "umwelt_abi.h"
 #include "umwelt_conv_transpose.h"
@@ -46,10 +55,108 @@ __attribute__((target_clones("avx512f", "avx2", "default")))
 void axpy(float* __restrict acc, const float* __restrict in, float wv, int lo, int hi, int q) {
   for (int j = lo; j < hi; ++j) acc[j] += in[j + q] * wv;
 }
+
+// The taps of one output phase r along an axis (stride s, padding pad, kernel
+// k): kernel index k0 + t*s and input index j + q - t for t < count.
+struct PhaseTaps {
+  int k0 = 0, q = 0, count = 0;
+};
+PhaseTaps phase_taps(int r, int s, int pad, int k) {
+  PhaseTaps t;
+  t.k0 = (r + pad) % s;
+  t.q = (r + pad - t.k0) / s;
+  t.count = t.k0 < k ? (k - t.k0 + s - 1) / s : 0;
+  return t;
+}
+
+// The 2-D dilation-1 case as one GEMM per phase and group (the file's comment).
+bool conv_transpose_2d_phases(const CpuCall& c, const abi::ConvTransposeParams& p) {
+  if (p.k_d != 1 || p.in_d != 1 || p.out_d != 1 || abi::umw_geo_stride(p.geo_d) != 1 ||
+      abi::umw_geo_pad(p.geo_d) != 0 || abi::umw_geo_dilation(p.geo_h) != 1 || abi::umw_geo_dilation(p.geo_w) != 1 ||
+      c.begin != 0 || c.end != p.items)
+    return false;
+  const float* in = buffer<const float>(c, 0) + p.in_off;
+  const float* w = buffer<const float>(c, 1) + p.w_off;
+  const float* bias = buffer<const float>(c, 2) + p.b_off;
+  float* out = buffer<float>(c, 3) + p.out_off;
+  const int sh = int(abi::umw_geo_stride(p.geo_h)), sw = int(abi::umw_geo_stride(p.geo_w));
+  const int ph = int(abi::umw_geo_pad(p.geo_h)), pw = int(abi::umw_geo_pad(p.geo_w));
+  const int in_h = int(p.in_h), in_w = int(p.in_w), out_h = int(p.out_h), out_w = int(p.out_w);
+  const std::size_t kg = p.out_channels / p.groups, cg = p.channels / p.groups;
+  const std::size_t kvol = std::size_t(p.k_h) * p.k_w, in_plane = std::size_t(in_h) * in_w;
+  const std::size_t out_plane = std::size_t(out_h) * out_w;
+  const std::uint32_t act = (p.flags >> 8) & 255u;
+  const bool has_bias = p.flags & 1u;
+  std::vector<float> a, y;
+  for (int rh = 0; rh < std::min(sh, out_h); ++rh)
+    for (int rw = 0; rw < std::min(sw, out_w); ++rw) {
+      const PhaseTaps th = phase_taps(rh, sh, ph, int(p.k_h)), tw = phase_taps(rw, sw, pw, int(p.k_w));
+      const int nh = (out_h - rh + sh - 1) / sh, nw = (out_w - rw + sw - 1) / sw;
+      const std::size_t taps = std::size_t(th.count) * tw.count, depth = cg * taps, cols = std::size_t(nh) * nw;
+      y.resize(kg * cols);
+      const std::uint32_t batch = std::uint32_t(p.items / (std::size_t(p.out_channels) * out_plane));
+      for (std::uint32_t g = 0; g < p.groups; ++g) {
+        // A [kg, cg * taps]: the phase's weights, rows by output channel, in (c, th, tw) order.
+        a.resize(kg * depth);
+        for (std::size_t i = 0; i < kg; ++i)
+          for (std::size_t ch = 0; ch < cg; ++ch)
+            for (int u = 0; u < th.count; ++u)
+              for (int v = 0; v < tw.count; ++v)
+                a[i * depth + (ch * th.count + u) * tw.count + v] =
+                    w[((g * cg + ch) * kg + i) * kvol + std::size_t(th.k0 + u * sh) * p.k_w + (tw.k0 + v * sw)];
+        for (std::uint32_t n = 0; n < batch; ++n) {
+          const float* in_g = in + (std::size_t(n) * p.channels + g * cg) * in_plane;
+          // B (k = (c, th, tw), j = (jh, jw)) = in[c, jh + qh - th, jw + qw - tw], 0 outside.
+          auto pack = [&](std::size_t k0, std::size_t kc, std::size_t j0, std::size_t count, std::size_t nr,
+                          float* dst) {
+            for (std::size_t k = 0; k < kc; ++k) {
+              const std::size_t kk = k0 + k, ch = kk / taps, t = kk % taps;
+              const int dh = th.q - int(t / tw.count), dw = tw.q - int(t % tw.count);
+              const float* plane = in_g + ch * in_plane;
+              int jh = int(j0 / nw), jw = int(j0 % nw);
+              float* row = dst + k * nr;
+              for (std::size_t j = 0; j < count;) {  // runs of one phase row: a copy between zeros
+                const int run = int(std::min<std::size_t>(count - j, std::size_t(nw - jw)));
+                const int ih = jh + dh, lo = std::clamp(-(jw + dw), 0, run), hi = std::clamp(in_w - (jw + dw), lo, run);
+                float* r = row + j;
+                if (ih < 0 || ih >= in_h) {
+                  std::fill(r, r + run, 0.f);
+                } else {
+                  std::fill(r, r + lo, 0.f);
+                  std::copy(plane + std::size_t(ih) * in_w + (jw + dw + lo),
+                            plane + std::size_t(ih) * in_w + (jw + dw + hi), r + lo);
+                  std::fill(r + hi, r + run, 0.f);
+                }
+                j += std::size_t(run);
+                jw += run;
+                if (jw == nw) jw = 0, ++jh;
+              }
+            }
+          };
+          const GemmEpilogue e = has_bias ? GemmEpilogue::row_bias(bias + g * kg, act, p.slope)
+                                          : GemmEpilogue{1.f, 0.f, nullptr, 0, 0, act, p.slope};
+          sgemm(kg, cols, depth, a.data(), std::ptrdiff_t(depth), 1, pack, y.data(), cols, e);
+          // The phase's outputs, strided in the output planes.
+          float* out_g = out + (std::size_t(n) * p.out_channels + g * kg) * out_plane;
+          parallel_range(0, std::uint32_t(kg * nh), std::max(1, 4096 / std::max(1, nw)),
+                         [&](std::uint32_t r0, std::uint32_t r1) {
+                           for (std::uint32_t r = r0; r < r1; ++r) {
+                             const std::size_t i = r / nh, jh = r % nh;
+                             const float* src = y.data() + i * cols + jh * nw;
+                             float* dst = out_g + i * out_plane + (rh + jh * sh) * out_w + rw;
+                             for (int jw = 0; jw < nw; ++jw) dst[std::size_t(jw) * sw] = src[jw];
+                           }
+                         });
+        }
+      }
+    }
+  return true;
+}
 }  // namespace
 
 void conv_transpose(const CpuCall& c) {
   const auto& p = params<abi::ConvTransposeParams>(c);
+  if (conv_transpose_2d_phases(c, p)) return;
   const float* in = buffer<const float>(c, 0) + p.in_off;
   const float* w = buffer<const float>(c, 1) + p.w_off;
   const float* bias = buffer<const float>(c, 2) + p.b_off;
