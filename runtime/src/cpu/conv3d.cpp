@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -116,14 +117,16 @@ const tiled::Isa& tiled_isa() {
 
 namespace {
 
-// A float buffer whose data starts on a 64-byte boundary, so the micro-kernels'
-// vector loads and stores never straddle two cache lines.
+// An uninitialised float buffer whose data starts on a 64-byte boundary, so
+// the micro-kernels' vector loads and stores never straddle two cache lines.
+// (Its users write every element they read: zero-filling it first was a pass
+// over, and page faults on, the packed weights of every call.)
 struct AlignedFloats {
-  explicit AlignedFloats(std::size_t n) : storage(n + 16, 0.f) {
-    const auto misaligned = reinterpret_cast<std::uintptr_t>(storage.data()) / sizeof(float) % 16;
-    data = storage.data() + (16 - misaligned) % 16;
+  explicit AlignedFloats(std::size_t n) : storage(new float[n + 16]) {
+    const auto misaligned = reinterpret_cast<std::uintptr_t>(storage.get()) / sizeof(float) % 16;
+    data = storage.get() + (16 - misaligned) % 16;
   }
-  std::vector<float> storage;
+  std::unique_ptr<float[]> storage;
   float* data;
 };
 
@@ -207,14 +210,26 @@ void conv3d_tiled(const CpuCall& call) {
   const int kv = int(std::min<std::int64_t>(isa.max_kv, (Kg + isa.lanes - 1) / isa.lanes));
   const std::int64_t block = std::int64_t(kv) * isa.lanes, blocks = (Kg + block - 1) / block;
   const std::int64_t taps = Cg * kvol;
+  // In parallel over (group, block, 16 taps): big layers (cnns-fcn's convfc6 has 75 M weights)
+  // spent most of their time here on one thread.
   AlignedFloats packed(std::size_t(G * blocks * taps * block));
-  for (std::int64_t g = 0; g < G; ++g)
-    for (std::int64_t b = 0; b < blocks; ++b)
-      for (std::int64_t j = 0; j < block && b * block + j < Kg; ++j) {
-        const float* src = w + (g * Kg + b * block + j) * taps;
-        float* dst = packed.data + (g * blocks + b) * taps * block + j;
-        for (std::int64_t t = 0; t < taps; ++t) dst[t * block] = src[t];
+  constexpr std::int64_t kTapRun = 16;  // one cache line of each weight row per step
+  const std::int64_t runs = (taps + kTapRun - 1) / kTapRun;
+  parallel_range(0, std::uint32_t(G * blocks * runs), 64, [&](std::uint32_t r0, std::uint32_t r1) {
+    for (std::uint32_t r = r0; r < r1; ++r) {
+      const std::int64_t gb = r / runs, t0 = r % runs * kTapRun, t1 = std::min(taps, t0 + kTapRun);
+      const std::int64_t g = gb / blocks, b = gb % blocks;
+      float* dst = packed.data + gb * taps * block;
+      for (std::int64_t j = 0; j < block; ++j) {
+        if (b * block + j < Kg) {
+          const float* src = w + (g * Kg + b * block + j) * taps;
+          for (std::int64_t t = t0; t < t1; ++t) dst[t * block + j] = src[t];
+        } else {
+          for (std::int64_t t = t0; t < t1; ++t) dst[t * block + j] = 0.f;  // past the last channel
+        }
       }
+    }
+  });
 
   // The taps in chunks of whole (c, kd) planes whose packed weights fit in L1
   // (~32 KiB) while a group of output rows reuses them; tiles of later chunks
