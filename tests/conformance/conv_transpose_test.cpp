@@ -1,7 +1,7 @@
 // Conformance of conv_transpose on every backend against the naive scatter-form
 // reference. Tolerance (docs/KERNELS.md): each output sums at most
 // T = (C / groups) * kD * kH * kW products (plus the bias) in sequence, fused or
-// not, so |d| <= (T + 2) * eps * (sum |w x| + |bias|).
+// not (the CPU's phase GEMM in blocks), so |d| <= (T + 4) * eps * (sum |w x| + |bias|).
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -55,7 +55,7 @@ class ConvTranspose : public BackendTest {
     tb.upload(b);
     const double terms = double(c.input[1] / c.groups * c.weight[2] * c.weight[3] * c.weight[4]);
     std::vector<double> bound(ref.out.size());
-    for (std::size_t i = 0; i < bound.size(); ++i) bound[i] = (terms + 2) * kEps32 * ref.abs_sum[i];
+    for (std::size_t i = 0; i < bound.size(); ++i) bound[i] = (terms + 4) * kEps32 * ref.abs_sum[i];
     ops::fill(ctx(), to, std::numeric_limits<float>::quiet_NaN());  // every output must be written
     ops::conv_transpose(ctx(), tx, tw, c.bias ? tb : Tensor(), to, o);
     const auto got = to.download<float>();
