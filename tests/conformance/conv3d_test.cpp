@@ -101,6 +101,19 @@ TEST_P(Conv3d, BatchStrideDilationPaddingAndOddSizes) {
   for (const auto& c : cases) check(c);
 }
 
+TEST_P(Conv3d, WeightHeavyLayersOnSmallMaps) {
+  // Over 2^20 weights on at most 256 output positions: the CPU runs these as one GEMM on the
+  // weights in place (cnns-fcn's convfc6, scaled down), with padding, batches, groups, strides
+  // and dilation.
+  const ConvCase cases[] = {
+      {"convfc-like 6x6, 128 -> 256 on 9x9, padded, batch 2", {2, 128, 1, 9, 9}, {256, 128, 1, 6, 6}, {1, 1, 1},
+       {0, 2, 2}, {1, 1, 1}, true, Activation::relu},
+      {"2 groups, strided, dilated, no bias", {1, 128, 3, 6, 6}, {640, 64, 3, 3, 3}, {1, 2, 1}, {1, 1, 0}, {1, 1, 2},
+       false, Activation::leaky_relu, {}, 2},
+  };
+  for (const auto& c : cases) check(c);
+}
+
 TEST_P(Conv3d, CpuKernelSetIsTheOneAskedFor) {
   const char* isa = std::getenv("UMWELT_CPU_ISA");
   if (ctx().device().backend != Backend::cpu || !isa) GTEST_SKIP() << "only with UMWELT_CPU_ISA on cpu";

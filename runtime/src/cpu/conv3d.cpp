@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "conv3d_tiled.hpp"
+#include "gemm.hpp"
 #include "parallel.hpp"
 #include "umwelt_abi.h"
 #include "umwelt_conv3d.h"
@@ -156,6 +157,51 @@ void store_row(const float* __restrict t, std::int64_t block, std::int64_t count
 
 }  // namespace
 
+namespace {
+// Layers whose weights dwarf their outputs (cnns-fcn's convfc6: 75 M weights on a 9 x 9 map,
+// and the deep 3x3 layers of the FCNs on their smallest maps): repacking the weights for the
+// tile kernel on every call costs more than the product. They run as one GEMM per image and
+// group on the weights in place, [K/g, taps] x im2col [taps, positions] -> the output planes.
+constexpr std::int64_t kGemmMaxPositions = 256, kGemmMinWeights = std::int64_t{1} << 20;
+
+void conv3d_weights_gemm(const abi::Conv3dParams& p, const float* in, const float* w, const float* bias, float* out,
+                         std::int64_t N) {
+  const std::int64_t K = p.out_channels, C = p.channels, G = p.groups, Cg = C / G, Kg = K / G;
+  const std::int64_t kD = p.k_d, kH = p.k_h, kW = p.k_w, taps = Cg * kD * kH * kW;
+  const std::int64_t OD = p.out_d, OH = p.out_h, OW = p.out_w, P = OD * OH * OW;
+  const std::int64_t D = p.in_d, H = p.in_h, W = p.in_w;
+  const std::int64_t sd = abi::umw_geo_stride(p.geo_d), sh = abi::umw_geo_stride(p.geo_h),
+                     sw = abi::umw_geo_stride(p.geo_w);
+  const std::int64_t pd = abi::umw_geo_pad(p.geo_d), ph = abi::umw_geo_pad(p.geo_h), pw = abi::umw_geo_pad(p.geo_w);
+  const std::int64_t dd = abi::umw_geo_dilation(p.geo_d), dh = abi::umw_geo_dilation(p.geo_h),
+                     dw = abi::umw_geo_dilation(p.geo_w);
+  const std::uint32_t act = (p.flags >> 8) & 255u;
+  std::vector<float> cols(std::size_t(taps * P));
+  for (std::int64_t n = 0; n < N; ++n)
+    for (std::int64_t g = 0; g < G; ++g) {
+      // im2col: row (c, kd, kh, kw) in the weights' order, column the output position; 0 outside.
+      const float* x = in + (n * C + g * Cg) * D * H * W;
+      parallel_range(0, std::uint32_t(taps), 64, [&](std::uint32_t t0, std::uint32_t t1) {
+        for (std::int64_t t = t0; t < t1; ++t) {
+          const std::int64_t kw = t % kW, kh = t / kW % kH, kd = t / (kW * kH) % kD, c = t / (kW * kH * kD);
+          float* row = cols.data() + t * P;
+          for (std::int64_t od = 0; od < OD; ++od)
+            for (std::int64_t oh = 0; oh < OH; ++oh)
+              for (std::int64_t ow = 0; ow < OW; ++ow) {
+                const std::int64_t id = od * sd - pd + kd * dd, ih = oh * sh - ph + kh * dh, iw = ow * sw - pw + kw * dw;
+                const bool inside = id >= 0 && id < D && ih >= 0 && ih < H && iw >= 0 && iw < W;
+                *row++ = inside ? x[((c * D + id) * H + ih) * W + iw] : 0.f;
+              }
+        }
+      });
+      const GemmEpilogue e = (p.flags & 1u) ? GemmEpilogue::row_bias(bias + g * Kg, act, p.slope)
+                                            : GemmEpilogue{1.f, 0.f, nullptr, 0, 0, act, p.slope};
+      sgemm(std::size_t(Kg), std::size_t(P), std::size_t(taps), w + g * Kg * taps, std::ptrdiff_t(taps), 1,
+            cols.data(), std::ptrdiff_t(P), 1, out + (n * K + g * Kg) * P, std::size_t(P), e);
+    }
+}
+}  // namespace
+
 const char* conv3d_tiled_isa() { return tiled_isa().name; }
 
 void conv3d_tiled(const CpuCall& call) {
@@ -175,6 +221,8 @@ void conv3d_tiled(const CpuCall& call) {
   const std::int64_t device_chunks = (OW + UMW_CONV3D_TILE_W - 1) / UMW_CONV3D_TILE_W;
   const std::int64_t N = p.items / (G * device_blocks * OD * OH * device_chunks);
   if (call.begin != 0 || call.end != p.items) throw std::logic_error("conv3d_tiled: the CPU runs whole launches");
+  if (OD * OH * OW <= kGemmMaxPositions && K * Cg * p.k_d * p.k_h * p.k_w >= kGemmMinWeights)
+    return conv3d_weights_gemm(p, in, w, bias, out, N);
   const std::int64_t kD = p.k_d, kH = p.k_h, kW = p.k_w, kvol = kD * kH * kW;
   const std::int64_t sd = abi::umw_geo_stride(p.geo_d), sh = abi::umw_geo_stride(p.geo_h),
                      sw = abi::umw_geo_stride(p.geo_w);
