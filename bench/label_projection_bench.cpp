@@ -101,8 +101,9 @@ struct Result {
   std::vector<double> seconds;
   double landed = 0;  // pixels that met the surface
 };
-std::map<std::string, Result>& results() {
-  static std::map<std::string, Result> r;
+// Per stride, per row name.
+std::map<std::uint32_t, std::map<std::string, Result>>& results() {
+  static std::map<std::uint32_t, std::map<std::string, Result>> r;
   return r;
 }
 
@@ -153,14 +154,10 @@ struct PlainMap {
   }
 };
 
-std::string row(const std::string& name, std::uint32_t stride) {
-  return name + (stride == 1 ? "" : ", stride " + std::to_string(stride));
-}
-
 void bench_plain(benchmark::State& state, std::uint32_t stride) {
   const Scene& s = scene();
   PlainMap map;
-  Result& r = results()[row("plain loop (1 thread, double)", stride)];
+  Result& r = results()[stride]["plain loop (1 thread, double)"];
   for (auto _ : state) {
     const auto t0 = Clock::now();
     std::size_t landed = 0;
@@ -189,7 +186,7 @@ void bench_umwelt(benchmark::State& state, const umwelt::bench::Device* dev, std
   ops::fill(ctx, sums, 0.f);
   ops::fill(ctx, counts, 0u);
   ctx.finish();
-  Result& r = results()[row(dev->label + " label_project + label_merge", stride)];
+  Result& r = results()[stride][dev->label + " label_project + label_merge"];
   for (auto _ : state) {
     ops::fill(ctx, stats, 0u);
     ctx.finish();
@@ -239,17 +236,15 @@ int main(int argc, char** argv) {
               umwelt::bench::cpu_name().c_str(), threads, __builtin_cpu_supports("avx2") ? "yes" : "no",
               __builtin_cpu_supports("avx512f") ? "yes" : "no");
   std::printf("%-54s %5s %10s %12s %10s %10s\n", "", "runs", "ms/image", "Mpixels/s", "landed", "x plain");
-  for (const std::uint32_t stride : kStrides) {
-    const std::string suffix = row("", stride);
-    const double plain = median(results()[row("plain loop (1 thread, double)", stride)].seconds);
+  for (auto& [stride, rows] : results()) {
+    const double plain = median(rows["plain loop (1 thread, double)"].seconds);
     const double rays = double((kW + stride - 1) / stride) * double((kH + stride - 1) / stride);
-    for (const auto& [name, r] : results()) {
+    const std::string suffix = stride == 1 ? "" : ", stride " + std::to_string(stride);
+    for (const auto& [name, r] : rows) {
       const double t = median(r.seconds);
-      const bool same_stride = stride == 1 ? name.find(", stride") == std::string::npos
-                                           : name.size() >= suffix.size() && name.ends_with(suffix);
-      if (t <= 0 || !same_stride) continue;
-      std::printf("%-54s %5zu %10.2f %12.2f %10.0f %10.2f\n", name.c_str(), r.seconds.size(), t * 1e3, rays / t / 1e6,
-                  r.landed, plain > 0 ? plain / t : 0.0);
+      if (t <= 0) continue;
+      std::printf("%-54s %5zu %10.2f %12.2f %10.0f %10.2f\n", (name + suffix).c_str(), r.seconds.size(), t * 1e3,
+                  rays / t / 1e6, r.landed, plain > 0 ? plain / t : 0.0);
     }
   }
   std::printf("(x plain: the plain loop's time per image at the same stride / this one's; Mpixels/s: rays "

@@ -155,9 +155,6 @@ void store_row(const float* __restrict t, std::int64_t block, std::int64_t count
   }
 }
 
-}  // namespace
-
-namespace {
 // Layers whose weights dwarf their outputs (cnns-fcn's convfc6: 75 M weights on a 9 x 9 map,
 // and the deep 3x3 layers of the FCNs on their smallest maps): repacking the weights for the
 // tile kernel on every call costs more than the product. They run as one GEMM per image and
@@ -194,8 +191,7 @@ void conv3d_weights_gemm(const abi::Conv3dParams& p, const float* in, const floa
               }
         }
       });
-      const GemmEpilogue e = (p.flags & 1u) ? GemmEpilogue::row_bias(bias + g * Kg, act, p.slope)
-                                            : GemmEpilogue{1.f, 0.f, nullptr, 0, 0, act, p.slope};
+      const GemmEpilogue e = GemmEpilogue::row_bias((p.flags & 1u) ? bias + g * Kg : nullptr, act, p.slope);
       sgemm(std::size_t(Kg), std::size_t(P), std::size_t(taps), w + g * Kg * taps, std::ptrdiff_t(taps), 1,
             cols.data(), std::ptrdiff_t(P), 1, out + (n * K + g * Kg) * P, std::size_t(P), e);
     }

@@ -87,6 +87,7 @@ bool conv_transpose_2d_phases(const CpuCall& c, const abi::ConvTransposeParams& 
   const std::size_t out_plane = std::size_t(out_h) * out_w;
   const std::uint32_t act = (p.flags >> 8) & 255u;
   const bool has_bias = p.flags & 1u;
+  const std::uint32_t batch = std::uint32_t(p.items / (std::size_t(p.out_channels) * out_plane));
   std::vector<float> a, y;
   for (int rh = 0; rh < std::min(sh, out_h); ++rh)
     for (int rw = 0; rw < std::min(sw, out_w); ++rw) {
@@ -94,7 +95,6 @@ bool conv_transpose_2d_phases(const CpuCall& c, const abi::ConvTransposeParams& 
       const int nh = (out_h - rh + sh - 1) / sh, nw = (out_w - rw + sw - 1) / sw;
       const std::size_t taps = std::size_t(th.count) * tw.count, depth = cg * taps, cols = std::size_t(nh) * nw;
       y.resize(kg * cols);
-      const std::uint32_t batch = std::uint32_t(p.items / (std::size_t(p.out_channels) * out_plane));
       for (std::uint32_t g = 0; g < p.groups; ++g) {
         // A [kg, cg * taps]: the phase's weights, rows by output channel, in (c, th, tw) order.
         a.resize(kg * depth);
@@ -133,8 +133,7 @@ bool conv_transpose_2d_phases(const CpuCall& c, const abi::ConvTransposeParams& 
               }
             }
           };
-          const GemmEpilogue e = has_bias ? GemmEpilogue::row_bias(bias + g * kg, act, p.slope)
-                                          : GemmEpilogue{1.f, 0.f, nullptr, 0, 0, act, p.slope};
+          const GemmEpilogue e = GemmEpilogue::row_bias(has_bias ? bias + g * kg : nullptr, act, p.slope);
           sgemm(kg, cols, depth, a.data(), std::ptrdiff_t(depth), 1, pack, y.data(), cols, e);
           // The phase's outputs, strided in the output planes.
           float* out_g = out + (std::size_t(n) * p.out_channels + g * kg) * out_plane;
